@@ -1,0 +1,3 @@
+"""Teaching studio: programming a robot by demonstration with a muscle-driven accuracy channel."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,121 @@
+"""The command line: ``python -m app SUBCOMMAND`` (shared/CONTRACT.md)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from app.errors import TeachingError
+
+__all__ = ["main"]
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    return value
+
+
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
+    return value
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m app",
+        description="Programming by demonstration with an sEMG accuracy channel (paper 000, 001).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
+    opt = sub.add_parser(
+        "optimize",
+        help="constrained smoothing B-spline of a demonstration",
+        description="Find the minimum-N approximating spline, then the constrained smoothing "
+        "B-spline inside every sample's tolerance (paper 000 Alg. 1).",
+    )
+    opt.add_argument("demo", metavar="DEMO.csv", help="demonstration CSV (t,x,y,z[,qw,qx,qy,qz][,stiffness|tolerance])")
+    opt.add_argument("--semg", metavar="SEMG.csv", help="sEMG recording giving the stiffness (with --calibration)")
+    opt.add_argument("--calibration", metavar="CAL.json", help="MVC calibration JSON for --semg")
+    opt.add_argument("--rho-min", type=_positive_float, default=0.005, metavar="M", help="tolerance at full stiffness [m] (0.005)")
+    opt.add_argument("--rho-max", type=_positive_float, default=0.025, metavar="M", help="tolerance of a relaxed hand [m] (0.025)")
+    opt.add_argument("--rho-min-rot", type=_positive_float, default=float(np.deg2rad(0.1)), metavar="RAD", help="orientation tolerance at full stiffness [rad] (0.1 deg)")
+    opt.add_argument("--rho-max-rot", type=_positive_float, default=float(np.deg2rad(1.0)), metavar="RAD", help="orientation tolerance of a relaxed hand [rad] (1 deg)")
+    opt.add_argument("--lambda", dest="lam", type=_nonnegative_float, default=1e-5, metavar="L", help="smoothing weight lambda (1e-5)")
+    opt.add_argument("--constraint", default="cylinder", metavar="box|ball|cylinder", help="position constraint (cylinder)")
+    opt.add_argument("--out", metavar="TRAJ.csv", help="write the optimized trajectory CSV here")
+    opt.add_argument("--rate", type=_positive_float, metavar="HZ", help="sample the trajectory at this rate (default: the demonstration's times)")
+    opt.add_argument("--report", metavar="REPORT.json", help="write the optimization report JSON here")
+    opt.add_argument("--time-budget", type=_positive_float, default=60.0, metavar="S", help="give up after this many seconds (60)")
+    opt.set_defaults(handler=_optimize)
+    return parser
+
+
+def _optimize(args: argparse.Namespace) -> None:
+    from app.splines import OptimizationConfig, optimize_demonstration
+    from app.store import read_demonstration, trajectory_csv, write_json, atomic_write_text
+
+    config = OptimizationConfig(
+        rho_min=args.rho_min, rho_max=args.rho_max, rho_min_rot=args.rho_min_rot,
+        rho_max_rot=args.rho_max_rot, lam=args.lam, constraint=args.constraint,
+        time_budget_s=args.time_budget,
+    )
+    demo = read_demonstration(args.demo)
+    if args.semg or args.calibration:
+        demo = _with_semg_stiffness(demo, args.semg, args.calibration)
+    result = optimize_demonstration(demo, config)
+    if args.out:
+        times = None
+        if args.rate:
+            step = 1.0 / args.rate
+            times = demo.t[0] + np.arange(0.0, demo.duration + 0.5 * step, step)
+            times[-1] = min(times[-1], demo.t[-1])
+        atomic_write_text(args.out, trajectory_csv(result.sample(times)))
+    report = result.report()
+    if args.report:
+        write_json(args.report, report)
+    pos = result.position
+    print(
+        f"{demo.n_samples} samples, N + 1 = {pos.spline.n_control_points} control points, "
+        f"J1 = {pos.J1:.4g}, J2 = {pos.J2:.4g}, max deviation/rho = {pos.max_violation_ratio:.6f}, "
+        f"search {pos.search_seconds * 1e3:.0f} ms, solve {pos.solve_seconds * 1e3:.0f} ms"
+    )
+
+
+def _with_semg_stiffness(demo, semg_path, calibration_path):
+    from app.errors import InvalidParameterError
+
+    if not (semg_path and calibration_path):
+        raise InvalidParameterError("--semg and --calibration go together: give both files")
+    from app.semg import stiffness_for_demonstration
+
+    return stiffness_for_demonstration(demo, semg_path, calibration_path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        args.handler(args)
+    except TeachingError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except OSError as error:
+        print(f"error: {error.filename or ''}: {error.strerror}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

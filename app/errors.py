@@ -1,0 +1,40 @@
+"""The project's exceptions: one base class, one subclass per kind of failure.
+
+Every message says what was received and what is valid, so that the command line, the HTTP API and
+the GUI can show it to the user unchanged.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "BudgetExceededError",
+    "DemonstrationError",
+    "InfeasibleError",
+    "InvalidParameterError",
+    "SolverError",
+    "TeachingError",
+]
+
+
+class TeachingError(Exception):
+    """Base class of every error this project raises on purpose."""
+
+
+class InvalidParameterError(TeachingError, ValueError):
+    """A parameter is outside its valid range (rho, lambda, constraint name, rate, ...)."""
+
+
+class DemonstrationError(TeachingError, ValueError):
+    """A demonstration (or a file holding one) cannot be used: too short, NaN, times not increasing."""
+
+
+class InfeasibleError(TeachingError):
+    """No spline up to the largest allowed size meets every tolerance."""
+
+
+class SolverError(TeachingError):
+    """A numerical solver failed; the cause is attached as ``__cause__``."""
+
+
+class BudgetExceededError(TeachingError):
+    """An optimization ran out of its time budget before it finished."""

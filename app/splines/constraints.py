@@ -1,0 +1,156 @@
+"""Per-sample tolerances and the box, ball and cylinder constraints, paper 000 eq. (3), (11)-(15).
+
+A constraint is measured as a *violation ratio* per sample: deviation / rho_j measured the
+constraint's way, <= 1 when the sample is inside its tolerance. The same ratio serves the
+minimum-N search, the constrained solve, the report and the GUI's deviation plot.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+
+import numpy as np
+
+from app.errors import DemonstrationError, InvalidParameterError
+
+__all__ = [
+    "ConstraintType",
+    "constraint_type",
+    "cylinder_frames",
+    "tolerance_from_stiffness",
+    "violation_ratios",
+]
+
+
+class ConstraintType(str, Enum):
+    """The three convex admissible sets of paper 000 Sec. III-B."""
+
+    BOX = "box"  # eq. (11)-(12), per-axis |e_k| <= rho_k
+    BALL = "ball"  # eq. (13), ||e|| <= rho
+    CYLINDER = "cylinder"  # eq. (14)-(15), |e_t| <= rho along the tangent, ||e_n|| <= rho across
+
+
+def constraint_type(name: str | ConstraintType) -> ConstraintType:
+    """Parse a constraint name, with a message listing the valid ones."""
+    if isinstance(name, ConstraintType):
+        return name
+    try:
+        return ConstraintType(str(name).strip().lower())
+    except ValueError:
+        valid = ", ".join(c.value for c in ConstraintType)
+        raise InvalidParameterError(f"unknown constraint {name!r}; valid constraints are: {valid}") from None
+
+
+def tolerance_from_stiffness(
+    stiffness: np.ndarray, rho_min: float, rho_max: float, shape: float = 0.0
+) -> np.ndarray:
+    """Tolerance rho from hand stiffness sigma: a stiffer hand gives a tighter tube.
+
+    rho = rho_max - (rho_max - rho_min) * m(sigma), with m(sigma) = sigma (paper 000 eq. (3), whose
+    printed direction is reversed, see shared/papers/README.md). With shape != 0 the monotone
+    nonlinear map m(sigma) = (exp(shape * sigma) - 1) / (exp(shape) - 1) is used instead (the
+    paper's future work, Sec. VI-E): shape > 0 keeps the tube wide until the hand is clearly stiff,
+    shape < 0 tightens it early.
+
+    Args:
+        stiffness: Shape (n,), sigma in [0, 1] (clipped).
+        rho_min: the tolerance at full stiffness [m or rad], > 0.
+        rho_max: the tolerance of a relaxed hand, >= rho_min.
+        shape: the single shape parameter of the nonlinear map; 0 is linear.
+
+    Returns:
+        Shape (n,), rho_j.
+    """
+    check_tolerance_limits(rho_min, rho_max)
+    if not np.isfinite(shape):
+        raise InvalidParameterError(f"the mapping shape must be finite, got {shape}")
+    sigma = np.clip(np.asarray(stiffness, dtype=float), 0.0, 1.0)
+    if np.isnan(sigma).any():
+        raise DemonstrationError("stiffness contains NaN; every sample needs a value in [0, 1]")
+    if abs(shape) > 1e-9:
+        sigma = np.expm1(shape * sigma) / np.expm1(shape)
+    return rho_max - (rho_max - rho_min) * sigma
+
+
+def check_tolerance_limits(rho_min: float, rho_max: float, unit: str = "m") -> None:
+    """Raise a clear error unless 0 < rho_min <= rho_max, both finite."""
+    for name, value in (("rho_min", rho_min), ("rho_max", rho_max)):
+        if not np.isfinite(value) or value <= 0:
+            raise InvalidParameterError(f"{name} must be a finite number > 0 {unit}, got {value}")
+    if rho_min > rho_max:
+        raise InvalidParameterError(
+            f"rho_min ({rho_min:g} {unit}) must not be larger than rho_max ({rho_max:g} {unit})"
+        )
+
+
+def cylinder_frames(points: np.ndarray) -> np.ndarray:
+    """The rotations R_j = [t_j n_j b_j]^T of the cylinder constraint, eq. (14)-(15).
+
+    t_j = (q_{j+1} - q_j) / ||q_{j+1} - q_j||; the last sample takes the last step's tangent, and
+    samples where the hand pauses (zero-length step) take the nearest non-zero step's tangent.
+    n_j is the normalized largest of t_j x i, t_j x j, t_j x k, and b_j = t_j x n_j.
+
+    Args:
+        points: Shape (n + 1, 3), in [m].
+
+    Returns:
+        Shape (3, n + 1, 3), axes first (contiguous per axis, for speed): frames[0] are the
+        tangents t_j, frames[1] the normals n_j, frames[2] the binormals b_j, i.e. frames[:, j] is
+        R_j and R_j @ e expresses e in (tangent, normal, binormal) coordinates.
+    """
+    steps = np.diff(points, axis=0)
+    lengths = np.linalg.norm(steps, axis=1)
+    scale = max(float(np.max(np.abs(points))), 1.0)
+    moving = lengths > 1e-12 * scale
+    if not moving.any():
+        raise DemonstrationError(
+            "the demonstration never moves, so it has no tangent for cylinder constraints; "
+            "use the ball or box constraint"
+        )
+    idx = np.flatnonzero(moving)
+    # Nearest moving step for every step (ties go to the earlier one).
+    positions = np.arange(len(steps))
+    right = np.clip(np.searchsorted(idx, positions), 0, len(idx) - 1)
+    left = np.clip(right - 1, 0, len(idx) - 1)
+    nearest = np.where(np.abs(idx[left] - positions) <= np.abs(idx[right] - positions), idx[left], idx[right])
+    tangents = steps[nearest] / lengths[nearest][:, None]
+    tangents = np.vstack([tangents, tangents[-1:]])
+    crosses = np.cross(tangents[:, None, :], np.eye(3)[None, :, :])  # (n+1, 3, 3)
+    best = np.argmax(np.linalg.norm(crosses, axis=2), axis=1)
+    normals = crosses[np.arange(len(tangents)), best]
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    binormals = np.cross(tangents, normals)
+    return np.stack([tangents, normals, binormals], axis=0)
+
+
+def violation_ratios(
+    deviations: np.ndarray,
+    tolerance: np.ndarray,
+    kind: ConstraintType,
+    frames: np.ndarray | None = None,
+) -> np.ndarray:
+    """Per-sample deviation / tolerance, measured the constraint's way (<= 1 inside).
+
+    Args:
+        deviations: Shape (n + 1, d), s(u_j) - q_j.
+        tolerance: Shape (n + 1,) or, for the box, (n + 1, d): rho_j (per axis for the box).
+        kind: the constraint type.
+        frames: Shape (3, n + 1, 3), from cylinder_frames; needed for the cylinder.
+
+    Returns:
+        Shape (n + 1,).
+    """
+    if kind is ConstraintType.BOX:
+        rho = tolerance if tolerance.ndim == 2 else tolerance[:, None]
+        return np.max(np.abs(deviations) / rho, axis=1)
+    if kind is ConstraintType.BALL:
+        return np.linalg.norm(deviations, axis=1) / tolerance
+    if frames is None:
+        raise InvalidParameterError("cylinder constraints need the frames of cylinder_frames()")
+    axial = np.abs(_rowdot(frames[0], deviations))
+    radial = np.hypot(_rowdot(frames[1], deviations), _rowdot(frames[2], deviations))
+    return np.maximum(axial, radial) / tolerance
+
+
+def _rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]

@@ -1,0 +1,149 @@
+"""Synthetic demonstrations that behave like a human teaching the paper's tasks.
+
+A hand moves between waypoints with minimum-jerk strokes, trembles (physiological tremor at
+8-12 Hz, 1-3 mm) and now and then makes a short involuntary jerk (4-8 mm). The stiffness follows
+the task's accuracy zones (red: high, yellow: intermediate, elsewhere: low), as in paper 000
+Fig. 9. These are stand-ins for recorded demonstrations; they are labelled synthetic wherever
+they are stored.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["SyntheticDemonstration", "obstacle_course", "tilted_welding"]
+
+# Stiffness asked for in paper 000's accuracy zones.
+ZONE_STIFFNESS = {"red": 1.0, "yellow": 0.5, "free": 0.0}
+
+# The obstacle course of Fig. 9: a winding path, then three welding points; [m] in the base frame.
+_COURSE = [
+    ((0.40, -0.30, 0.30), "free"),
+    ((0.55, -0.30, 0.30), "yellow"),
+    ((0.55, -0.15, 0.30), "yellow"),
+    ((0.40, -0.15, 0.30), "red"),
+    ((0.40, 0.00, 0.30), "red"),
+    ((0.55, 0.00, 0.30), "free"),
+    ((0.60, 0.12, 0.22), "red"),  # welding point 1
+    ((0.50, 0.15, 0.35), "free"),
+    ((0.45, 0.25, 0.22), "red"),  # welding point 2
+    ((0.55, 0.30, 0.35), "free"),
+    ((0.65, 0.25, 0.22), "red"),  # welding point 3
+]
+
+
+@dataclass(frozen=True)
+class SyntheticDemonstration:
+    """A synthetic demonstration and the ground truth that generated it.
+
+    Attributes:
+        t: Shape (n,), time [s].
+        position: Shape (n, 3), hand position [m] with tremor and jerks.
+        stiffness: Shape (n,), sigma in [0, 1].
+        ideal: Shape (n, 3), the intended path without tremor or jerks [m].
+        quaternion: Shape (n, 4) (w, x, y, z) or None.
+        jerk_times: Shape (k,), times of the planted involuntary jerks [s].
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    stiffness: np.ndarray
+    ideal: np.ndarray
+    quaternion: np.ndarray | None
+    jerk_times: np.ndarray
+
+
+def _min_jerk(s: np.ndarray) -> np.ndarray:
+    return s**3 * (10 - 15 * s + 6 * s**2)
+
+
+def _strokes(waypoints: np.ndarray, t: np.ndarray, pause_fraction: float = 0.15) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-jerk strokes through the waypoints with a short pause at each; returns (path, stroke index)."""
+    n_strokes = len(waypoints) - 1
+    lengths = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+    durations = 0.4 + lengths / lengths.sum()
+    edges = np.concatenate([[0], np.cumsum(durations)]) / durations.sum() * (t[-1] - t[0]) + t[0]
+    stroke = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, n_strokes - 1)
+    local = (t - edges[stroke]) / (edges[stroke + 1] - edges[stroke])
+    moving = np.clip((local - pause_fraction) / (1 - pause_fraction), 0, 1)
+    s = _min_jerk(moving)[:, None]
+    return waypoints[stroke] + s * (waypoints[stroke + 1] - waypoints[stroke]), stroke
+
+
+def _tremor(t: np.ndarray, stiffness: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Physiological tremor: 8-12 Hz, 1-3 mm, a little smaller when the hand is stiff."""
+    noise = np.zeros((len(t), 3))
+    for axis in range(3):
+        freq = rng.uniform(8, 12)
+        amp = rng.uniform(1e-3, 3e-3) / np.sqrt(3)
+        drift = np.cumsum(rng.normal(0, 0.02, len(t)))  # slowly wandering phase
+        noise[:, axis] = amp * np.sin(2 * np.pi * freq * t + drift) * (1.2 - 0.6 * stiffness)
+    return noise
+
+
+def _jerks(t: np.ndarray, at: np.ndarray, rng: np.random.Generator, size_range=(4e-3, 8e-3)) -> np.ndarray:
+    """Involuntary jerks (4-8 mm by default) lasting about 0.15 s, centred on the samples ``at``."""
+    noise = np.zeros((len(t), 3))
+    for j in at:
+        size = rng.uniform(*size_range)
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        bump = np.exp(-0.5 * ((t - t[j]) / 0.04) ** 2)
+        noise += size * bump[:, None] * direction
+    return noise
+
+
+def obstacle_course(n_samples: int = 6000, duration: float = 60.0, seed: int = 0) -> SyntheticDemonstration:
+    """The obstacle course with three accuracy zones and welding points (paper 000 Fig. 9).
+
+    About 1.5 m of path with sharp corners; two jerks fall anywhere and one inside a red
+    (rho_min) zone, so that constraints are active.
+    """
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, duration, n_samples)
+    waypoints = np.array([w for w, _ in _COURSE])
+    zones = [z for _, z in _COURSE]
+    ideal, stroke = _strokes(waypoints, t)
+    # The zone of a stroke is the zone of the waypoint it goes to; blend over 0.3 s like a hand.
+    target = np.array([ZONE_STIFFNESS[zones[i + 1]] for i in stroke])
+    width = max(1, int(0.3 / (t[1] - t[0])))
+    padded = np.pad(target, width, mode="edge")
+    stiffness = np.clip(np.convolve(padded, np.ones(width) / width, "same")[width:-width], 0, 1)
+    red = np.flatnonzero(stiffness > 0.8)
+    margin = max(1, len(red) // 4)
+    free_jerks = rng.choice(len(t), size=2, replace=False)
+    # The jerk in a red zone is larger than rho_min, so the tube really constrains the spline.
+    red_jerks = rng.choice(red[margin:-margin], size=1) if len(red) > 8 else np.array([], int)
+    position = ideal + _tremor(t, stiffness, rng) + _jerks(t, free_jerks, rng) + _jerks(t, red_jerks, rng, (6.5e-3, 8e-3))
+    jerk_idx = np.sort(np.concatenate([free_jerks, red_jerks]))
+    return SyntheticDemonstration(t, position, stiffness, ideal, None, t[jerk_idx])
+
+
+def tilted_welding(n_samples: int = 3000, duration: float = 30.0, seed: int = 1) -> SyntheticDemonstration:
+    """Tilted welding points with orientation (paper 000 Fig. 14): down-left tilted, back, mirrored."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, duration, n_samples)
+    home = np.array([0.5, 0.0, 0.40])
+    left = np.array([0.5, 0.18, 0.22])
+    right = np.array([0.5, -0.18, 0.22])
+    waypoints = np.array([home, left, home, right, home])
+    ideal, stroke = _strokes(waypoints, t)
+    tilt = np.array([0.0, 0.5, 0.0, -0.5, 0.0])  # roll about x [rad] at each waypoint
+    progress = np.linalg.norm(ideal - waypoints[stroke], axis=1) / np.linalg.norm(
+        waypoints[stroke + 1] - waypoints[stroke], axis=1
+    )
+    roll = tilt[stroke] + progress * (tilt[stroke + 1] - tilt[stroke])
+    at_point = np.minimum(np.linalg.norm(ideal - left, axis=1), np.linalg.norm(ideal - right, axis=1))
+    stiffness = np.clip(1.0 - at_point / 0.06, 0.1, 0.9)
+    jerk_idx = np.sort(rng.choice(len(t), size=2, replace=False))
+    noise = _tremor(t, stiffness, rng) + _jerks(t, jerk_idx, rng)
+    wobble = np.stack([np.sin(2 * np.pi * rng.uniform(8, 12) * t + rng.uniform(0, 6)) for _ in range(3)], 1)
+    rotvec = np.stack([roll, np.zeros_like(roll), np.zeros_like(roll)], 1) + 0.004 * wobble * (1.2 - stiffness[:, None])
+    base = Rotation.from_euler("x", np.pi)  # tool pointing down
+    quat_xyzw = (Rotation.from_rotvec(rotvec) * base).as_quat()
+    quaternion = quat_xyzw[:, [3, 0, 1, 2]]
+    return SyntheticDemonstration(t, ideal + noise, stiffness, ideal, quaternion, t[jerk_idx])
