@@ -48,27 +48,63 @@ def _parser() -> argparse.ArgumentParser:
     opt.add_argument("demo", metavar="DEMO.csv", help="demonstration CSV (t,x,y,z[,qw,qx,qy,qz][,stiffness|tolerance])")
     opt.add_argument("--semg", metavar="SEMG.csv", help="sEMG recording giving the stiffness (with --calibration)")
     opt.add_argument("--calibration", metavar="CAL.json", help="MVC calibration JSON for --semg")
-    opt.add_argument("--rho-min", type=_positive_float, default=0.005, metavar="M", help="tolerance at full stiffness [m] (0.005)")
-    opt.add_argument("--rho-max", type=_positive_float, default=0.025, metavar="M", help="tolerance of a relaxed hand [m] (0.025)")
-    opt.add_argument("--rho-min-rot", type=_positive_float, default=float(np.deg2rad(0.1)), metavar="RAD", help="orientation tolerance at full stiffness [rad] (0.1 deg)")
-    opt.add_argument("--rho-max-rot", type=_positive_float, default=float(np.deg2rad(1.0)), metavar="RAD", help="orientation tolerance of a relaxed hand [rad] (1 deg)")
-    opt.add_argument("--lambda", dest="lam", type=_nonnegative_float, default=1e-5, metavar="L", help="smoothing weight lambda (1e-5)")
-    opt.add_argument("--constraint", default="cylinder", metavar="box|ball|cylinder", help="position constraint (cylinder)")
+    opt.add_argument(
+        "--rho-min", type=_positive_float, default=0.005, metavar="M", help="tolerance at full stiffness [m] (0.005)"
+    )
+    opt.add_argument(
+        "--rho-max", type=_positive_float, default=0.025, metavar="M", help="tolerance of a relaxed hand [m] (0.025)"
+    )
+    opt.add_argument(
+        "--rho-min-rot",
+        type=_positive_float,
+        default=float(np.deg2rad(0.1)),
+        metavar="RAD",
+        help="orientation tolerance at full stiffness [rad] (0.1 deg)",
+    )
+    opt.add_argument(
+        "--rho-max-rot",
+        type=_positive_float,
+        default=float(np.deg2rad(1.0)),
+        metavar="RAD",
+        help="orientation tolerance of a relaxed hand [rad] (1 deg)",
+    )
+    opt.add_argument(
+        "--lambda",
+        dest="lam",
+        type=_nonnegative_float,
+        default=1e-5,
+        metavar="L",
+        help="smoothing weight lambda (1e-5)",
+    )
+    opt.add_argument(
+        "--constraint", default="cylinder", metavar="box|ball|cylinder", help="position constraint (cylinder)"
+    )
     opt.add_argument("--out", metavar="TRAJ.csv", help="write the optimized trajectory CSV here")
-    opt.add_argument("--rate", type=_positive_float, metavar="HZ", help="sample the trajectory at this rate (default: the demonstration's times)")
+    opt.add_argument(
+        "--rate",
+        type=_positive_float,
+        metavar="HZ",
+        help="sample the trajectory at this rate (default: the demonstration's times)",
+    )
     opt.add_argument("--report", metavar="REPORT.json", help="write the optimization report JSON here")
-    opt.add_argument("--time-budget", type=_positive_float, default=60.0, metavar="S", help="give up after this many seconds (60)")
+    opt.add_argument(
+        "--time-budget", type=_positive_float, default=60.0, metavar="S", help="give up after this many seconds (60)"
+    )
     opt.set_defaults(handler=_optimize)
     return parser
 
 
 def _optimize(args: argparse.Namespace) -> None:
     from app.splines import OptimizationConfig, optimize_demonstration
-    from app.store import read_demonstration, trajectory_csv, write_json, atomic_write_text
+    from app.store import atomic_write_text, read_demonstration, trajectory_csv, write_json
 
     config = OptimizationConfig(
-        rho_min=args.rho_min, rho_max=args.rho_max, rho_min_rot=args.rho_min_rot,
-        rho_max_rot=args.rho_max_rot, lam=args.lam, constraint=args.constraint,
+        rho_min=args.rho_min,
+        rho_max=args.rho_max,
+        rho_min_rot=args.rho_min_rot,
+        rho_max_rot=args.rho_max_rot,
+        lam=args.lam,
+        constraint=args.constraint,
         time_budget_s=args.time_budget,
     )
     demo = read_demonstration(args.demo)

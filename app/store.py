@@ -40,6 +40,9 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
             handle.write(text)
             handle.flush()
             os.fsync(handle.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would hide recordings from other users
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -90,7 +93,7 @@ def _table(text: str, what: str) -> tuple[list[str], np.ndarray]:
         body = np.array(rows, dtype=float)
     except ValueError:
         for number, row in enumerate(rows, start=2):
-            for name, cell in zip(header, row):
+            for name, cell in zip(header, row, strict=True):
                 try:
                     float(cell)
                 except ValueError:

@@ -116,7 +116,9 @@ def obstacle_course(n_samples: int = 6000, duration: float = 60.0, seed: int = 0
     free_jerks = rng.choice(len(t), size=2, replace=False)
     # The jerk in a red zone is larger than rho_min, so the tube really constrains the spline.
     red_jerks = rng.choice(red[margin:-margin], size=1) if len(red) > 8 else np.array([], int)
-    position = ideal + _tremor(t, stiffness, rng) + _jerks(t, free_jerks, rng) + _jerks(t, red_jerks, rng, (6.5e-3, 8e-3))
+    position = (
+        ideal + _tremor(t, stiffness, rng) + _jerks(t, free_jerks, rng) + _jerks(t, red_jerks, rng, (6.5e-3, 8e-3))
+    )
     jerk_idx = np.sort(np.concatenate([free_jerks, red_jerks]))
     return SyntheticDemonstration(t, position, stiffness, ideal, None, t[jerk_idx])
 

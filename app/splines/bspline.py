@@ -35,8 +35,7 @@ def clamped_uniform_knots(n_control_points: int, degree: int = 3) -> np.ndarray:
         raise InvalidParameterError(f"degree must be >= 1, got {degree}")
     if n_control_points < degree + 1:
         raise InvalidParameterError(
-            f"a degree-{degree} B-spline needs at least {degree + 1} control points, "
-            f"got {n_control_points}"
+            f"a degree-{degree} B-spline needs at least {degree + 1} control points, got {n_control_points}"
         )
     n_spans = n_control_points - degree
     interior = np.arange(1, n_spans) / n_spans
@@ -72,7 +71,6 @@ def basis_functions(
     u = np.asarray(u, dtype=float)
     p = degree
     spans = _find_spans(knots, u, p)
-    k = u.shape[0]
     if derivatives == 0:
         return spans, _basis_values(knots, u, spans, p)[None]
     return spans, _basis_derivatives(knots, u, spans, p, derivatives)
@@ -223,9 +221,7 @@ class BSpline:
     def __post_init__(self) -> None:
         points = np.asarray(self.control_points, dtype=float)
         if points.ndim != 2:
-            raise InvalidParameterError(
-                f"control_points must have shape (N + 1, d), got shape {points.shape}"
-            )
+            raise InvalidParameterError(f"control_points must have shape (N + 1, d), got shape {points.shape}")
         clamped_uniform_knots(points.shape[0], self.degree)  # validates the count
         object.__setattr__(self, "control_points", points)
 

@@ -7,7 +7,7 @@ minimum-N search, the constrained solve, the report and the GUI's deviation plot
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
@@ -22,7 +22,7 @@ __all__ = [
 ]
 
 
-class ConstraintType(str, Enum):
+class ConstraintType(StrEnum):
     """The three convex admissible sets of paper 000 Sec. III-B."""
 
     BOX = "box"  # eq. (11)-(12), per-axis |e_k| <= rho_k
@@ -41,9 +41,7 @@ def constraint_type(name: str | ConstraintType) -> ConstraintType:
         raise InvalidParameterError(f"unknown constraint {name!r}; valid constraints are: {valid}") from None
 
 
-def tolerance_from_stiffness(
-    stiffness: np.ndarray, rho_min: float, rho_max: float, shape: float = 0.0
-) -> np.ndarray:
+def tolerance_from_stiffness(stiffness: np.ndarray, rho_min: float, rho_max: float, shape: float = 0.0) -> np.ndarray:
     """Tolerance rho from hand stiffness sigma: a stiffer hand gives a tighter tube.
 
     rho = rho_max - (rho_max - rho_min) * m(sigma), with m(sigma) = sigma (paper 000 eq. (3), whose

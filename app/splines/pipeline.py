@@ -390,7 +390,9 @@ class TrajectoryOptimizer:
         if demo.quaternion is not None:
             reference = mean_quaternion(demo.quaternion)
             vectors = rotation_vectors(demo.quaternion, reference)
-            rho_rot = tolerance_from_stiffness(demo.sigma(config), config.rho_min_rot, config.rho_max_rot, config.mapping_shape)
+            rho_rot = tolerance_from_stiffness(
+                demo.sigma(config), config.rho_min_rot, config.rho_max_rot, config.mapping_shape
+            )
             result = self._channel(u, vectors, rho_rot, config.rotation_constraint, None, config, deadline, "rad")
             orientation = OrientationSpline(result, reference)
         return OptimizationResult(demo, config, position, orientation)

@@ -155,12 +155,17 @@ def minimum_control_points(
             r = ratios(dev)
             worst = int(np.argmax(r))
             if r[worst] <= 1.0:
-                return SearchResult(n + 1, cache.approximating(n + 1), float(r[worst]), n_tried, time.perf_counter() - start)
+                return SearchResult(
+                    n + 1, cache.approximating(n + 1), float(r[worst]), n_tried, time.perf_counter() - start
+                )
             if best is None or r[worst] < best[0]:
                 best = (float(r[worst]), n, worst)
         if deadline is not None and time.perf_counter() > deadline:
-            where = f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} " \
-                f"({tolerance_of(best[2])})" if best else ""
+            where = (
+                f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} ({tolerance_of(best[2])})"
+                if best
+                else ""
+            )
             raise BudgetExceededError(
                 f"the minimum-N search ran out of its time budget after N = {n} of at most {n_max}"
                 f"{where}; raise the tolerances or the time budget"

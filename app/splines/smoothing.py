@@ -177,5 +177,7 @@ def smoothing_spline(
     points = np.asarray(points, dtype=float)
     if weights is None:
         weights = np.ones(points.shape[0])
-    problem = SplineFitProblem(np.asarray(u, dtype=float), points, np.asarray(weights, dtype=float), n_control_points, degree)
+    problem = SplineFitProblem(
+        np.asarray(u, dtype=float), points, np.asarray(weights, dtype=float), n_control_points, degree
+    )
     return BSpline(problem.solve(lam), degree)

@@ -106,7 +106,13 @@ def solve_constrained(
     lower_bound = problem.cost(control_points, lam)
     if ratios.max() <= 1.0:
         return ConstrainedSolution(
-            control_points, lower_bound, lower_bound, float(ratios.max()), True, 0, 0,
+            control_points,
+            lower_bound,
+            lower_bound,
+            float(ratios.max()),
+            True,
+            0,
+            0,
             "no constraint is active: the unconstrained smoothing spline is inside every tolerance",
         )
     rounds = 0
@@ -140,8 +146,14 @@ def solve_constrained(
         status = f"the working set {reason}; blended toward the feasible warm start"
     objective = problem.cost(control_points, lam)
     return ConstrainedSolution(
-        control_points, objective, min(lower_bound, objective), float(ratios.max()), converged,
-        rounds, qp.n_samples_constrained, status,
+        control_points,
+        objective,
+        min(lower_bound, objective),
+        float(ratios.max()),
+        converged,
+        rounds,
+        qp.n_samples_constrained,
+        status,
     )
 
 
@@ -221,7 +233,11 @@ class _WorkingSetQP:
         return self.tolerance[samples] if self.tolerance.ndim == 1 else self.tolerance[samples, 0]
 
     def _add_box(self, samples: np.ndarray) -> None:
-        rho = self.tolerance[samples] if self.tolerance.ndim == 2 else np.repeat(self.tolerance[samples, None], self.dim, 1)
+        rho = (
+            self.tolerance[samples]
+            if self.tolerance.ndim == 2
+            else np.repeat(self.tolerance[samples, None], self.dim, 1)
+        )
         for axis in range(self.dim):
             directions = np.zeros((len(samples), self.dim))
             directions[:, axis] = 1.0
@@ -233,7 +249,9 @@ class _WorkingSetQP:
             tangent = self.frames[0, samples]
             dev = dev - np.sum(dev * tangent, axis=1, keepdims=True) * tangent  # across the tangent
         norms = np.linalg.norm(dev, axis=1, keepdims=True)
-        fallback = self.frames[1, samples] if self.kind is ConstraintType.CYLINDER else np.eye(self.dim)[[0] * len(samples)]
+        fallback = (
+            self.frames[1, samples] if self.kind is ConstraintType.CYLINDER else np.eye(self.dim)[[0] * len(samples)]
+        )
         return np.where(norms > 0, dev / np.where(norms > 0, norms, 1.0), fallback)
 
     def _add_rows(self, samples: np.ndarray, directions: np.ndarray, scales: np.ndarray) -> None:
@@ -264,14 +282,22 @@ class _WorkingSetQP:
         a_casadi = _to_casadi(matrix)
         try:
             solver = casadi.conic(
-                "constrained_spline", "piqp",
+                "constrained_spline",
+                "piqp",
                 {"h": self._hessian.sparsity(), "a": a_casadi.sparsity()},
-                {"error_on_fail": False, "verbose": False, "print_problem": False,
-                 "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "verbose": False}},
+                {
+                    "error_on_fail": False,
+                    "verbose": False,
+                    "print_problem": False,
+                    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "verbose": False},
+                },
             )
             out = solver(
-                h=self._hessian, g=self._gradient, a=a_casadi,
-                lba=offset - bound, uba=offset + bound,
+                h=self._hessian,
+                g=self._gradient,
+                a=a_casadi,
+                lba=offset - bound,
+                uba=offset + bound,
                 x0=start[1:-1].T.ravel(),
             )
         except RuntimeError as error:

@@ -1,0 +1,128 @@
+"""The command line of shared/CONTRACT.md."""
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.__main__ import main
+from app.splines import Demonstration
+from app.store import demonstration_csv
+from app.synthetic import tilted_welding
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture()
+def demo_file(tmp_path, course_demo):
+    path = tmp_path / "demo.csv"
+    path.write_text(demonstration_csv(course_demo))
+    return path
+
+
+def _read_csv(path):
+    with open(path) as handle:
+        rows = list(csv.reader(handle))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def test_optimize_writes_contract_csv_and_report(demo_file, tmp_path, course_demo):
+    """The CSV has the contract's columns and stays inside the tolerance; the report has its keys."""
+    out, report = tmp_path / "traj.csv", tmp_path / "report.json"
+    assert main(["optimize", str(demo_file), "--out", str(out), "--report", str(report), "--constraint", "ball"]) == 0
+    header, body = _read_csv(out)
+    assert header == ["t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az"]
+    np.testing.assert_allclose(body[:, 0], course_demo.t)
+    rho = course_demo.position_tolerance(__import__("app.splines", fromlist=["x"]).OptimizationConfig())
+    dev = np.linalg.norm(body[:, 1:4] - course_demo.position, axis=1)
+    assert np.all(dev <= rho * (1 + 1e-6))
+    data = json.loads(report.read_text())
+    for key in (
+        "degree",
+        "knots",
+        "control_points",
+        "n_samples",
+        "n_control_points",
+        "lambda",
+        "constraint",
+        "J1",
+        "J2",
+        "max_violation_ratio",
+        "feasible",
+        "search_seconds",
+        "solve_seconds",
+        "solver",
+    ):
+        assert key in data
+    assert data["degree"] == 3 and data["constraint"] == "ball" and data["feasible"] is True
+    assert len(data["knots"]) == data["n_control_points"] + 4
+    assert data["n_samples"] == course_demo.n_samples
+
+
+def test_rate_option_resamples_and_orientation_adds_columns(tmp_path):
+    """--rate gives evenly spaced rows over the demonstration; orientation adds quaternion and omega."""
+    w = tilted_welding(n_samples=600, duration=6.0, seed=4)
+    path = tmp_path / "tilt.csv"
+    path.write_text(demonstration_csv(Demonstration(w.t, w.position, w.quaternion, w.stiffness)))
+    out, report = tmp_path / "traj.csv", tmp_path / "r.json"
+    assert main(["optimize", str(path), "--out", str(out), "--rate", "50", "--report", str(report)]) == 0
+    header, body = _read_csv(out)
+    assert header[-7:] == ["qw", "qx", "qy", "qz", "wx", "wy", "wz"]
+    np.testing.assert_allclose(np.diff(body[:, 0]), 0.02, atol=1e-9)
+    assert body[0, 0] == w.t[0] and body[-1, 0] <= w.t[-1]
+    np.testing.assert_allclose(np.linalg.norm(body[:, 10:14], axis=1), 1.0, atol=1e-12)
+    assert "orientation" in json.loads(report.read_text())
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--rho-min", "0.03"], "rho_min (0.03 m) must not be larger than rho_max"),
+        (["--constraint", "cube"], "valid constraints are: box, ball, cylinder"),
+    ],
+)
+def test_bad_parameters_exit_nonzero_with_one_line(demo_file, args, message):
+    """Bad input: non-zero exit status and a single line on stderr."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "app", "optimize", str(demo_file), *args], capture_output=True, text=True, cwd=ROOT
+    )
+    assert proc.returncode != 0
+    assert message in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("", "empty"),
+        ("t,x,y\n0,1,2\n", "missing column(s) z"),
+        ("t,x,y,z\n0,0,0,0\n1,1,1,1\n2,2,2,2\n", "at least 4 samples"),
+        ("t,x,y,z,stiffness\n0,0,0,0,0\n1,1,nan,1,0\n2,2,2,2,0\n3,3,3,3,0\n", "NaN or inf"),
+        ("t,x,y,z,stiffness\n0,0,0,0,0\n1,1,1,1,0\n1,2,2,2,0\n3,3,3,3,0\n", "strictly increasing"),
+        ("t,x,y,z\n0,0,a,0\n", "not a number"),
+    ],
+)
+def test_bad_files_exit_nonzero_with_one_line(tmp_path, content, message):
+    """Unreadable demonstrations give a one-line message naming the problem."""
+    path = tmp_path / "bad.csv"
+    path.write_text(content)
+    proc = subprocess.run(
+        [sys.executable, "-m", "app", "optimize", str(path)], capture_output=True, text=True, cwd=ROOT
+    )
+    assert proc.returncode != 0
+    assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_negative_lambda_is_refused_by_the_parser(demo_file):
+    """argparse rejects lambda < 0 with a usage error."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "app", "optimize", str(demo_file), "--lambda", "-1"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert proc.returncode != 0 and ">= 0" in proc.stderr
