@@ -10,9 +10,12 @@ re-reads cached deviations instead of refitting.
 from __future__ import annotations
 
 import hashlib
+import os
+import threading
 import time
 from collections import OrderedDict
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,6 +55,7 @@ class FitCache:
         self._problems: OrderedDict[int, SplineFitProblem] = OrderedDict()
         self._memory_limit = memory_limit_bytes
         self._memory = 0
+        self._lock = threading.Lock()
 
     @property
     def n_samples(self) -> int:
@@ -60,25 +64,24 @@ class FitCache:
 
     def problem(self, n_control_points: int) -> SplineFitProblem:
         """The fit data at this N (the few most recent are kept)."""
-        problem = self._problems.get(n_control_points)
-        if problem is None:
-            problem = SplineFitProblem(self.u, self.points, self.weights, n_control_points, self.degree)
+        with self._lock:
+            problem = self._problems.get(n_control_points)
+            if problem is not None:
+                self._problems.move_to_end(n_control_points)
+                return problem
+        problem = SplineFitProblem(self.u, self.points, self.weights, n_control_points, self.degree)
+        with self._lock:
             self._problems[n_control_points] = problem
             while len(self._problems) > 3:
                 self._problems.popitem(last=False)
-        else:
-            self._problems.move_to_end(n_control_points)
         return problem
 
     def approximating(self, n_control_points: int) -> np.ndarray | None:
         """Shape (N + 1, d), the lambda = 0 control points, or None if the fit is singular."""
         cached = self._control_points.get(n_control_points)
         if cached is None:
-            try:
-                cached = self.problem(n_control_points).solve(0.0)
-            except np.linalg.LinAlgError:
-                cached = _SINGULAR
-            self._control_points[n_control_points] = cached
+            self._fit(n_control_points)
+            cached = self._control_points[n_control_points]
         return None if cached is _SINGULAR else cached
 
     def deviations(self, n_control_points: int) -> np.ndarray | None:
@@ -86,13 +89,29 @@ class FitCache:
         dev = self._deviations.get(n_control_points)
         if dev is not None:
             return dev
-        control_points = self.approximating(n_control_points)
-        if control_points is None:
+        cached = self._control_points.get(n_control_points)
+        if cached is None:
+            return self._fit(n_control_points)
+        if cached is _SINGULAR:
             return None
-        dev = self.problem(n_control_points).deviations(control_points)
-        if self._memory + dev.nbytes <= self._memory_limit:
-            self._deviations[n_control_points] = dev
-            self._memory += dev.nbytes
+        return self._keep(n_control_points, self.problem(n_control_points).deviations(cached))
+
+    def _fit(self, n_control_points: int) -> np.ndarray | None:
+        # Thread-safe: the search fits two values of N at once (numpy releases the GIL).
+        problem = SplineFitProblem(self.u, self.points, self.weights, n_control_points, self.degree)
+        try:
+            control_points = problem.solve(0.0)
+        except np.linalg.LinAlgError:
+            self._control_points[n_control_points] = _SINGULAR
+            return None
+        self._control_points[n_control_points] = control_points
+        return self._keep(n_control_points, problem.deviations(control_points))
+
+    def _keep(self, n_control_points: int, dev: np.ndarray) -> np.ndarray:
+        with self._lock:
+            if self._memory + dev.nbytes <= self._memory_limit and n_control_points not in self._deviations:
+                self._deviations[n_control_points] = dev
+                self._memory += dev.nbytes
         return dev
 
 
@@ -148,28 +167,34 @@ def minimum_control_points(
     n_max = cache.n_samples - 1
     best: tuple[float, int, int] | None = None  # (max ratio, N, worst sample)
     n_tried = 0
-    for n in range(max(n_start, cache.degree), n_max + 1):
-        dev = cache.deviations(n + 1)
-        n_tried += 1
-        if dev is not None:
-            r = ratios(dev)
-            worst = int(np.argmax(r))
-            if r[worst] <= 1.0:
-                return SearchResult(
-                    n + 1, cache.approximating(n + 1), float(r[worst]), n_tried, time.perf_counter() - start
+    workers = max(1, min(_WORKERS, n_max))
+    candidates = range(max(n_start, cache.degree), n_max + 1)
+    with ThreadPoolExecutor(workers) if workers > 1 else _Inline() as pool:
+        # Fit `workers` consecutive values of N at once, then read them in increasing order: the
+        # first feasible one is the answer, exactly as in a sequential scan.
+        for first in range(0, len(candidates), workers):
+            batch = candidates[first : first + workers]
+            results = list(pool.map(lambda n: _check(cache, ratios, n), batch))
+            for n, outcome in zip(batch, results, strict=True):
+                n_tried += 1
+                if outcome is None:
+                    continue
+                ratio, worst = outcome
+                if ratio <= 1.0:
+                    return SearchResult(n + 1, cache.approximating(n + 1), ratio, n_tried, time.perf_counter() - start)
+                if best is None or ratio < best[0]:
+                    best = (ratio, n, worst)
+            if deadline is not None and time.perf_counter() > deadline:
+                where = (
+                    f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} "
+                    f"({tolerance_of(best[2])})"
+                    if best
+                    else ""
                 )
-            if best is None or r[worst] < best[0]:
-                best = (float(r[worst]), n, worst)
-        if deadline is not None and time.perf_counter() > deadline:
-            where = (
-                f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} ({tolerance_of(best[2])})"
-                if best
-                else ""
-            )
-            raise BudgetExceededError(
-                f"the minimum-N search ran out of its time budget after N = {n} of at most {n_max}"
-                f"{where}; raise the tolerances or the time budget"
-            )
+                raise BudgetExceededError(
+                    f"the minimum-N search ran out of its time budget after N = {batch[-1]} of at most {n_max}"
+                    f"{where}; raise the tolerances or the time budget"
+                )
     if best is None:
         raise InfeasibleError("no number of control points gives a well-posed fit of these samples")
     ratio, n, worst = best
@@ -178,3 +203,28 @@ def minimum_control_points(
         f"(N = {n}) misses sample {worst} ({tolerance_of(worst)}) by a factor {ratio:.3g}; "
         "raise rho_min or check that sample"
     )
+
+
+_WORKERS = min(2, os.cpu_count() or 1)
+
+
+def _check(cache: FitCache, ratios: Callable[[np.ndarray], np.ndarray], n: int) -> tuple[float, int] | None:
+    dev = cache.deviations(n + 1)
+    if dev is None:
+        return None
+    r = ratios(dev)
+    worst = int(np.argmax(r))
+    return float(r[worst]), worst
+
+
+class _Inline:
+    """A stand-in for an executor on one core."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def map(self, fn, items):
+        return map(fn, items)

@@ -47,6 +47,7 @@ class SplineFitProblem:
     _normal_band: np.ndarray = field(init=False, repr=False)
     _moment: np.ndarray = field(init=False, repr=False)
     _gram: np.ndarray | None = field(init=False, repr=False, default=None)
+    memo: dict = field(init=False, repr=False, default_factory=dict)  # derived data, per lambda
 
     def __post_init__(self) -> None:
         p = self.degree
@@ -98,6 +99,12 @@ class SplineFitProblem:
             band: Shape (p + 1, N - 1), M = B_I^T W B_I + lambda G_II in upper banded storage.
             rhs: Shape (N - 1, d), b = B_I^T W q - (B_I^T W B_E + lambda G_IE) P_E.
         """
+        key = ("interior_system", float(lam))
+        if key not in self.memo:
+            self.memo[key] = self._interior_system(lam)
+        return self.memo[key]
+
+    def _interior_system(self, lam: float) -> tuple[np.ndarray, np.ndarray]:
         p, n_cp = self.degree, self.n_control_points
         band = self._normal_band[:, 1:-1].copy()
         rhs = self._moment[1:-1].copy()

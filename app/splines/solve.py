@@ -196,8 +196,11 @@ class _WorkingSetQP:
         self.interior_samples = np.arange(1, problem.points.shape[0] - 1)
         self._rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (samples, directions, scales)
         self._constrained = np.zeros(problem.points.shape[0], dtype=bool)
-        hessian = sp.kron(sp.eye(self.dim), 2.0 * _dense_band_to_sparse(self.band)).tocsc()
-        self._hessian = _to_casadi(hessian)
+        key = ("qp_hessian", float(lam))
+        if key not in problem.memo:  # built once per N and lambda, reused by every re-run
+            hessian = sp.block_diag([2.0 * _dense_band_to_sparse(self.band)] * self.dim, format="csc")
+            problem.memo[key] = _to_casadi(hessian)
+        self._hessian = problem.memo[key]
         self._gradient = -2.0 * self.rhs.T.ravel()
 
     @property
