@@ -118,7 +118,7 @@ def main() -> None:
             frames = cylinder_frames(demo.position) if kind is ConstraintType.CYLINDER else None
             cache = FitCache(demo.u, demo.position, np.ones(n))
             t0 = time.perf_counter()
-            search = minimum_control_points(cache, lambda d, k=kind, f=frames: violation_ratios(d, rho, k, f), str)
+            search = minimum_control_points(cache, lambda d, k=kind, f=frames, r=rho: violation_ratios(d, r, k, f), str)
             search_s = time.perf_counter() - t0
             problem = cache.problem(search.n_control_points)
             times, solution = [], None

@@ -43,9 +43,8 @@ def main() -> None:
     ]
     x, y = px(xy)
     for k in range(0, len(x), 6):
-        parts.append(
-            f'<circle cx="{x[k]:.1f}" cy="{y[k]:.1f}" r="{rho[k] * scale:.1f}" fill="{_colour(demo.stiffness[k])}" fill-opacity="0.06"/>'
-        )
+        radius, colour = rho[k] * scale, _colour(demo.stiffness[k])
+        parts.append(f'<circle cx="{x[k]:.1f}" cy="{y[k]:.1f}" r="{radius:.1f}" fill="{colour}" fill-opacity="0.06"/>')
     for k in range(0, len(x), 3):
         parts.append(f'<circle cx="{x[k]:.1f}" cy="{y[k]:.1f}" r="1.2" fill="{_colour(demo.stiffness[k])}"/>')
     for curve, colour, dash in ((smooth, "#999", "6,4"), (spline, "black", "")):
