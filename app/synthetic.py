@@ -59,17 +59,31 @@ def _min_jerk(s: np.ndarray) -> np.ndarray:
     return s**3 * (10 - 15 * s + 6 * s**2)
 
 
-def _strokes(waypoints: np.ndarray, t: np.ndarray, pause_fraction: float = 0.15) -> tuple[np.ndarray, np.ndarray]:
-    """Minimum-jerk strokes through the waypoints with a short pause at each; returns (path, stroke index)."""
-    n_strokes = len(waypoints) - 1
+def _strokes(waypoints: np.ndarray, t: np.ndarray, overlap: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+    """Overlapping minimum-jerk submovements through the waypoints, as a human hand blends them.
+
+    Each stroke i moves by waypoints[i + 1] - waypoints[i] with a minimum-jerk profile; the next
+    one starts before it ends (``overlap`` of its duration), which rounds the corners at speed
+    (Flash and Hogan's superposition of submovements). The hand rests briefly at both ends.
+
+    Returns:
+        path: Shape (n, 3) [m].
+        stroke: Shape (n,), the index of the stroke that dominates each sample.
+    """
     lengths = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
-    durations = 0.4 + lengths / lengths.sum()
-    edges = np.concatenate([[0], np.cumsum(durations)]) / durations.sum() * (t[-1] - t[0]) + t[0]
-    stroke = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, n_strokes - 1)
-    local = (t - edges[stroke]) / (edges[stroke + 1] - edges[stroke])
-    moving = np.clip((local - pause_fraction) / (1 - pause_fraction), 0, 1)
-    s = _min_jerk(moving)[:, None]
-    return waypoints[stroke] + s * (waypoints[stroke + 1] - waypoints[stroke]), stroke
+    durations = 0.6 + 4.0 * lengths / lengths.sum() * len(lengths) / 4.0
+    starts = np.concatenate([[0.0], np.cumsum(durations[:-1] * (1 - overlap))])
+    total = starts[-1] + durations[-1]
+    rest = 0.05 * total
+    scale = (t[-1] - t[0] - 2 * rest) / total
+    starts, durations = t[0] + rest + starts * scale, durations * scale
+    path = np.repeat(waypoints[:1], len(t), axis=0)
+    progress = np.zeros((len(t), len(durations)))
+    for i, (start, duration) in enumerate(zip(starts, durations, strict=True)):
+        progress[:, i] = _min_jerk(np.clip((t - start) / duration, 0.0, 1.0))
+        path = path + progress[:, i : i + 1] * (waypoints[i + 1] - waypoints[i])
+    stroke = np.clip(np.searchsorted(starts + 0.5 * durations, t) - 1, 0, len(durations) - 1)
+    return path, stroke
 
 
 def _tremor(t: np.ndarray, stiffness: np.ndarray, rng: np.random.Generator) -> np.ndarray:

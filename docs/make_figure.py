@@ -16,9 +16,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _colour(sigma: float) -> str:
-    # relaxed (blue) -> stiff (red)
-    r, g, b = int(40 + 215 * sigma), int(90 + 60 * (1 - abs(2 * sigma - 1))), int(230 - 200 * sigma)
-    return f"rgb({r},{g},{b})"
+    """Relaxed (blue) through intermediate (amber) to stiff (red)."""
+    stops = np.array([[40, 90, 230], [240, 180, 0], [220, 30, 30]], float)
+    k = min(int(sigma * 2), 1)
+    r, g, b = stops[k] + (stops[k + 1] - stops[k]) * (sigma * 2 - k)
+    return f"rgb({r:.0f},{g:.0f},{b:.0f})"
 
 
 def main() -> None:
@@ -37,8 +39,8 @@ def main() -> None:
         return (p[..., 0] - lo[0]) * scale, (p[..., 1] - lo[1]) * scale
 
     parts = [
-        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height + 40}" '
-        f'viewBox="0 0 {width} {height + 40}" font-family="sans-serif" font-size="14">',
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height + 50}" '
+        f'viewBox="0 0 {width} {height + 50}" font-family="sans-serif" font-size="14">',
         '<rect width="100%" height="100%" fill="white"/>',
     ]
     x, y = px(xy)
@@ -54,11 +56,13 @@ def main() -> None:
             f'<polyline points="{path}" fill="none" stroke="{colour}" stroke-width="1.6" stroke-dasharray="{dash}"/>'
         )
     pos = result.position
-    parts.append(
-        f'<text x="10" y="{height + 28}">Demonstration coloured by stiffness (blue relaxed, red stiff), '
-        f"tolerance discs rho_j, unconstrained smoothing (dashed), constrained spline (black): "
-        f"N+1 = {pos.spline.n_control_points}, max deviation/rho = {pos.max_violation_ratio:.6f}</text>"
-    )
+    lines = [
+        "Top view. Samples and tolerance discs rho_j coloured by stiffness (blue relaxed, amber, red stiff);",
+        f"dashed: unconstrained smoothing spline; black: constrained spline, N + 1 = {pos.spline.n_control_points}, "
+        f"max deviation / rho = {pos.max_violation_ratio:.6f}, lambda = {config.lam:g}, cylinder.",
+    ]
+    for row, line in enumerate(lines):
+        parts.append(f'<text x="10" y="{height + 18 + 20 * row}">{line}</text>')
     parts.append("</svg>")
     (ROOT / "docs" / "overview.svg").write_text("\n".join(parts))
 

@@ -118,7 +118,7 @@ def test_table_iii_orderings(kind, course_demo):
     The paper's regime: lambda large enough that the unconstrained smoothing spline leaves even
     the 2 rho* tube, so the tube is active at every level. All splines share the N of rho*/2.
     """
-    lam = 1e-4
+    lam = 3e-3
     u, q = course_demo.u, course_demo.position
     rho = course_demo.position_tolerance(OptimizationConfig())
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
