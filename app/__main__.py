@@ -90,8 +90,60 @@ def _parser() -> argparse.ArgumentParser:
     opt.add_argument(
         "--time-budget", type=_positive_float, default=60.0, metavar="S", help="give up after this many seconds (60)"
     )
+    opt.add_argument("--semg-rate", type=_positive_float, metavar="HZ", help="rate of an sEMG file without a t column")
     opt.set_defaults(handler=_optimize)
+
+    cal = sub.add_parser(
+        "calibrate",
+        help="MVC calibration from an sEMG recording",
+        description="Detect the maximum voluntary contractions (three expected) and compute e_max (paper 000 eq. 2).",
+    )
+    cal.add_argument("semg", metavar="SEMG.csv", help="sEMG recording (t, ch1..chN; header and t column optional)")
+    cal.add_argument("--out", required=True, metavar="CAL.json", help="write the calibration JSON here")
+    cal.add_argument("--semg-rate", type=_positive_float, metavar="HZ", help="rate of a file without a t column")
+    cal.add_argument("--mains", type=float, choices=(50.0, 60.0), default=50.0, help="mains frequency to notch (50)")
+    cal.set_defaults(handler=_calibrate)
+
+    stiff = sub.add_parser(
+        "stiffness",
+        help="hand stiffness from an sEMG recording",
+        description="sigma = sum_i e_i / e_max (paper 000 eq. 1) after notch, high-pass and 200 ms RMS.",
+    )
+    stiff.add_argument("semg", metavar="SEMG.csv", help="sEMG recording")
+    stiff.add_argument("--calibration", required=True, metavar="CAL.json", help="MVC calibration JSON")
+    stiff.add_argument("--out", required=True, metavar="STIFF.csv", help="write t,sigma here")
+    stiff.add_argument("--rate", type=_positive_float, metavar="HZ", help="output rate (default: the sEMG rate)")
+    stiff.add_argument("--semg-rate", type=_positive_float, metavar="HZ", help="rate of a file without a t column")
+    stiff.set_defaults(handler=_stiffness)
     return parser
+
+
+def _calibrate(args: argparse.Namespace) -> None:
+    from app.semg import calibrate
+    from app.store import read_semg, write_json
+
+    recording = read_semg(args.semg, args.semg_rate)
+    result = calibrate(recording.signal, recording.rate_hz, args.mains)
+    write_json(args.out, result.calibration.to_dict())
+    for warning in result.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    windows = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in result.calibration.windows)
+    print(f"e_max = {result.calibration.e_max:.6g} from {len(result.calibration.windows)} contractions ({windows})")
+
+
+def _stiffness(args: argparse.Namespace) -> None:
+    from app.semg import stiffness_at, stiffness_from_semg
+    from app.store import atomic_write_text, read_calibration, read_semg, trajectory_csv
+
+    recording = read_semg(args.semg, args.semg_rate)
+    calibration = read_calibration(args.calibration)
+    sigma = stiffness_from_semg(recording.signal, recording.rate_hz, calibration)
+    t = recording.t
+    if args.rate:
+        times = np.arange(t[0], t[-1] + 1e-12, 1.0 / args.rate)
+        sigma, t = stiffness_at(t, sigma, times), times
+    atomic_write_text(args.out, trajectory_csv({"t": t, "sigma": sigma}))
+    print(f"{len(t)} stiffness samples, mean {sigma.mean():.3f}, max {sigma.max():.3f}")
 
 
 def _optimize(args: argparse.Namespace) -> None:
@@ -109,7 +161,7 @@ def _optimize(args: argparse.Namespace) -> None:
     )
     demo = read_demonstration(args.demo)
     if args.semg or args.calibration:
-        demo = _with_semg_stiffness(demo, args.semg, args.calibration)
+        demo = _with_semg_stiffness(demo, args)
     result = optimize_demonstration(demo, config)
     if args.out:
         times = None
@@ -129,14 +181,15 @@ def _optimize(args: argparse.Namespace) -> None:
     )
 
 
-def _with_semg_stiffness(demo, semg_path, calibration_path):
+def _with_semg_stiffness(demo, args: argparse.Namespace):
     from app.errors import InvalidParameterError
+    from app.store import read_calibration, read_semg, semg_stiffness_for_demonstration
 
-    if not (semg_path and calibration_path):
+    if not (args.semg and args.calibration):
         raise InvalidParameterError("--semg and --calibration go together: give both files")
-    from app.semg import stiffness_for_demonstration
-
-    return stiffness_for_demonstration(demo, semg_path, calibration_path)
+    return semg_stiffness_for_demonstration(
+        demo, read_semg(args.semg, args.semg_rate), read_calibration(args.calibration)
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

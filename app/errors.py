@@ -11,6 +11,7 @@ __all__ = [
     "DemonstrationError",
     "InfeasibleError",
     "InvalidParameterError",
+    "SignalError",
     "SolverError",
     "TeachingError",
 ]
@@ -26,6 +27,10 @@ class InvalidParameterError(TeachingError, ValueError):
 
 class DemonstrationError(TeachingError, ValueError):
     """A demonstration (or a file holding one) cannot be used: too short, NaN, times not increasing."""
+
+
+class SignalError(TeachingError, ValueError):
+    """An sEMG recording cannot be used: empty, NaN, flat, saturated, no contraction found."""
 
 
 class InfeasibleError(TeachingError):

@@ -12,15 +12,23 @@ import io
 import json
 import os
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from app.errors import DemonstrationError
+from app.errors import DemonstrationError, InvalidParameterError, SignalError
+from app.semg import Calibration, stiffness_at, stiffness_from_semg
 from app.splines.pipeline import Demonstration
 
 __all__ = [
+    "SemgRecording",
     "atomic_write_text",
+    "parse_semg_csv",
+    "read_calibration",
+    "read_semg",
+    "semg_csv",
+    "semg_stiffness_for_demonstration",
     "parse_demonstration_csv",
     "read_demonstration",
     "trajectory_csv",
@@ -59,7 +67,7 @@ def write_json(path: str | os.PathLike, data: dict) -> None:
     atomic_write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
-def _table(text: str, what: str) -> tuple[list[str], np.ndarray]:
+def _table(text: str, what: str, header_optional: bool = False) -> tuple[list[str] | None, np.ndarray]:
     """Header and numeric body of a CSV text, with messages that name the offending cell."""
     if not text.strip():
         raise DemonstrationError(f"the {what} file is empty; it needs a header row and one row per sample")
@@ -73,16 +81,21 @@ def _table(text: str, what: str) -> tuple[list[str], np.ndarray]:
                 delimiter = candidate
                 break
     reader = csv.reader(io.StringIO(text), delimiter=delimiter)
-    header = [h.strip().lower() for h in next(reader)]
-    if not header or all(not h for h in header):
-        raise DemonstrationError(f"the {what} file has an empty header row")
+    first = next(reader, [])
+    header: list[str] | None = [h.strip().lower() for h in first]
     rows = []
+    if header_optional and header and all(_is_number(h) for h in header):
+        rows.append(first)  # no header: the first row is data
+        header = None
+    elif not header or all(not h for h in header):
+        raise DemonstrationError(f"the {what} file has an empty header row")
+    width = len(header) if header is not None else len(first)
     for number, row in enumerate(reader, start=2):
         if not row or all(not c.strip() for c in row):
             continue
-        if len(row) != len(header):
+        if len(row) != width:
             raise DemonstrationError(
-                f"row {number} of the {what} file has {len(row)} values but the header has {len(header)} columns"
+                f"row {number} of the {what} file has {len(row)} values but the header has {width} columns"
             )
         if len(rows) >= MAX_ROWS:
             raise DemonstrationError(f"the {what} file has more than {MAX_ROWS} rows; split it or downsample it")
@@ -92,8 +105,9 @@ def _table(text: str, what: str) -> tuple[list[str], np.ndarray]:
     try:
         body = np.array(rows, dtype=float)
     except ValueError:
-        for number, row in enumerate(rows, start=2):
-            for name, cell in zip(header, row, strict=True):
+        names = header if header is not None else [f"column {k + 1}" for k in range(width)]
+        for number, row in enumerate(rows, start=2 if header is not None else 1):
+            for name, cell in zip(names, row, strict=True):
                 try:
                     float(cell)
                 except ValueError:
@@ -102,6 +116,14 @@ def _table(text: str, what: str) -> tuple[list[str], np.ndarray]:
                     ) from None
         raise
     return header, body
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def parse_demonstration_csv(text: str) -> Demonstration:
@@ -136,13 +158,7 @@ def parse_demonstration_csv(text: str) -> Demonstration:
 
 def read_demonstration(path: str | os.PathLike) -> Demonstration:
     """Read a demonstration CSV file."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise DemonstrationError(f"{path} is not UTF-8 text; a demonstration is a CSV file") from None
-    except OSError as error:
-        raise DemonstrationError(f"cannot read {path}: {error.strerror}") from None
-    return parse_demonstration_csv(text)
+    return parse_demonstration_csv(_read_text(path, "a demonstration"))
 
 
 def demonstration_csv(demo: Demonstration) -> str:
@@ -163,10 +179,107 @@ def trajectory_csv(columns: dict[str, np.ndarray]) -> str:
     return _csv(columns)
 
 
-def _csv(columns: dict[str, np.ndarray]) -> str:
+def semg_csv(t: np.ndarray, signal: np.ndarray) -> str:
+    """The sEMG CSV text (t, ch1..chN) of a recording, at 6 significant digits."""
+    columns = {"t": t} | {f"ch{k + 1}": signal[:, k] for k in range(signal.shape[1])}
+    return _csv(columns, ["%.10g"] + ["%.6g"] * signal.shape[1])
+
+
+def _csv(columns: dict[str, np.ndarray], fmt: str | list[str] = "%.17g") -> str:
     names = list(columns)
     matrix = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
     buffer = io.StringIO()
     buffer.write(",".join(names) + "\n")
-    np.savetxt(buffer, matrix, delimiter=",", fmt="%.17g")
+    np.savetxt(buffer, matrix, delimiter=",", fmt=fmt)
     return buffer.getvalue()
+
+
+@dataclass(frozen=True)
+class SemgRecording:
+    """A raw sEMG recording.
+
+    Attributes:
+        t: Shape (n,), sample times [s].
+        signal: Shape (n, channels), raw values in the device's unit.
+        rate_hz: sampling rate [Hz].
+        channel_names: the column names.
+    """
+
+    t: np.ndarray
+    signal: np.ndarray
+    rate_hz: float
+    channel_names: list[str]
+
+
+_TIME_NAMES = ("t", "time", "timestamp", "time_s")
+
+
+def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
+    """An sEMG recording from CSV text: with or without header, with or without a time column.
+
+    Without a time column the rate must be given. Any number of channels >= 1 is accepted.
+    """
+    try:
+        header, body = _table(text, "sEMG", header_optional=True)
+    except DemonstrationError as error:
+        raise SignalError(str(error)) from None
+    names = header if header is not None else [f"ch{k + 1}" for k in range(body.shape[1])]
+    time_columns = [k for k, name in enumerate(names) if name in _TIME_NAMES]
+    channels = [k for k in range(len(names)) if k not in time_columns]
+    if not channels:
+        raise SignalError("the sEMG file has a time column but no channel columns; it needs at least one channel")
+    if body.shape[0] < 2:
+        raise SignalError(f"the sEMG file has {body.shape[0]} sample; it needs many (1 kHz is usual)")
+    if time_columns:
+        t = body[:, time_columns[0]]
+        if not np.isfinite(t).all():
+            raise SignalError("the sEMG time column holds NaN or inf")
+        steps = np.diff(t)
+        if np.any(steps <= 0):
+            j = int(np.argmax(steps <= 0)) + 1
+            raise SignalError(f"sEMG times must increase, but row {j + 1} has t = {t[j]:g} after {t[j - 1]:g}")
+        step = float(np.median(steps))
+        if np.max(np.abs(steps - step)) > 0.5 * step:
+            raise SignalError("the sEMG samples are not evenly spaced in time; resample the recording to a fixed rate")
+        measured = float(np.round(1.0 / step, 6))  # the rate as written, without rounding noise
+        rate = measured if rate_hz is None else float(rate_hz)
+    else:
+        if rate_hz is None:
+            raise SignalError("the sEMG file has no t column; give its sampling rate (--semg-rate HZ)")
+        rate = float(rate_hz)
+        if not np.isfinite(rate) or rate <= 0:
+            raise InvalidParameterError(f"the sEMG rate must be > 0 Hz, got {rate_hz}")
+        t = np.arange(body.shape[0]) / rate
+    return SemgRecording(t, body[:, channels], rate, [names[k] for k in channels])
+
+
+def read_semg(path: str | os.PathLike, rate_hz: float | None = None) -> SemgRecording:
+    """Read an sEMG CSV file."""
+    return parse_semg_csv(_read_text(path, "an sEMG recording"), rate_hz)
+
+
+def read_calibration(path: str | os.PathLike) -> Calibration:
+    """Read a calibration JSON file."""
+    try:
+        data = json.loads(_read_text(path, "a calibration"))
+    except json.JSONDecodeError as error:
+        raise InvalidParameterError(f"{path} is not valid JSON: {error.msg} at line {error.lineno}") from None
+    return Calibration.from_dict(data)
+
+
+def _read_text(path: str | os.PathLike, what: str) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise DemonstrationError(f"{path} is not UTF-8 text; {what} is a CSV or JSON file") from None
+    except OSError as error:
+        raise DemonstrationError(f"cannot read {path}: {error.strerror}") from None
+
+
+def semg_stiffness_for_demonstration(
+    demo: Demonstration, recording: SemgRecording, calibration: Calibration
+) -> Demonstration:
+    """The demonstration with its stiffness taken from an sEMG recording on the same clock."""
+    sigma = stiffness_from_semg(recording.signal, recording.rate_hz, calibration)
+    at_samples = stiffness_at(recording.t, sigma, demo.t)
+    return Demonstration(demo.t, demo.position, demo.quaternion, stiffness=at_samples)

@@ -1,0 +1,142 @@
+"""The sEMG processing chain of paper 000 Sec. IV-A: notch, high-pass, RMS envelope.
+
+Per channel: a 50 Hz notch (60 Hz selectable) against mains hum, a 20 Hz high-pass against
+baseline wander and motion artefacts, and the root mean square over a 200 ms running window. The
+chain is causal and keeps its state, so the same object serves a replayed recording and a live
+stream: feeding a recording in chunks gives the same envelope as feeding it whole.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.signal
+
+from app.errors import InvalidParameterError, SignalError
+
+__all__ = ["EmgChain", "EmgChainConfig", "envelope"]
+
+
+@dataclass(frozen=True)
+class EmgChainConfig:
+    """Parameters of the processing chain.
+
+    Attributes:
+        rate_hz: sampling rate of the raw signal [Hz].
+        mains_hz: mains frequency to notch out, 50 or 60 [Hz].
+        notch_q: quality factor of the notch (bandwidth = mains_hz / notch_q).
+        highpass_hz: cut-off of the high-pass [Hz].
+        highpass_order: order of the Butterworth high-pass.
+        window_s: length of the RMS window [s].
+    """
+
+    rate_hz: float = 1000.0
+    mains_hz: float = 50.0
+    notch_q: float = 30.0
+    highpass_hz: float = 20.0
+    highpass_order: int = 4
+    window_s: float = 0.2
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.rate_hz) or self.rate_hz <= 0:
+            raise InvalidParameterError(f"the sEMG rate must be > 0 Hz, got {self.rate_hz}")
+        if self.mains_hz not in (50.0, 60.0):
+            raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
+        nyquist = self.rate_hz / 2
+        if nyquist <= self.mains_hz * 1.05:
+            raise InvalidParameterError(
+                f"an sEMG rate of {self.rate_hz:g} Hz cannot carry the {self.mains_hz:g} Hz notch; "
+                f"the rate must be above {2.1 * self.mains_hz:g} Hz (1000 Hz is usual)"
+            )
+        if not 0 < self.highpass_hz < nyquist:
+            raise InvalidParameterError(f"highpass_hz must be in (0, {nyquist:g}) Hz, got {self.highpass_hz}")
+        if self.window_samples < 1:
+            raise InvalidParameterError(f"the RMS window of {self.window_s} s holds no sample at {self.rate_hz:g} Hz")
+
+    @property
+    def window_samples(self) -> int:
+        """Samples in the RMS window."""
+        return int(round(self.window_s * self.rate_hz))
+
+    def sos(self) -> np.ndarray:
+        """Second-order sections of notch followed by high-pass."""
+        b, a = scipy.signal.iirnotch(self.mains_hz, self.notch_q, fs=self.rate_hz)
+        notch = scipy.signal.tf2sos(b, a)
+        highpass = scipy.signal.butter(self.highpass_order, self.highpass_hz, "highpass", fs=self.rate_hz, output="sos")
+        return np.vstack([notch, highpass])
+
+
+@dataclass
+class EmgChain:
+    """The stateful, causal chain for ``channels`` channels.
+
+    Attributes:
+        config: the chain's parameters.
+        channels: number of channels (>= 1).
+    """
+
+    config: EmgChainConfig
+    channels: int
+    _sos: np.ndarray = field(init=False, repr=False)
+    _zi: np.ndarray = field(init=False, repr=False)
+    _history: np.ndarray = field(init=False, repr=False)
+    _total: np.ndarray = field(init=False, repr=False)
+    _count: int = field(init=False, repr=False, default=0)
+
+    def __post_init__(self) -> None:
+        if self.channels < 1:
+            raise InvalidParameterError(f"an sEMG chain needs at least one channel, got {self.channels}")
+        self._sos = self.config.sos()
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the past: the next sample starts a new recording."""
+        self._zi = np.zeros((self._sos.shape[0], 2, self.channels))
+        window = self.config.window_samples
+        self._history = np.zeros((window, self.channels))  # the last `window` squared samples
+        self._total = np.zeros(self.channels)  # running sum of squares (cumulative)
+        self._count = 0
+
+    def process(self, chunk: np.ndarray) -> np.ndarray:
+        """Feed raw samples, get the RMS envelope at the same samples.
+
+        Args:
+            chunk: Shape (k, channels), raw sEMG in the device's unit.
+
+        Returns:
+            Shape (k, channels), RMS over the last window (shorter at the very start).
+        """
+        chunk = np.asarray(chunk, dtype=float)
+        if chunk.ndim != 2 or chunk.shape[1] != self.channels:
+            raise SignalError(f"expected samples of shape (k, {self.channels}), got {chunk.shape}")
+        if chunk.shape[0] == 0:
+            return np.zeros((0, self.channels))
+        if not np.isfinite(chunk).all():
+            raise SignalError("the sEMG signal holds NaN or inf")
+        filtered, self._zi = scipy.signal.sosfilt(self._sos, chunk, axis=0, zi=self._zi)
+        squares = filtered * filtered
+        window = self.config.window_samples
+        # Window sums from cumulative sums carried across chunks: sequential additions in the
+        # same order whatever the chunking, so chunked and whole processing agree.
+        cumulative = self._total + np.cumsum(squares, axis=0)
+        extended = np.vstack([self._history, cumulative])  # cumulative sums of the last window + chunk
+        lagged = extended[: chunk.shape[0]]
+        counts = np.minimum(self._count + np.arange(1, chunk.shape[0] + 1), window)
+        if self._count < window:
+            # Before a full window has passed, the lag reaches back before the first sample.
+            lag_index = self._count + np.arange(1, chunk.shape[0] + 1) - window
+            lagged = np.where((lag_index <= 0)[:, None], 0.0, lagged)
+        mean_square = np.maximum(cumulative - lagged, 0.0) / counts[:, None]
+        self._history = extended[-window:]
+        self._total = cumulative[-1]
+        self._count += chunk.shape[0]
+        return np.sqrt(mean_square)
+
+
+def envelope(signal: np.ndarray, config: EmgChainConfig) -> np.ndarray:
+    """The RMS envelope of a whole recording, shape (n, channels), through a fresh chain."""
+    signal = np.asarray(signal, dtype=float)
+    if signal.ndim == 1:
+        signal = signal[:, None]
+    return EmgChain(config, signal.shape[1]).process(signal)
