@@ -126,3 +126,41 @@ def test_negative_lambda_is_refused_by_the_parser(demo_file):
         cwd=ROOT,
     )
     assert proc.returncode != 0 and ">= 0" in proc.stderr
+
+
+def test_calibrate_stiffness_and_optimize_with_semg(tmp_path):
+    """calibrate -> stiffness -> optimize --semg on the shipped synthetic recordings."""
+    rec = ROOT / "recordings"
+    cal, stiff, report = tmp_path / "cal.json", tmp_path / "stiff.csv", tmp_path / "r.json"
+    assert main(["calibrate", str(rec / "mvc_calibration_synthetic_semg.csv"), "--out", str(cal)]) == 0
+    data = json.loads(cal.read_text())
+    assert set(data) >= {"e_max", "channels", "rate_hz", "windows"} and data["channels"] == 8
+    assert len(data["windows"]) == 3
+    semg = rec / "obstacle_course_synthetic_semg.csv"
+    assert main(["stiffness", str(semg), "--calibration", str(cal), "--out", str(stiff), "--rate", "100"]) == 0
+    header, body = _read_csv(stiff)
+    assert header == ["t", "sigma"] and np.allclose(np.diff(body[:, 0]), 0.01)
+    demo = rec / "obstacle_course_synthetic.csv"
+    args = ["optimize", str(demo), "--semg", str(semg), "--calibration", str(cal), "--report", str(report)]
+    assert main(args) == 0
+    assert json.loads(report.read_text())["feasible"] is True
+
+
+def test_semg_without_calibration_is_refused(tmp_path):
+    """--semg needs --calibration: a one-line message, non-zero exit."""
+    rec = ROOT / "recordings"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "app",
+            "optimize",
+            str(rec / "obstacle_course_synthetic.csv"),
+            "--semg",
+            str(rec / "obstacle_course_synthetic_semg.csv"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert proc.returncode != 0 and "--semg and --calibration go together" in proc.stderr

@@ -16,7 +16,8 @@ from app.semg.filters import EmgChainConfig, envelope
 
 __all__ = ["Calibration", "CalibrationResult", "calibrate", "stiffness", "stiffness_at"]
 
-_MIN_CONTRACTION_S = 0.3  # shorter bursts above threshold are not contractions
+_MIN_CONTRACTION_S = 0.5  # shorter bursts above threshold (artefacts) are not contractions
+_MIN_CONTRAST = 25.0  # a maximum contraction has at least 5x the resting amplitude (25x power)
 _MERGE_GAP_S = 0.25  # dips shorter than this inside a contraction do not split it
 _EXPECTED = 3  # the protocol asks for three contractions
 
@@ -160,7 +161,7 @@ def _contractions(env: np.ndarray, config: EmgChainConfig) -> list[tuple[float, 
     shift = config.window_samples // 2
     power = np.r_[power[shift:], np.full(shift, power[-1])]
     rest, peak = np.percentile(power, [10, 99.5])
-    if peak <= 4.0 * rest or peak <= 0:
+    if peak <= _MIN_CONTRAST * rest or peak <= 0:
         return []
     above = power > rest + 0.5 * (peak - rest)
     edges = np.flatnonzero(np.diff(np.r_[0, above.astype(int), 0]))

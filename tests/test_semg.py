@@ -1,0 +1,229 @@
+"""sEMG chain, MVC calibration and stiffness, measured on synthesized signals."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.signal
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from app.errors import InvalidParameterError, SignalError
+from app.semg import (
+    Calibration,
+    EmgChain,
+    EmgChainConfig,
+    calibrate,
+    calibration_recording,
+    envelope,
+    semg_for_stiffness,
+    stiffness_at,
+    stiffness_from_semg,
+)
+from app.store import parse_semg_csv, read_calibration, read_semg
+
+RATE = 1000.0
+RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+
+
+def _settled_gain(freq: float, amplitude: float = 1.0, seconds: float = 6.0, config=None) -> float:
+    """Envelope at the end of a long sine, relative to the sine's RMS A / sqrt(2)."""
+    config = config or EmgChainConfig()
+    t = np.arange(0, seconds, 1 / config.rate_hz)
+    x = amplitude * np.sin(2 * np.pi * freq * t)[:, None]
+    return envelope(x, config)[-1, 0] / (amplitude / np.sqrt(2))
+
+
+def _db(gain: float) -> float:
+    return 20 * np.log10(max(gain, 1e-300))
+
+
+def test_notch_attenuates_mains_by_40_db():
+    """A 50 Hz sine comes out at least 40 dB lower (and 60 Hz with the 60 Hz notch)."""
+    assert _db(_settled_gain(50.0)) <= -40
+    assert _db(_settled_gain(60.0, config=EmgChainConfig(mains_hz=60.0))) <= -40
+
+
+def test_highpass_attenuates_5_hz_by_20_db():
+    """Baseline-band content at 5 Hz is attenuated by at least 20 dB."""
+    assert _db(_settled_gain(5.0, seconds=10.0)) <= -20
+
+
+@pytest.mark.parametrize("freq", [60.0, 80.0, 100.0, 150.0, 200.0, 300.0, 400.0])
+def test_emg_band_passes_within_1_db(freq):
+    """60-400 Hz passes within +-1 dB."""
+    assert abs(_db(_settled_gain(freq))) <= 1.0
+
+
+@pytest.mark.parametrize("amplitude", [0.5, 3.0, 120.0])
+def test_rms_of_a_sine_settles_at_a_over_sqrt2(amplitude):
+    """The 200 ms RMS of A sin(2 pi 125 t) is A / sqrt(2)."""
+    assert _settled_gain(125.0, amplitude) == pytest.approx(1.0, abs=2e-3)
+
+
+def test_envelope_follows_a_known_amplitude_modulation():
+    """For a slowly modulated carrier the envelope is the modulation / sqrt(2), lagging half a window."""
+    t = np.arange(0, 8, 1 / RATE)
+    amplitude = 1.0 + 0.5 * np.sin(2 * np.pi * 0.4 * t)
+    x = (amplitude * np.sin(2 * np.pi * 150 * t))[:, None]
+    env = envelope(x, EmgChainConfig())[:, 0]
+    expected = np.sqrt(np.convolve(amplitude**2 / 2, np.ones(200) / 200, "full")[: len(t)])
+    settled = t > 1.0
+    np.testing.assert_allclose(env[settled], expected[settled], rtol=0.02)
+
+
+@given(st.lists(st.integers(1, 700), min_size=1, max_size=12), st.integers(1, 4))
+@settings(max_examples=25, deadline=None)
+def test_chunked_processing_equals_whole(chunks, channels):
+    """Any chunking gives the whole-recording envelope to 1e-12, with one output per input sample."""
+    x = np.random.default_rng(len(chunks)).normal(size=(sum(chunks), channels)) * 50
+    whole = envelope(x, EmgChainConfig())
+    chain = EmgChain(EmgChainConfig(), channels)
+    parts, start = [], 0
+    for size in chunks:
+        parts.append(chain.process(x[start : start + size]))
+        start += size
+    chunked = np.vstack(parts)
+    assert chunked.shape == x.shape
+    np.testing.assert_allclose(chunked, whole, rtol=0, atol=1e-12 * max(1.0, np.abs(whole).max()))
+
+
+def _independent_emax(signal, windows, rate=RATE):
+    """Eq. (2) by hand: scipy filters, a naive 200-sample moving RMS, the max of the sum in the windows."""
+    b, a = scipy.signal.iirnotch(50.0, 30.0, fs=rate)
+    hp = scipy.signal.butter(4, 20.0, "highpass", fs=rate, output="sos")
+    filtered = scipy.signal.sosfilt(hp, scipy.signal.lfilter(b, a, signal, axis=0), axis=0)
+    squares = filtered**2
+    n = len(squares)
+    rms = np.empty_like(squares)
+    for k in range(n):
+        rms[k] = np.sqrt(squares[max(0, k - 199) : k + 1].mean(axis=0))
+    t = np.arange(n) / rate
+    total = rms.sum(axis=1)
+    inside = np.zeros(n, bool)
+    for start, end in windows:
+        inside |= (t >= start) & (t <= end)
+    return total[inside].max()
+
+
+def test_calibration_finds_planted_contractions_and_emax():
+    """Three planted contractions found to within 100 ms; e_max equals eq. (2) computed independently."""
+    recording = calibration_recording(seed=4)
+    result = calibrate(recording.signal, RATE)
+    assert result.warnings == []
+    found = result.calibration.windows
+    assert len(found) == 3
+    for (start, end), (true_start, true_end) in zip(found, recording.contractions, strict=True):
+        assert abs(start - true_start) <= 0.1 and abs(end - true_end) <= 0.1
+    assert result.calibration.e_max == pytest.approx(_independent_emax(recording.signal, found), rel=1e-9)
+
+
+@pytest.mark.parametrize("count", [2, 4])
+def test_other_than_three_contractions_warns(count):
+    """Two or four contractions are used, with a warning."""
+    recording = calibration_recording(seed=5, count=count)
+    result = calibrate(recording.signal, RATE)
+    assert len(result.calibration.windows) == count
+    assert result.warnings and "protocol asks for 3" in result.warnings[0]
+
+
+def test_calibration_refuses_bad_signals():
+    """No contraction, a flat signal, saturation and NaN each raise SignalError with a clear message."""
+    t = np.arange(0, 10, 1 / RATE)
+    rest = semg_for_stiffness(t, np.full(len(t), 0.05), seed=1).signal
+    with pytest.raises(SignalError, match="no maximum voluntary contraction"):
+        calibrate(rest, RATE)
+    with pytest.raises(SignalError, match="flat"):
+        calibrate(np.ones((5000, 8)), RATE)
+    clipped = np.clip(calibration_recording(seed=2).signal, -30, 30)
+    with pytest.raises(SignalError, match="saturated"):
+        calibrate(clipped, RATE)
+    broken = rest.copy()
+    broken[100, 3] = np.nan
+    with pytest.raises(SignalError, match="NaN"):
+        calibrate(broken, RATE)
+
+
+def test_stiffness_from_the_sample_semg_follows_its_generating_profile():
+    """The shipped synthetic sEMG gives back its stiffness profile (correlation >= 0.9)."""
+    calibration = calibrate(read_semg(RECORDINGS / "mvc_calibration_synthetic_semg.csv").signal, RATE).calibration
+    for name in ("obstacle_course_synthetic", "tilted_welding_synthetic"):
+        recording = read_semg(RECORDINGS / f"{name}_semg.csv")
+        sigma = stiffness_from_semg(recording.signal, recording.rate_hz, calibration)
+        truth = np.loadtxt(RECORDINGS / f"{name}_semg_truth.csv", delimiter=",", skiprows=1)
+        estimate = stiffness_at(recording.t, sigma, truth[:, 0])
+        assert np.corrcoef(estimate, truth[:, 1])[0, 1] >= 0.9
+        assert 0.0 <= sigma.min() and sigma.max() <= 1.0
+
+
+def test_calibration_truth_file_matches_detection():
+    """The shipped calibration's planted windows are found."""
+    truth = json.loads((RECORDINGS / "mvc_calibration_synthetic_truth.json").read_text())
+    found = calibrate(read_semg(RECORDINGS / "mvc_calibration_synthetic_semg.csv").signal, RATE).calibration.windows
+    assert truth["synthetic"] is True
+    for (a, b), (c, d) in zip(found, truth["contractions"], strict=True):
+        assert abs(a - c) <= 0.1 and abs(b - d) <= 0.1
+
+
+def test_readers_accept_device_exports():
+    """Header or not, t column or not (then a rate), any channel count, rates other than 1 kHz."""
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(50, 3))
+    no_header = "\n".join(",".join(f"{v:.6f}" for v in row) for row in x)
+    recording = parse_semg_csv(no_header, rate_hz=2000.0)
+    assert recording.signal.shape == (50, 3) and recording.rate_hz == 2000.0
+    t = np.arange(50) / 2000.0
+    with_t = "time,a,b,c\n" + "\n".join(",".join(f"{v:.9f}" for v in (ti, *row)) for ti, row in zip(t, x, strict=True))
+    recording = parse_semg_csv(with_t)
+    assert recording.rate_hz == pytest.approx(2000.0) and recording.channel_names == ["a", "b", "c"]
+    with pytest.raises(SignalError, match="no t column"):
+        parse_semg_csv(no_header)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "empty"),
+        ("t,ch1\n0,abc\n", "not a number"),
+        ("t,ch1\n0,1\n", "1 sample"),
+        ("t\n0\n0.001\n", "no channel columns"),
+        ("t,ch1\n0,1\n0.001,nan\n0.002,1\n", None),
+    ],
+)
+def test_bad_semg_files_are_explained(text, message):
+    """Empty, non-numeric, single-sample and channel-less files raise SignalError; NaN is refused on use."""
+    if message is None:
+        recording = parse_semg_csv(text)
+        with pytest.raises(SignalError, match="NaN"):
+            EmgChain(EmgChainConfig(), 1).process(recording.signal)
+        return
+    with pytest.raises(SignalError, match=message):
+        parse_semg_csv(text)
+
+
+def test_channel_count_must_match_the_calibration():
+    """A recording with another channel count than its calibration is refused."""
+    calibration = Calibration(e_max=100.0, channels=8, rate_hz=RATE, windows=[])
+    with pytest.raises(SignalError, match="calibrate with the same armband"):
+        stiffness_from_semg(np.zeros((100, 4)), RATE, calibration)
+
+
+def test_calibration_json_round_trip_and_errors(tmp_path):
+    """A calibration written and read back is equal; malformed JSON is explained."""
+    calibration = Calibration(e_max=123.5, channels=8, rate_hz=RATE, windows=[[1.0, 2.0]])
+    path = tmp_path / "cal.json"
+    path.write_text(json.dumps(calibration.to_dict()))
+    assert read_calibration(path) == calibration
+    path.write_text("{not json")
+    with pytest.raises(InvalidParameterError, match="not valid JSON"):
+        read_calibration(path)
+    path.write_text('{"channels": 8}')
+    with pytest.raises(InvalidParameterError, match="missing e_max"):
+        read_calibration(path)
+
+
+def test_low_rates_cannot_carry_the_notch():
+    """A rate too low for the 50 Hz notch is refused with the valid range."""
+    with pytest.raises(InvalidParameterError, match="must be above"):
+        EmgChainConfig(rate_hz=90.0)
