@@ -19,6 +19,7 @@ import numpy as np
 
 from app.errors import DemonstrationError, InvalidParameterError, SignalError
 from app.semg import Calibration, stiffness_at, stiffness_from_semg
+from app.splines.bspline import BSpline
 from app.splines.pipeline import Demonstration
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "atomic_write_text",
     "parse_semg_csv",
     "read_calibration",
+    "read_report_spline",
     "read_semg",
     "semg_csv",
     "semg_stiffness_for_demonstration",
@@ -283,3 +285,20 @@ def semg_stiffness_for_demonstration(
     sigma = stiffness_from_semg(recording.signal, recording.rate_hz, calibration)
     at_samples = stiffness_at(recording.t, sigma, demo.t)
     return Demonstration(demo.t, demo.position, demo.quaternion, stiffness=at_samples)
+
+
+def read_report_spline(path: str | os.PathLike) -> BSpline:
+    """The optimized position spline of an optimization report JSON."""
+    try:
+        data = json.loads(_read_text(path, "an optimization report"))
+        points = np.asarray(data["control_points"], dtype=float)
+        degree = int(data.get("degree", 3))
+    except json.JSONDecodeError as error:
+        raise InvalidParameterError(f"{path} is not valid JSON: {error.msg} at line {error.lineno}") from None
+    except (KeyError, TypeError, ValueError):
+        raise InvalidParameterError(
+            f"{path} is not an optimization report: it needs control_points and degree"
+        ) from None
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise InvalidParameterError(f"the report's control_points must be rows of [x, y, z], got shape {points.shape}")
+    return BSpline(points, degree)

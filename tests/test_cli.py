@@ -164,3 +164,31 @@ def test_semg_without_calibration_is_refused(tmp_path):
         cwd=ROOT,
     )
     assert proc.returncode != 0 and "--semg and --calibration go together" in proc.stderr
+
+
+def test_guide_writes_log_and_report(tmp_path, demo_file):
+    """guide writes a log CSV and a report with the contract's keys, also on an optimized path."""
+    report_path = tmp_path / "opt.json"
+    assert main(["optimize", str(demo_file), "--report", str(report_path)]) == 0
+    log, report = tmp_path / "log.csv", tmp_path / "g.json"
+    args = [
+        "guide",
+        "--scenario",
+        "target-following",
+        "--method",
+        "vm",
+        "--path",
+        str(report_path),
+        "--out",
+        str(log),
+        "--report",
+        str(report),
+        "--duration",
+        "2",
+    ]
+    assert main(args) == 0
+    data = json.loads(report.read_text())
+    for key in ("dsj_phase", "dsj_position", "mean_error_m", "max_phase_rate", "duration_s"):
+        assert key in data and np.isfinite(data[key])
+    header, body = _read_csv(log)
+    assert header[:4] == ["t", "s", "s_dot", "s_ddot"] and len(body) == 2000

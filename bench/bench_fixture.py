@@ -1,0 +1,83 @@
+"""Benchmark of the virtual-fixture phase laws (issue 5): cost of one control step.
+
+    python bench/bench_fixture.py [--window 50]
+
+Each law runs the simulated target-following experiment at 1 kHz (the Panda's control rate) and
+the per-step wall time of the phase update is printed (median, 99th percentile, max), with the
+LQT also at other window lengths. Goals: LQT <= 1 ms at the 99th percentile with T_W >= 50;
+GN and VM <= 50 us. The baseline in the same process is a dense-matrix LQT step written
+straight from eq. (16) (stacked J and S_u, no structure), as the planning prototype did.
+Figures are printed, never asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from app.fixture import LqtConfig, MinimumJerkLqtPhase, make_phase_law, run_guidance, target_following_path
+from app.fixture.simulate import TargetFollowingUser
+
+
+def dense_lqt_step(law: MinimumJerkLqtPhase, x: np.ndarray, x_dot: np.ndarray) -> None:
+    """Eq. (16) with the full stacked matrices: J (7T x 3T), S_u (3T x T-1), Q (7T x 7T)."""
+    cfg = law.config
+    T = cfg.window
+    Su = law._Su.reshape(3 * T, T - 1)
+    Q = np.diag(np.tile([cfg.c1] * 3 + [cfg.c2] * 3 + [cfg.c3], T))
+    u = np.zeros(T - 1)
+    state = np.zeros(3)
+    for _ in range(cfg.max_iterations):
+        states = (law._Ss @ state + law._Su @ u).reshape(T, 3)
+        s, s_dot = states[:, 0], states[:, 1]
+        d1, d2 = law.path.tangent(s), law.path.second(s)
+        f = np.concatenate([np.c_[x - law.path.position(s), x_dot - d1 * s_dot[:, None], states[:, 2]]]).ravel()
+        J = np.zeros((7 * T, 3 * T))
+        for t in range(T):
+            J[7 * t : 7 * t + 3, 3 * t] = -d1[t]
+            J[7 * t + 3 : 7 * t + 6, 3 * t] = -d2[t] * s_dot[t]
+            J[7 * t + 3 : 7 * t + 6, 3 * t + 1] = -d1[t]
+            J[7 * t + 6, 3 * t + 2] = 1.0
+        JS = J @ Su
+        delta = np.linalg.solve(JS.T @ Q @ JS + cfg.r * np.eye(T - 1), -JS.T @ Q @ f - cfg.r * u)
+        u = u + delta
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=10.0)
+    args = parser.parse_args()
+    path = target_following_path()
+    print(f"Target following on a {path.length:.2f} m figure-eight, {args.duration:.0f} s at 1 kHz")
+    print(f"{'law':>14} {'median us':>10} {'p99 us':>9} {'max us':>9}")
+    for method, window in (("gn", None), ("vm", None), ("lqt", 20), ("lqt", 50), ("lqt", 100)):
+        lqt = LqtConfig(c2=2.0, window=window) if window else None
+        law = make_phase_law(method, path, 0.001, lqt)
+        user = TargetFollowingUser(path=path, speed=path.length / args.duration)
+        log = run_guidance(path, law, user, args.duration)
+        times = log.seconds_per_step * 1e6
+        label = method if window is None else f"{method} T_W={window}"
+        print(f"{label:>14} {np.median(times):>10.1f} {np.percentile(times, 99):>9.1f} {times.max():>9.1f}")
+    law = MinimumJerkLqtPhase(path, 0.001, LqtConfig(c2=2.0, window=50))
+    x, x_dot = path.position(0.3), np.array([0.05, 0.0, 0.0])
+    runs = []
+    for _ in range(50):
+        start = time.perf_counter()
+        dense_lqt_step(law, x, x_dot)
+        runs.append(time.perf_counter() - start)
+    structured = []
+    for _ in range(50):
+        law.reset(0.3)
+        start = time.perf_counter()
+        law.step(x, x_dot)
+        structured.append(time.perf_counter() - start)
+    print(
+        f"LQT T_W=50, one step from a cold start: structured {np.median(structured) * 1e6:.0f} us, "
+        f"dense eq. (16) {np.median(runs) * 1e6:.0f} us, ratio {np.median(runs) / np.median(structured):.1f}x"
+    )
+
+
+if __name__ == "__main__":
+    main()

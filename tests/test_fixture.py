@@ -1,0 +1,183 @@
+"""Virtual-fixture curves and phase laws against closed forms and the paper's findings."""
+
+import numpy as np
+import pytest
+
+from app.errors import InvalidParameterError
+from app.fixture import (
+    ArcLengthPath,
+    GaussNewtonPhase,
+    LqtConfig,
+    MinimumJerkLqtPhase,
+    VirtualMechanismPhase,
+    center_reaching_path,
+    dsj,
+    make_phase_law,
+    near_eds,
+    run_scenario,
+    spatial_sampling,
+    target_following_path,
+)
+
+RADIUS = 0.12
+
+
+@pytest.fixture(scope="module")
+def arc():
+    return center_reaching_path(RADIUS)
+
+
+@pytest.fixture(scope="module")
+def eight():
+    return target_following_path()
+
+
+def test_spatial_sampling_gives_equal_steps():
+    """Resampled points are Delta apart along the polyline (eq. 1)."""
+    t = np.linspace(0, 1, 337) ** 2  # uneven timing, including slow parts
+    points = np.c_[t, np.sin(3 * t), 0 * t]
+    samples = spatial_sampling(points, 0.01)
+    steps = np.linalg.norm(np.diff(samples, axis=0), axis=1)
+    assert np.all(steps <= 0.01 + 1e-12) and np.median(steps) == pytest.approx(0.01, rel=1e-3)
+    assert np.linalg.norm(samples[-1] - points[-1]) < 1e-12
+
+
+def test_arc_length_parameterization_and_circle_geometry(arc):
+    """On a half circle: length pi r, unit speed, curvature 1/r, normal and centre toward the middle."""
+    assert arc.length == pytest.approx(np.pi * RADIUS, rel=1e-4)
+    s = np.linspace(0.05, arc.length - 0.05, 50)
+    np.testing.assert_allclose(np.linalg.norm(arc.tangent(s), axis=1), 1.0, atol=1e-3)
+    np.testing.assert_allclose(arc.curvature(s), 1 / RADIUS, rtol=5e-3)
+    np.testing.assert_allclose(arc.osculating_center(s), np.tile([0.5, 0.0, 0.35], (50, 1)), atol=5e-4)
+
+
+def test_path_from_an_optimized_spline_follows_its_geometry():
+    """A fixture built from a spline stays on the spline's curve."""
+    from app.splines import BSpline
+
+    spline = BSpline(np.array([[0, 0, 0], [0.1, 0.2, 0], [0.3, 0.2, 0.1], [0.4, 0, 0.1], [0.6, 0.1, 0]], float))
+    path = ArcLengthPath.from_spline(spline, delta=0.002)
+    dense = spline.evaluate(np.linspace(0, 1, 4000))
+    on_path = path.position(np.linspace(0, path.length, 300))
+    distance = np.min(np.linalg.norm(on_path[:, None, :] - dense[None], axis=2), axis=1)
+    assert distance.max() < 5e-4
+
+
+def test_gauss_newton_converges_to_the_closest_point_away_from_singularities(eight):
+    """With the hand still, GN steps reach the global closest point of eq. (5)."""
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        s_true = rng.uniform(0.1, eight.length - 0.1)
+        normal = eight.normal(s_true)
+        x = eight.position(s_true) + 0.02 * normal * rng.uniform(-1, 1)
+        reference = eight.closest_phase(x)
+        law = GaussNewtonPhase(eight, 0.001)
+        law.reset(reference + 0.01)
+        for _ in range(50):
+            state = law.step(x, np.zeros(3))
+        assert state.s == pytest.approx(reference, abs=1e-6)
+
+
+def _phase_rate_near_center(law_class, distance, speed=0.001, **kwargs):
+    """Mean phase rate while the hand circles the osculating centre at `distance`, at `speed`."""
+    path = center_reaching_path(RADIUS)
+    apex = 0.5 * path.length
+    center = path.osculating_center(apex)
+    outward = (path.position(apex) - center) / RADIUS
+    tangent = path.tangent(apex)
+    law = law_class(path, 0.001, **kwargs)
+    law.reset(apex)
+    rates = []
+    for k in range(600):
+        angle = speed / distance * (k * 0.001)
+        x = center + distance * (np.cos(angle) * outward + np.sin(angle) * tangent)
+        x_dot = speed * (-np.sin(angle) * outward + np.cos(angle) * tangent)
+        rates.append(law.step(x, x_dot).s_dot)
+    return float(np.mean(np.abs(rates[400:])))
+
+
+def test_gauss_newton_phase_rate_grows_without_bound_near_the_osculating_center():
+    """GN's phase rate follows eq. (10), v r / d, growing as d -> 0; the LQT's stays bounded."""
+    speed = 0.001
+    gn, lqt = [], []
+    for distance in (0.06, 0.02, 0.006, 0.002):
+        rate = _phase_rate_near_center(GaussNewtonPhase, distance, speed)
+        assert rate == pytest.approx(speed * RADIUS / distance, rel=0.05)  # eq. (10)
+        gn.append(rate)
+        lqt.append(_phase_rate_near_center(MinimumJerkLqtPhase, distance, speed, config=LqtConfig(c2=2.0)))
+    assert gn[-1] > 25 * gn[0]
+    assert max(lqt) < gn[-1] / 10
+
+
+def test_eds_detection(arc):
+    """The osculating centre of the half circle is at an EDS; points near the curve are not."""
+    center = arc.osculating_center(0.5 * arc.length)
+    assert near_eds(arc, center + np.array([0, 0.003, 0]))
+    assert not near_eds(arc, arc.position(0.5 * arc.length) + np.array([0, -0.01, 0]))
+
+
+def test_center_reaching_gn_versus_lqt():
+    """Simulated center reaching: GN's peak phase rate >= 10x LQT's, LQT's DSJ(s) >= 100x lower."""
+    _, gn, _ = run_scenario("center-reaching", "gn", duration=8.0)
+    _, lqt, _ = run_scenario("center-reaching", "lqt", duration=8.0)
+    assert gn["max_phase_rate"] >= 10 * lqt["max_phase_rate"]
+    assert gn["dsj_phase"] >= 100 * lqt["dsj_phase"]
+
+
+def test_target_following_errors_are_comparable(eight):
+    """In target following the three laws' mean errors are within 20% of one another (Table I)."""
+    errors = [run_scenario("target-following", m, eight, duration=10.0)[1]["mean_error_m"] for m in ("gn", "lqt", "vm")]
+    assert max(errors) <= 1.2 * min(errors)
+    assert max(errors) < 0.1
+
+
+def test_lqt_reaching_from_rest_is_bell_shaped(arc):
+    """From rest toward a still hand, the LQT phase velocity has a single peak (Fig. 3)."""
+    target = arc.position(0.15)
+    law = MinimumJerkLqtPhase(arc, 0.001, LqtConfig(c2=2.0))
+    law.reset(0.0)
+    s_dot = np.array([law.step(target, np.zeros(3)).s_dot for _ in range(2500)])
+    peak = s_dot.max()
+    interior = (s_dot[1:-1] > s_dot[:-2]) & (s_dot[1:-1] >= s_dot[2:]) & (s_dot[1:-1] > 0.1 * peak)
+    assert interior.sum() == 1
+    assert s_dot.min() > -0.1 * peak  # no reversal worth the name
+    assert law._state[0] == pytest.approx(0.15, abs=2e-3)
+
+
+def test_lower_velocity_weight_makes_the_lqt_reverse(arc):
+    """With a small c2 the phase velocity changes sign before settling (Fig. 3, s3)."""
+    target = arc.position(0.15)
+    law = MinimumJerkLqtPhase(arc, 0.001, LqtConfig(c2=0.14))
+    law.reset(0.0)
+    s_dot = np.array([law.step(target, np.zeros(3)).s_dot for _ in range(2500)])
+    assert s_dot.min() < -0.1 * s_dot.max()
+
+
+def test_virtual_mechanism_matches_eq_20(arc):
+    """One VM step moves the phase by dt times the closed form of eq. (20)."""
+    law = VirtualMechanismPhase(arc, 0.001)
+    law.reset(0.2)
+    x = arc.position(0.2) + np.array([0.01, 0.0, 0.0])
+    x_dot = np.array([0.05, 0.02, 0.0])
+    d1 = arc.tangent(0.2)
+    expected = d1 @ (200 * (x - arc.position(0.2)) + 15 * x_dot) / (15 * d1 @ d1)
+    assert law.step(x, x_dot).s == pytest.approx(0.2 + 0.001 * expected, rel=1e-12)
+
+
+def test_dsj_of_a_known_polynomial():
+    """DSJ of s(t) = a t^3 is tau * sum of (6a)^2 over the samples."""
+    dt, a = 0.01, 2.0
+    t = np.arange(0, 1 + dt / 2, dt)
+    value = dsj(a * t**3, dt, length=1.0)
+    n_jerk = len(t) - 3
+    assert value == pytest.approx(1.0**5 * n_jerk * 36 * a * a, rel=1e-6)
+
+
+def test_bad_parameters_are_refused(arc):
+    """Unknown laws or bad weights name what is valid."""
+    with pytest.raises(InvalidParameterError, match="gn, lqt, vm"):
+        make_phase_law("newton", arc)
+    with pytest.raises(InvalidParameterError, match="T_W"):
+        LqtConfig(window=1)
+    with pytest.raises(InvalidParameterError, match="center-reaching, target-following"):
+        run_scenario("dancing", "gn")
