@@ -91,7 +91,19 @@ def _parser() -> argparse.ArgumentParser:
         "--time-budget", type=_positive_float, default=60.0, metavar="S", help="give up after this many seconds (60)"
     )
     opt.add_argument("--semg-rate", type=_positive_float, metavar="HZ", help="rate of an sEMG file without a t column")
+    opt.add_argument("--no-joints", action="store_true", help="leave out the q1..q7 columns (skips inverse kinematics)")
     opt.set_defaults(handler=_optimize)
+
+    exe = sub.add_parser(
+        "execute",
+        help="run a demonstration and its optimized trajectory on the simulated Panda",
+        description="Inverse kinematics, then joint-space tracking in MuJoCo at 1 kHz; reports the peak "
+        "absolute tracking errors and torques per joint (paper 000 Table I).",
+    )
+    exe.add_argument("demo", metavar="DEMO.csv", help="demonstration CSV")
+    exe.add_argument("--report", metavar="REPORT.json", help="optimization report whose trajectory is also executed")
+    exe.add_argument("--out", required=True, metavar="R.json", help="write the execution figures here")
+    exe.set_defaults(handler=_execute)
 
     cal = sub.add_parser(
         "calibrate",
@@ -201,7 +213,10 @@ def _optimize(args: argparse.Namespace) -> None:
             step = 1.0 / args.rate
             times = demo.t[0] + np.arange(0.0, demo.duration + 0.5 * step, step)
             times[-1] = min(times[-1], demo.t[-1])
-        atomic_write_text(args.out, trajectory_csv(result.sample(times)))
+        columns = result.sample(times)
+        if not args.no_joints:
+            columns |= _joint_columns(columns)
+        atomic_write_text(args.out, trajectory_csv(columns))
     report = result.report()
     if args.report:
         write_json(args.report, report)
@@ -211,6 +226,48 @@ def _optimize(args: argparse.Namespace) -> None:
         f"J1 = {pos.J1:.4g}, J2 = {pos.J2:.4g}, max deviation/rho = {pos.max_violation_ratio:.6f}, "
         f"search {pos.search_seconds * 1e3:.0f} ms, solve {pos.solve_seconds * 1e3:.0f} ms"
     )
+
+
+def _joint_columns(columns: dict) -> dict:
+    """q1..q7 of the simulated Panda following the trajectory columns (inverse kinematics)."""
+    from app.robot import PandaModel, trajectory_ik
+    from app.splines.orientation import rotation_matrices
+
+    positions = np.c_[columns["x"], columns["y"], columns["z"]]
+    rotations = None
+    if "qw" in columns:
+        rotations = rotation_matrices(np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]])
+    q = trajectory_ik(PandaModel(), positions, rotations)
+    return {f"q{k + 1}": q[:, k] for k in range(7)}
+
+
+def _execute(args: argparse.Namespace) -> None:
+    from app.robot import PandaModel, execute_tool_trajectory
+    from app.store import read_demonstration, report_trajectory, write_json
+
+    demo = read_demonstration(args.demo)
+    model = PandaModel()
+    raw, _ = execute_tool_trajectory(model, demo.t, demo.position, demo.quaternion)
+    out = {"raw": raw.pav()}
+    if args.report:
+        columns = report_trajectory(args.report, demo)
+        quaternions = np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]] if "qw" in columns else None
+        optimized, _ = execute_tool_trajectory(
+            model, demo.t, np.c_[columns["x"], columns["y"], columns["z"]], quaternions
+        )
+        out["optimized"] = optimized.pav()
+        out["change_percent"] = {
+            key: [
+                100.0 * (b - a) / a if a > 0 else 0.0
+                for a, b in zip(out["raw"][key], out["optimized"][key], strict=True)
+            ]
+            for key in ("pav_tracking_error", "pav_torque")
+        }
+    write_json(args.out, out)
+    line = "raw: peak tracking error " + ", ".join(f"{v:.2e}" for v in out["raw"]["pav_tracking_error"]) + " rad"
+    if "optimized" in out:
+        line += "; optimized: " + ", ".join(f"{v:.2e}" for v in out["optimized"]["pav_tracking_error"]) + " rad"
+    print(line)
 
 
 def _with_semg_stiffness(demo, args: argparse.Namespace):

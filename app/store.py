@@ -20,7 +20,7 @@ import numpy as np
 from app.errors import DemonstrationError, InvalidParameterError, SignalError
 from app.semg import Calibration, stiffness_at, stiffness_from_semg
 from app.splines.bspline import BSpline
-from app.splines.pipeline import Demonstration
+from app.splines.pipeline import Demonstration, sample_trajectory
 
 __all__ = [
     "SemgRecording",
@@ -28,6 +28,8 @@ __all__ = [
     "parse_semg_csv",
     "read_calibration",
     "read_report_spline",
+    "read_report_splines",
+    "report_trajectory",
     "read_semg",
     "semg_csv",
     "semg_stiffness_for_demonstration",
@@ -287,18 +289,38 @@ def semg_stiffness_for_demonstration(
     return Demonstration(demo.t, demo.position, demo.quaternion, stiffness=at_samples)
 
 
-def read_report_spline(path: str | os.PathLike) -> BSpline:
-    """The optimized position spline of an optimization report JSON."""
+def read_report_splines(path: str | os.PathLike) -> tuple[BSpline, tuple[BSpline, np.ndarray] | None]:
+    """The optimized position spline and, if any, the orientation spline and reference of a report."""
     try:
         data = json.loads(_read_text(path, "an optimization report"))
-        points = np.asarray(data["control_points"], dtype=float)
-        degree = int(data.get("degree", 3))
+        position = _report_spline(data)
+        orientation = None
+        if isinstance(data.get("orientation"), dict):
+            part = data["orientation"]
+            reference = np.asarray(part["reference_quaternion_wxyz"], dtype=float)
+            orientation = (_report_spline(part), reference / np.linalg.norm(reference))
     except json.JSONDecodeError as error:
         raise InvalidParameterError(f"{path} is not valid JSON: {error.msg} at line {error.lineno}") from None
-    except (KeyError, TypeError, ValueError):
+    except (KeyError, TypeError, ValueError, AttributeError):
         raise InvalidParameterError(
-            f"{path} is not an optimization report: it needs control_points and degree"
+            f"{path} is not an optimization report: it needs degree and control_points rows of [x, y, z]"
         ) from None
-    if points.ndim != 2 or points.shape[1] != 3:
-        raise InvalidParameterError(f"the report's control_points must be rows of [x, y, z], got shape {points.shape}")
-    return BSpline(points, degree)
+    return position, orientation
+
+
+def _report_spline(data: dict) -> BSpline:
+    points = np.asarray(data["control_points"], dtype=float)
+    if points.ndim != 2 or points.shape[1] != 3 or not np.isfinite(points).all():
+        raise ValueError("control points")
+    return BSpline(points, int(data.get("degree", 3)))
+
+
+def read_report_spline(path: str | os.PathLike) -> BSpline:
+    """The optimized position spline of an optimization report JSON."""
+    return read_report_splines(path)[0]
+
+
+def report_trajectory(path: str | os.PathLike, demo: Demonstration, times: np.ndarray | None = None) -> dict:
+    """Trajectory columns of a report's splines along a demonstration's timing."""
+    position, orientation = read_report_splines(path)
+    return sample_trajectory(demo.t[0], demo.duration, position, orientation, demo.t if times is None else times)

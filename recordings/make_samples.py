@@ -3,8 +3,9 @@
     python recordings/make_samples.py
 
 - obstacle_course_synthetic.csv, tilted_welding_synthetic.csv: demonstrations of the paper's two
-  tasks by a simulated hand (overlapping minimum-jerk strokes, 8-12 Hz tremor, involuntary
-  jerks), with the stiffness that the task's accuracy zones ask for.
+  tasks, recorded at 100 Hz from the simulated Panda while a simulated hand (overlapping
+  minimum-jerk strokes, 8-12 Hz tremor, involuntary jerks) drags it through the teaching
+  controller (app.robot.scripted), with the stiffness that the task's accuracy zones ask for.
 - *_semg.csv: 8-channel, 1 kHz synthetic forearm sEMG whose co-contraction follows that stiffness
   (band-limited noise, 50 Hz hum, baseline wander, motion artefacts), on the same clock.
 - *_semg_truth.csv: the stiffness profile (t, sigma) that generated the sEMG.
@@ -16,10 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from app.robot import PandaModel, scripted_teaching
 from app.semg import calibration_recording, semg_for_stiffness
-from app.splines import Demonstration
 from app.store import atomic_write_text, demonstration_csv, semg_csv, trajectory_csv
-from app.synthetic import obstacle_course, tilted_welding
 
 HERE = Path(__file__).resolve().parent
 SEMG_RATE = 1000.0
@@ -34,14 +34,13 @@ def _write_semg(name: str, t_demo: np.ndarray, stiffness: np.ndarray, seed: int)
 
 
 def main() -> None:
-    course = obstacle_course(n_samples=6000, duration=60.0, seed=0)
-    demo = Demonstration(course.t, course.position, stiffness=course.stiffness)
-    atomic_write_text(HERE / "obstacle_course_synthetic.csv", demonstration_csv(demo))
+    model = PandaModel()
+    course = scripted_teaching("obstacle-course", duration=60.0, seed=0, model=model).demonstration
+    atomic_write_text(HERE / "obstacle_course_synthetic.csv", demonstration_csv(course))
     _write_semg("obstacle_course_synthetic", course.t, course.stiffness, seed=10)
 
-    tilt = tilted_welding(n_samples=3000, duration=30.0, seed=1)
-    demo = Demonstration(tilt.t, tilt.position, tilt.quaternion, tilt.stiffness)
-    atomic_write_text(HERE / "tilted_welding_synthetic.csv", demonstration_csv(demo))
+    tilt = scripted_teaching("tilted-welding", duration=30.0, seed=1, model=model).demonstration
+    atomic_write_text(HERE / "tilted_welding_synthetic.csv", demonstration_csv(tilt))
     _write_semg("tilted_welding_synthetic", tilt.t, tilt.stiffness, seed=11)
 
     calibration = calibration_recording(seed=12)

@@ -35,8 +35,13 @@ def test_optimize_writes_contract_csv_and_report(demo_file, tmp_path, course_dem
     out, report = tmp_path / "traj.csv", tmp_path / "report.json"
     assert main(["optimize", str(demo_file), "--out", str(out), "--report", str(report), "--constraint", "ball"]) == 0
     header, body = _read_csv(out)
-    assert header == ["t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az"]
+    assert header == ["t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az"] + [f"q{k}" for k in range(1, 8)]
     np.testing.assert_allclose(body[:, 0], course_demo.t)
+    from app.robot import PandaModel
+
+    model = PandaModel()
+    for row in body[::97]:  # the joint columns put the Panda's tool on the trajectory
+        np.testing.assert_allclose(model.tool_pose(row[10:17])[0], row[1:4], atol=1e-4)
     rho = course_demo.position_tolerance(__import__("app.splines", fromlist=["x"]).OptimizationConfig())
     dev = np.linalg.norm(body[:, 1:4] - course_demo.position, axis=1)
     assert np.all(dev <= rho * (1 + 1e-6))
@@ -71,7 +76,7 @@ def test_rate_option_resamples_and_orientation_adds_columns(tmp_path):
     out, report = tmp_path / "traj.csv", tmp_path / "r.json"
     assert main(["optimize", str(path), "--out", str(out), "--rate", "50", "--report", str(report)]) == 0
     header, body = _read_csv(out)
-    assert header[-7:] == ["qw", "qx", "qy", "qz", "wx", "wy", "wz"]
+    assert header[10:17] == ["qw", "qx", "qy", "qz", "wx", "wy", "wz"] and header[17:] == [f"q{k}" for k in range(1, 8)]
     np.testing.assert_allclose(np.diff(body[:, 0]), 0.02, atol=1e-9)
     assert body[0, 0] == w.t[0] and body[-1, 0] <= w.t[-1]
     np.testing.assert_allclose(np.linalg.norm(body[:, 10:14], axis=1), 1.0, atol=1e-12)

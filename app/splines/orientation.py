@@ -15,6 +15,7 @@ from app.errors import DemonstrationError
 
 __all__ = [
     "angular_velocity",
+    "rotation_matrices",
     "mean_quaternion",
     "quaternions_from_rotation_vectors",
     "rotation_vectors",
@@ -94,3 +95,8 @@ def angular_velocity(vectors: np.ndarray, rates: np.ndarray, reference: np.ndarr
     cross2 = np.cross(vectors, cross1)
     body = rates + a[:, None] * cross1 + b[:, None] * cross2  # J_l(r) r_dot
     return _rotation(reference).apply(body)
+
+
+def rotation_matrices(quaternions: np.ndarray) -> np.ndarray:
+    """Shape (n, 3, 3) from unit (w, x, y, z) quaternions, shape (n, 4)."""
+    return _rotation(quaternions).as_matrix()

@@ -40,6 +40,7 @@ __all__ = [
     "SplineResult",
     "TrajectoryOptimizer",
     "optimize_demonstration",
+    "sample_trajectory",
 ]
 
 
@@ -309,22 +310,11 @@ class OptimizationResult:
             qw, qx, qy, qz, wx, wy, wz; each shape (k,).
         """
         demo = self.demonstration
-        t = demo.t if times is None else np.asarray(times, dtype=float)
-        u = np.clip((t - demo.t[0]) / demo.duration, 0.0, 1.0)
-        spline = self.position.spline
-        pos, vel, acc = (spline.evaluate(u, r) / demo.duration**r for r in range(3))
-        columns = {"t": t}
-        for name, values in (("", pos), ("v", vel), ("a", acc)):
-            for axis, label in enumerate("xyz"):
-                columns[name + label] = values[:, axis]
+        orientation = None
         if self.orientation is not None:
-            quat = self.orientation.quaternions(u)
-            omega = self.orientation.angular_velocity(u, demo.duration)
-            for axis, label in enumerate(("qw", "qx", "qy", "qz")):
-                columns[label] = quat[:, axis]
-            for axis, label in enumerate(("wx", "wy", "wz")):
-                columns[label] = omega[:, axis]
-        return columns
+            orientation = (self.orientation.result.spline, self.orientation.reference)
+        times = demo.t if times is None else np.asarray(times, dtype=float)
+        return sample_trajectory(demo.t[0], demo.duration, self.position.spline, orientation, times)
 
     def motion_metrics(self) -> dict[str, dict[str, float]]:
         """Table II and Sec. VI-D figures of the demonstration (finite differences) and of the
@@ -356,6 +346,39 @@ class OptimizationResult:
             out["solve_seconds"] += self.orientation.result.solve_seconds
         out["metrics"] = self.motion_metrics()
         return out
+
+
+def sample_trajectory(
+    t0: float,
+    duration: float,
+    position: BSpline,
+    orientation: tuple[BSpline, np.ndarray] | None,
+    times: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """Trajectory CSV columns of splines over u = (t - t0) / duration (shared/CONTRACT.md).
+
+    Args:
+        t0, duration: the demonstration's start and length [s].
+        position: the position spline.
+        orientation: (rotation-vector spline, reference quaternion) or None.
+        times: Shape (k,), when to sample [s].
+    """
+    u = np.clip((times - t0) / duration, 0.0, 1.0)
+    pos, vel, acc = (position.evaluate(u, r) / duration**r for r in range(3))
+    columns = {"t": np.asarray(times, dtype=float)}
+    for name, values in (("", pos), ("v", vel), ("a", acc)):
+        for axis, label in enumerate("xyz"):
+            columns[name + label] = values[:, axis]
+    if orientation is not None:
+        spline, reference = orientation
+        vectors = spline.evaluate(u)
+        quat = quaternions_from_rotation_vectors(vectors, reference)
+        omega = angular_velocity(vectors, spline.evaluate(u, 1) / duration, reference)
+        for axis, label in enumerate(("qw", "qx", "qy", "qz")):
+            columns[label] = quat[:, axis]
+        for axis, label in enumerate(("wx", "wy", "wz")):
+            columns[label] = omega[:, axis]
+    return columns
 
 
 class TrajectoryOptimizer:
