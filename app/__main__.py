@@ -215,7 +215,9 @@ def _optimize(args: argparse.Namespace) -> None:
             times[-1] = min(times[-1], demo.t[-1])
         columns = result.sample(times)
         if not args.no_joints:
-            columns |= _joint_columns(columns)
+            from app.studio import joint_columns
+
+            columns |= joint_columns(columns)
         atomic_write_text(args.out, trajectory_csv(columns))
     report = result.report()
     if args.report:
@@ -226,19 +228,6 @@ def _optimize(args: argparse.Namespace) -> None:
         f"J1 = {pos.J1:.4g}, J2 = {pos.J2:.4g}, max deviation/rho = {pos.max_violation_ratio:.6f}, "
         f"search {pos.search_seconds * 1e3:.0f} ms, solve {pos.solve_seconds * 1e3:.0f} ms"
     )
-
-
-def _joint_columns(columns: dict) -> dict:
-    """q1..q7 of the simulated Panda following the trajectory columns (inverse kinematics)."""
-    from app.robot import PandaModel, trajectory_ik
-    from app.splines.orientation import rotation_matrices
-
-    positions = np.c_[columns["x"], columns["y"], columns["z"]]
-    rotations = None
-    if "qw" in columns:
-        rotations = rotation_matrices(np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]])
-    q = trajectory_ik(PandaModel(), positions, rotations)
-    return {f"q{k + 1}": q[:, k] for k in range(7)}
 
 
 def _execute(args: argparse.Namespace) -> None:
