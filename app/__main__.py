@@ -143,7 +143,19 @@ def _parser() -> argparse.ArgumentParser:
     guide.add_argument("--duration", type=_positive_float, metavar="S", help="length of the run [s]")
     guide.add_argument("--seed", type=int, default=0, help="seed of the simulated user's tremor")
     guide.set_defaults(handler=_guide)
+
+    serve = sub.add_parser("serve", help="start the studio (the same as python server.py)", add_help=False)
+    serve.add_argument("rest", nargs=argparse.REMAINDER)
+    serve.set_defaults(handler=_serve)
     return parser
+
+
+def _serve(args: argparse.Namespace) -> None:
+    from app.server import main as serve_main
+
+    code = serve_main(args.rest)
+    if code:
+        raise SystemExit(code)
 
 
 def _guide(args: argparse.Namespace) -> None:

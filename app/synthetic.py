@@ -19,7 +19,7 @@ __all__ = ["SyntheticDemonstration", "obstacle_course", "tilted_welding"]
 ZONE_STIFFNESS = {"red": 1.0, "yellow": 0.5, "free": 0.0}
 
 # The obstacle course of Fig. 9: a winding path, then three welding points; [m] in the base frame.
-_COURSE = [
+OBSTACLE_COURSE = [
     ((0.40, -0.30, 0.30), "free"),
     ((0.55, -0.30, 0.30), "yellow"),
     ((0.55, -0.15, 0.30), "yellow"),
@@ -117,8 +117,8 @@ def obstacle_course(n_samples: int = 6000, duration: float = 60.0, seed: int = 0
     """
     rng = np.random.default_rng(seed)
     t = np.linspace(0.0, duration, n_samples)
-    waypoints = np.array([w for w, _ in _COURSE])
-    zones = [z for _, z in _COURSE]
+    waypoints = np.array([w for w, _ in OBSTACLE_COURSE])
+    zones = [z for _, z in OBSTACLE_COURSE]
     ideal, stroke = _strokes(waypoints, t)
     # The zone of a stroke is the zone of the waypoint it goes to; blend over 0.3 s like a hand.
     target = np.array([ZONE_STIFFNESS[zones[i + 1]] for i in stroke])

@@ -130,6 +130,7 @@ $("optimize-form").addEventListener("submit", async (event) => {
     const url = config.viser_url || "";
     if (url) $("viser").src = url;
     await refreshRecordings();
+    try { plotCalibration(await api("/api/calibration")); } catch (error) { /* no calibration yet */ }
     status("ready");
   } catch (error) { status(error.message, true); }
 })();

@@ -85,8 +85,14 @@ def _validation_message(error: RequestValidationError) -> str:
     return "; ".join(parts) or "invalid request"
 
 
-def create_app(studio: Studio, viser_url: str = "") -> FastAPI:
-    """The FastAPI application of the studio."""
+def create_app(studio: Studio, viser_url: str = "", scene_state=None) -> FastAPI:
+    """The FastAPI application of the studio.
+
+    Args:
+        studio: the shared state.
+        viser_url: where the page finds the 3D scene.
+        scene_state: a callable returning what the 3D scene shows (GET /api/scene), if a GUI runs.
+    """
     app = FastAPI(
         title="Teaching studio API",
         description="Programming by demonstration with an sEMG accuracy channel (shared/CONTRACT.md).",
@@ -123,6 +129,12 @@ def create_app(studio: Studio, viser_url: str = "") -> FastAPI:
     @app.get("/api/config")
     def config() -> dict:
         return {"viser_url": viser_url, "max_upload_bytes": MAX_UPLOAD_BYTES}
+
+    @app.get("/api/scene")
+    def scene() -> dict:
+        if scene_state is None:
+            raise NotFoundError("no 3D scene runs in this server")
+        return scene_state()
 
     @app.post("/api/calibration")
     async def post_calibration(

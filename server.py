@@ -1,0 +1,8 @@
+"""Start the teaching studio: ``python server.py`` (see ``--help``)."""
+
+import sys
+
+from app.server import main
+
+if __name__ == "__main__":
+    sys.exit(main())
