@@ -19,7 +19,7 @@ from pathlib import Path
 
 from app.errors import TeachingError
 from app.splines.pipeline import Demonstration
-from app.store import atomic_write_text, parse_demonstration_csv
+from app.store import atomic_write_text, parse_demonstration_csv, remove_stale_parts
 
 __all__ = ["NotFoundError", "Recording", "RecordingStore"]
 
@@ -60,6 +60,7 @@ class RecordingStore:
     def __init__(self, root: str | Path) -> None:
         self.root = Path(root)
         self.root.mkdir(parents=True, exist_ok=True)
+        remove_stale_parts(self.root)  # leftovers of a save interrupted by a crash
         self._lock = threading.RLock()
         self._cache: dict[str, tuple[float, Demonstration]] = {}
 

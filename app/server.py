@@ -31,6 +31,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    if args.host not in ("127.0.0.1", "localhost", "::1"):
+        print(
+            f"warning: binding to {args.host}: anyone who can reach this address can use the studio "
+            "and read and write its recordings (there is no authentication)",
+            file=sys.stderr,
+        )
     for name, port in (("--port", args.port), ("--viser-port", args.viser_port)):
         if not 1 <= port <= 65535:
             print(f"error: {name} must be a port number in 1-65535, got {port}", file=sys.stderr)
@@ -38,12 +44,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.port == args.viser_port:
         print("error: --port and --viser-port must differ", file=sys.stderr)
         return 2
-    if args.host not in ("127.0.0.1", "localhost", "::1"):
-        print(
-            f"warning: binding to {args.host}: anyone who can reach this address can use the studio "
-            "and read and write its recordings (there is no authentication)",
-            file=sys.stderr,
-        )
     import uvicorn
 
     from app.api import create_app

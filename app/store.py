@@ -12,6 +12,7 @@ import io
 import json
 import os
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +25,7 @@ from app.splines.pipeline import Demonstration, sample_trajectory
 
 __all__ = [
     "SemgRecording",
+    "remove_stale_parts",
     "atomic_write_text",
     "parse_semg_csv",
     "read_calibration",
@@ -40,6 +42,16 @@ __all__ = [
 ]
 
 MAX_ROWS = 2_000_000  # about 33 minutes at 1 kHz; larger files are refused, not loaded
+_WRITE_PAUSE_S = float(os.environ.get("STUDIO_TEST_WRITE_PAUSE_S", "0") or 0)
+
+
+def remove_stale_parts(folder: str | os.PathLike) -> int:
+    """Delete the temporary files an interrupted save left behind; returns how many."""
+    removed = 0
+    for part in Path(folder).glob(".*.part"):
+        part.unlink(missing_ok=True)
+        removed += 1
+    return removed
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
@@ -49,7 +61,12 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
+            half = len(text) // 2
+            handle.write(text[:half])
+            if _WRITE_PAUSE_S:  # fault injection for the crash test: a window in the middle of a save
+                handle.flush()
+                time.sleep(_WRITE_PAUSE_S)
+            handle.write(text[half:])
             handle.flush()
             os.fsync(handle.fileno())
         umask = os.umask(0)

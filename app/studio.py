@@ -38,6 +38,7 @@ class Studio:
     calibration_result: CalibrationResult | None = None
     optimizer: TrajectoryOptimizer = field(default_factory=TrajectoryOptimizer)
     _results: dict[str, OptimizationResult] = field(default_factory=dict)
+    _exports: dict[tuple, str] = field(default_factory=dict)  # (id, result, rate, joints) -> CSV text
     _lock: threading.RLock = field(default_factory=threading.RLock)
     listeners: list = field(default_factory=list)  # called with (event, recording id) after changes
 
@@ -120,6 +121,11 @@ class Studio:
     def trajectory_csv(self, recording_id: str, rate_hz: float | None = None, joints: bool = True) -> str:
         """The trajectory CSV of the latest optimization, at the demonstration's times or at a rate."""
         result = self.latest(recording_id)
+        key = (recording_id, id(result), rate_hz, joints)
+        with self._lock:
+            cached = self._exports.get(key)
+        if cached is not None:
+            return cached
         demo = result.demonstration
         times = None
         if rate_hz is not None:
@@ -130,7 +136,12 @@ class Studio:
         columns = result.sample(times)
         if joints:
             columns |= joint_columns(columns)
-        return trajectory_csv(columns)
+        text = trajectory_csv(columns)
+        with self._lock:
+            live = {id(r) for r in self._results.values()}
+            self._exports = {k: v for k, v in self._exports.items() if k[1] in live}  # drop stale exports
+            self._exports[key] = text
+        return text
 
 
 _MODEL_LOCK = threading.Lock()

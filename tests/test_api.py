@@ -89,14 +89,17 @@ def test_upload_too_large_is_413(client):
     assert client.get("/api/recordings").json() == []
 
 
-@pytest.mark.parametrize(("payload", "message"), [
-    ({"rho_min": 0.03}, "must not be larger than rho_max"),
-    ({"rho_min": -1}, "rho_min must be a finite number > 0"),
-    ({"lambda": -1}, "lambda must be a finite number >= 0"),
-    ({"constraint": "cube"}, "box, ball, cylinder"),
-    ({"rho_min": "abc"}, "rho_min"),
-    ({"unknown": 1}, "unknown"),
-])
+@pytest.mark.parametrize(
+    ("payload", "message"),
+    [
+        ({"rho_min": 0.03}, "must not be larger than rho_max"),
+        ({"rho_min": -1}, "rho_min must be a finite number > 0"),
+        ({"lambda": -1}, "lambda must be a finite number >= 0"),
+        ({"constraint": "cube"}, "box, ball, cylinder"),
+        ({"rho_min": "abc"}, "rho_min"),
+        ({"unknown": 1}, "unknown"),
+    ],
+)
 def test_invalid_parameters_are_422(client, payload, message):
     """Bad optimization parameters give 422 with a message saying what is valid."""
     entry = _upload(client).json()
@@ -104,16 +107,19 @@ def test_invalid_parameters_are_422(client, payload, message):
     assert response.status_code == 422 and message in response.json()["detail"]
 
 
-@pytest.mark.parametrize(("content", "message"), [
-    (b"", "empty"),
-    (b"\x00\x01\x02binary", "binary"),
-    (b"\xff\xfe\xfa not utf8", "UTF-8"),
-    (b"t;x;y\n0;1;2\n", "missing column"),
-    (b"t,x,y,z,stiffness\n0,0,0,0,0\n", "at least 4 samples"),
-    (b"t,x,y,z,stiffness\n0,0,0,0,0\n1,nan,0,0,0\n2,0,0,0,0\n3,0,0,0,0\n", "NaN"),
-    (b"t,x,y,z,stiffness\n0,0,0,0,0\n0,1,0,0,0\n2,0,0,0,0\n3,0,0,0,0\n", "strictly increasing"),
-    (b"t,x,y,z\n0,0,0,0\n1,1,0,0\n2,2,0,0\n3,3,0,0\n", "neither a stiffness nor a tolerance"),
-])
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (b"", "empty"),
+        (b"\x00\x01\x02binary", "binary"),
+        (b"\xff\xfe\xfa not utf8", "UTF-8"),
+        (b"t;x;y\n0;1;2\n", "missing column"),
+        (b"t,x,y,z,stiffness\n0,0,0,0,0\n", "at least 4 samples"),
+        (b"t,x,y,z,stiffness\n0,0,0,0,0\n1,nan,0,0,0\n2,0,0,0,0\n3,0,0,0,0\n", "NaN"),
+        (b"t,x,y,z,stiffness\n0,0,0,0,0\n0,1,0,0,0\n2,0,0,0,0\n3,0,0,0,0\n", "strictly increasing"),
+        (b"t,x,y,z\n0,0,0,0\n1,1,0,0\n2,2,0,0\n3,3,0,0\n", "neither a stiffness nor a tolerance"),
+    ],
+)
 def test_unreadable_demonstrations_are_422_and_not_stored(client, content, message):
     """Unreadable or incomplete demonstrations give 422 and nothing is stored."""
     response = client.post("/api/recordings", files={"file": ("bad.csv", content, "text/csv")})

@@ -46,8 +46,8 @@ class OptimizeRequest(BaseModel):
     time_budget_s: float = Field(30.0, description="give up after this many seconds")
 
     def config(self) -> OptimizationConfig:
-        if not 0 < self.time_budget_s <= 300:
-            raise InvalidParameterError(f"time_budget_s must be in (0, 300] s, got {self.time_budget_s}")
+        if not 0 < self.time_budget_s <= 60:
+            raise InvalidParameterError(f"time_budget_s must be in (0, 60] s, got {self.time_budget_s}")
         return OptimizationConfig(
             rho_min=self.rho_min,
             rho_max=self.rho_max,

@@ -318,9 +318,12 @@ class _WorkingSetQP:
 def _dense_band_to_sparse(band: np.ndarray) -> sp.csc_matrix:
     """Upper banded storage (as for scipy.linalg.solveh_banded) to a full symmetric sparse matrix."""
     p, n = band.shape[0] - 1, band.shape[1]
-    diagonals = [band[p - k, k:] for k in range(p + 1)]
-    upper = sp.diags(diagonals, list(range(p + 1)), shape=(n, n))
-    lower = sp.diags(diagonals[1:], [-k for k in range(1, p + 1)], shape=(n, n))
+    offsets = range(min(p, n - 1) + 1)  # a small system has fewer diagonals than the band
+    diagonals = [band[p - k, k:] for k in offsets]
+    upper = sp.diags(diagonals, list(offsets), shape=(n, n))
+    if len(offsets) == 1:
+        return upper.tocsc()
+    lower = sp.diags(diagonals[1:], [-k for k in offsets[1:]], shape=(n, n))
     return (upper + lower).tocsc()
 
 

@@ -1,0 +1,39 @@
+"""Fuzzing the HTTP API from its own OpenAPI schema (schemathesis): no input gives a 5xx answer."""
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+schemathesis = pytest.importorskip("schemathesis", reason="install the test extra: pip install -e '.[test]'")
+from hypothesis import HealthCheck, settings  # noqa: E402
+
+from app.api import create_app  # noqa: E402
+from app.studio import Studio  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+_FOLDER = Path(__import__("tempfile").mkdtemp(prefix="fuzz-recordings-"))
+shutil.copy(ROOT / "recordings" / "obstacle_course_synthetic.csv", _FOLDER / "sample.csv")
+APP = create_app(Studio.open(_FOLDER))
+schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
+
+EXAMPLES_PER_OPERATION = 120  # 10 operations: over 1,000 generated requests in all
+SENT = {"requests": 0}
+
+
+@schema.parametrize()
+@settings(max_examples=EXAMPLES_PER_OPERATION, deadline=None, suppress_health_check=list(HealthCheck))
+def test_no_server_errors(case):
+    """Every generated request is answered without a 5xx, and errors carry a string detail."""
+    response = case.call()
+    SENT["requests"] += 1
+    status = response.status_code
+    assert status < 500, f"{case.method} {case.formatted_path}: {status} {response.text[:300]}"
+    content_type = " ".join(response.headers.get("content-type", []))
+    if status >= 400 and "application/json" in content_type:
+        assert isinstance(response.json().get("detail"), str)
+
+
+def test_at_least_a_thousand_requests_were_sent():
+    """The fuzz run above really sent 1,000 requests or more."""
+    assert SENT["requests"] >= 1000, SENT
