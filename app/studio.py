@@ -38,7 +38,7 @@ class Studio:
     calibration_result: CalibrationResult | None = None
     optimizer: TrajectoryOptimizer = field(default_factory=TrajectoryOptimizer)
     _results: dict[str, OptimizationResult] = field(default_factory=dict)
-    _exports: dict[tuple, str] = field(default_factory=dict)  # (id, result, rate, joints) -> CSV text
+    _exports: dict[tuple, tuple] = field(default_factory=dict)  # (id, rate, joints) -> (result, CSV text)
     _lock: threading.RLock = field(default_factory=threading.RLock)
     listeners: list = field(default_factory=list)  # called with (event, recording id) after changes
 
@@ -121,11 +121,11 @@ class Studio:
     def trajectory_csv(self, recording_id: str, rate_hz: float | None = None, joints: bool = True) -> str:
         """The trajectory CSV of the latest optimization, at the demonstration's times or at a rate."""
         result = self.latest(recording_id)
-        key = (recording_id, id(result), rate_hz, joints)
+        key = (recording_id, rate_hz, joints)
         with self._lock:
             cached = self._exports.get(key)
-        if cached is not None:
-            return cached
+        if cached is not None and cached[0] is result:
+            return cached[1]
         demo = result.demonstration
         times = None
         if rate_hz is not None:
@@ -138,9 +138,9 @@ class Studio:
             columns |= joint_columns(columns)
         text = trajectory_csv(columns)
         with self._lock:
-            live = {id(r) for r in self._results.values()}
-            self._exports = {k: v for k, v in self._exports.items() if k[1] in live}  # drop stale exports
-            self._exports[key] = text
+            if len(self._exports) > 64:
+                self._exports.clear()
+            self._exports[key] = (result, text)
         return text
 
 
