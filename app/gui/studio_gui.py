@@ -620,32 +620,20 @@ class StudioGui:
             self._add_plots(gui, uplot, t, sigma, rho_mm, raw_speed, speed, ratio)
 
     def _add_plots(self, gui, uplot, t, sigma, rho_mm, raw_speed, speed, ratio) -> None:
-        self.plot_sigma = gui.add_uplot(
-            (t, sigma, rho_mm / max(rho_mm.max(), 1e-9)),
-            (
+        def plot(title: str, *curves: tuple[str, str, np.ndarray]):
+            series = (
                 uplot.Series(label="t [s]"),
-                uplot.Series(label="sigma", stroke="red"),
-                uplot.Series(label="rho / rho_max", stroke="blue"),
-            ),
-            title="Stiffness and tolerance",
-            aspect=2.0,
+                *(uplot.Series(label=label, stroke=colour) for label, colour, _ in curves),
+            )
+            return gui.add_uplot((t, *(values for _, _, values in curves)), series, title=title, aspect=2.0)
+
+        self.plot_sigma = plot(
+            "Stiffness and tolerance",
+            ("sigma", "red", sigma),
+            ("rho / rho_max", "blue", rho_mm / max(rho_mm.max(), 1e-9)),
         )
-        self.plot_speed = gui.add_uplot(
-            (t, raw_speed, speed),
-            (
-                uplot.Series(label="t [s]"),
-                uplot.Series(label="demonstration [m/s]", stroke="gray"),
-                uplot.Series(label="optimized [m/s]", stroke="green"),
-            ),
-            title="Speed",
-            aspect=2.0,
-        )
-        self.plot_deviation = gui.add_uplot(
-            (t, ratio),
-            (uplot.Series(label="t [s]"), uplot.Series(label="deviation / rho", stroke="purple")),
-            title="Deviation against tolerance",
-            aspect=2.0,
-        )
+        self.plot_speed = plot("Speed", ("demonstration [m/s]", "gray", raw_speed), ("optimized [m/s]", "green", speed))
+        self.plot_deviation = plot("Deviation against tolerance", ("deviation / rho", "purple", ratio))
 
     def _apply_visibility(self) -> None:
         scene = self.server.scene
