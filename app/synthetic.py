@@ -15,6 +15,9 @@ import numpy as np
 
 __all__ = ["SyntheticDemonstration", "obstacle_course", "tilted_welding"]
 
+# The tilted welding task of Fig. 14: start, left and right welding points [m] (tilted +-0.5 rad).
+TILTED_WELDING_POINTS = {"home": (0.5, 0.0, 0.40), "left": (0.5, 0.18, 0.22), "right": (0.5, -0.18, 0.22)}
+
 # Stiffness asked for in paper 000's accuracy zones.
 ZONE_STIFFNESS = {"red": 1.0, "yellow": 0.5, "free": 0.0}
 
@@ -143,9 +146,7 @@ def tilted_welding(n_samples: int = 3000, duration: float = 30.0, seed: int = 1)
 
     rng = np.random.default_rng(seed)
     t = np.linspace(0.0, duration, n_samples)
-    home = np.array([0.5, 0.0, 0.40])
-    left = np.array([0.5, 0.18, 0.22])
-    right = np.array([0.5, -0.18, 0.22])
+    home, left, right = (np.array(p) for p in TILTED_WELDING_POINTS.values())
     waypoints = np.array([home, left, home, right, home])
     ideal, stroke = _strokes(waypoints, t)
     tilt = np.array([0.0, 0.5, 0.0, -0.5, 0.0])  # roll about x [rad] at each waypoint

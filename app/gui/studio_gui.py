@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -25,7 +25,7 @@ from app.semg import stiffness_from_semg
 from app.splines import ConstraintType, Demonstration, OptimizationConfig, OptimizationResult
 from app.store import parse_semg_csv
 from app.studio import Studio
-from app.synthetic import OBSTACLE_COURSE
+from app.synthetic import OBSTACLE_COURSE, TILTED_WELDING_POINTS
 
 __all__ = ["StudioGui"]
 
@@ -54,6 +54,7 @@ class _Intents:
     save_request: str | None = None
     discard_request: bool = False
     guide_method: str = "lqt"
+    teach_orientation: bool = False
 
 
 class StudioGui:
@@ -89,6 +90,7 @@ class StudioGui:
         self._execution = None  # (times, q) being played back
         self._execution_index = 0
         self._guide = None
+        self._handles: dict = {}  # scene handles by the label of their Show checkbox
         self._q_display = self.sim.q
         self._running = True
         self._build_scene()
@@ -126,6 +128,16 @@ class StudioGui:
         segments = np.stack([points[:-1], points[1:]], axis=1)
         colours = np.array([ZONE_COLOURS[z] for _, z in OBSTACLE_COURSE[1:]], np.uint8)[:, None, :].repeat(2, axis=1)
         scene.add_line_segments("/task/course", segments, colours, thickness=0.002)
+        # The tilted welding points of Fig. 14 (the tool tilts +-0.5 rad about x to reach them).
+        for name, tilt in (("left", 0.5), ("right", -0.5)):
+            point = TILTED_WELDING_POINTS[name]
+            scene.add_frame(
+                f"/task/welding_{name}",
+                axes_length=0.04,
+                axes_radius=0.002,
+                position=point,
+                wxyz=rpy_to_wxyz(np.array([np.pi + tilt, 0.0, 0.0])),
+            )
         p, R = self.sim.tool_pose()
         self.gizmo = scene.add_transform_controls("/hand", scale=0.12, position=p, wxyz=wxyz_from_matrix(R))
 
@@ -192,6 +204,13 @@ class StudioGui:
 
         with gui.add_folder("Teach", expand_by_default=False):
             self.human_box = gui.add_checkbox("Simulated human (tremor, jerks)", False)
+            self.orientation_box = gui.add_checkbox("Teach orientation (else locked)", False)
+
+            @self.orientation_box.on_update
+            def _(_event) -> None:
+                with self.intents.lock:
+                    self.intents.teach_orientation = bool(self.orientation_box.value)
+
             record, stop = gui.add_button("Record", color="red"), gui.add_button("Stop")
             self.save_name = gui.add_text("Name", "my demonstration")
             save, discard = gui.add_button("Save"), gui.add_button("Discard")
@@ -377,26 +396,7 @@ class StudioGui:
 
     def _tick(self) -> None:
         with self.intents.lock:
-            intents = {
-                k: getattr(self.intents, k)
-                for k in (
-                    "target_position",
-                    "target_wxyz",
-                    "stiffness",
-                    "source",
-                    "simulated_human",
-                    "recording",
-                    "mode",
-                    "optimize_at",
-                    "replay_playing",
-                    "replay_seek",
-                    "execute_request",
-                    "select_request",
-                    "save_request",
-                    "discard_request",
-                    "guide_method",
-                )
-            }
+            intents = {f.name: getattr(self.intents, f.name) for f in fields(self.intents) if f.name != "lock"}
             self.intents.replay_seek = self.intents.execute_request = None
             self.intents.select_request = self.intents.save_request = None
             self.intents.discard_request = False
@@ -444,6 +444,10 @@ class StudioGui:
 
     def _teach_step(self, intents: dict, stiffness: float) -> None:
         sim = self.sim
+        if sim.config.lock_orientation == intents["teach_orientation"]:
+            # Orientation locked (first experiment) or taught (second): the PD follows the choice.
+            sim.config = replace(sim.config, lock_orientation=not intents["teach_orientation"])
+            sim.locked_rotation = sim.tool_pose()[1]
         if intents["target_position"] is not None:
             sim.hand.position = intents["target_position"]
             from scipy.spatial.transform import Rotation
@@ -517,7 +521,7 @@ class StudioGui:
             if demo.stiffness is not None or demo.tolerance is not None
             else np.zeros(demo.n_samples)
         )
-        self._demo_points = scene.add_point_cloud(
+        self._handles["demonstration"] = scene.add_point_cloud(
             "/demo/points",
             demo.position.astype(np.float32),
             colormap(sigma, 0, 1),
@@ -537,13 +541,13 @@ class StudioGui:
         if pos.constraint is ConstraintType.BALL:
             mesh = tube_mesh(demo.position, rho)
             if mesh is not None:
-                self._tube = scene.add_mesh_trimesh("/tube/mesh", mesh)
+                self._handles["tube"] = scene.add_mesh_trimesh("/tube/mesh", mesh)
         elif pos.constraint is ConstraintType.BOX:
             import trimesh
 
             box = trimesh.creation.box((1.0, 1.0, 1.0))
             positions, scales, colours = box_glyphs(demo.position, rho)
-            self._tube = scene.add_batched_meshes_simple(
+            self._handles["tube"] = scene.add_batched_meshes_simple(
                 "/tube/glyphs",
                 box.vertices,
                 box.faces,
@@ -559,7 +563,7 @@ class StudioGui:
 
             cylinder = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=16)
             positions, wxyz, radii, colours = cylinder_glyphs(demo.position, rho)
-            self._tube = scene.add_batched_meshes_simple(
+            self._handles["tube"] = scene.add_batched_meshes_simple(
                 "/tube/glyphs",
                 cylinder.vertices,
                 cylinder.faces,
@@ -577,7 +581,9 @@ class StudioGui:
         ):
             points = spline.evaluate(u)
             segments = np.stack([points[:-1], points[1:]], axis=1)
-            scene.add_line_segments(f"/splines/{label.split()[0]}", segments, colour, thickness=0.0025)
+            self._handles[label] = scene.add_line_segments(
+                f"/splines/{label.split()[0]}", segments, colour, thickness=0.0025
+            )
         self.result = result
         self._show_config(result.config)
         self.version += 1
@@ -636,18 +642,9 @@ class StudioGui:
         self.plot_deviation = plot("Deviation against tolerance", ("deviation / rho", "purple", ratio))
 
     def _apply_visibility(self) -> None:
-        scene = self.server.scene
-        names = {
-            "robot": [f"/robot/{link}" for link in self._links],
-            "demonstration": ["/demo/points"],
-            "tube": ["/tube/mesh", "/tube/glyphs"],
-            "approximating (lambda = 0)": ["/splines/approximating"],
-            "smoothing (unconstrained)": ["/splines/smoothing"],
-            "constrained": ["/splines/constrained"],
-        }
         for label, box in self.show.items():
-            for name in names[label]:
-                handle = scene._handle_from_node_name.get(name) if hasattr(scene, "_handle_from_node_name") else None
+            handles = list(self._links.values()) if label == "robot" else [self._handles.get(label)]
+            for handle in handles:
                 if handle is not None:
                     handle.visible = bool(box.value)
 
