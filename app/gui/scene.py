@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from app.splines.constraints import ConstraintType, cylinder_frames
+from app.splines.constraints import cylinder_frames
 
 __all__ = ["box_glyphs", "colormap", "cylinder_glyphs", "rpy_to_wxyz", "tube_mesh", "wxyz_from_matrix"]
 
@@ -81,7 +81,3 @@ def cylinder_glyphs(points: np.ndarray, radius: np.ndarray, limit: int = 300):
         R = np.stack([frames[1, j], frames[2, j], frames[0, j]], axis=1)
         wxyz.append(wxyz_from_matrix(R))
     return points[idx], np.array(wxyz), radius[idx], colormap(radius[idx], radius.min(), radius.max())
-
-
-def constraint_kind(name: str) -> ConstraintType:
-    return ConstraintType(name)

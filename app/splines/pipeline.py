@@ -276,16 +276,6 @@ class OrientationSpline:
     result: SplineResult
     reference: np.ndarray
 
-    def quaternions(self, u: np.ndarray) -> np.ndarray:
-        """Shape (k, 4), unit (w, x, y, z)."""
-        return quaternions_from_rotation_vectors(self.result.spline.evaluate(u), self.reference)
-
-    def angular_velocity(self, u: np.ndarray, duration: float) -> np.ndarray:
-        """Shape (k, 3), world-frame angular velocity [rad/s] along the demonstration's timing."""
-        r = self.result.spline.evaluate(u)
-        rates = self.result.spline.evaluate(u, 1) / duration
-        return angular_velocity(r, rates, self.reference)
-
     def report(self) -> dict:
         out = self.result.report()
         out["representation"] = "rotation vector r relative to the reference: R(u) = R_ref Exp(r(u))"

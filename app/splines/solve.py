@@ -103,8 +103,8 @@ def solve_constrained(
     qp = _WorkingSetQP(problem, lam, tolerance, kind, frames)
     control_points = qp.unconstrained()
     ratios = qp.ratios(control_points)
-    lower_bound = problem.cost(control_points, lam)
     if ratios.max() <= 1.0:
+        lower_bound = problem.cost(control_points, lam)
         return ConstrainedSolution(
             control_points,
             lower_bound,
@@ -124,10 +124,10 @@ def solve_constrained(
         control_points = qp.solve(control_points)
         rounds += 1
         ratios = qp.ratios(control_points)
-        lower_bound = problem.cost(control_points, lam)
         if ratios.max() <= 1.0 + _CONVERGED:
             converged = True
             break
+    lower_bound = problem.cost(control_points, lam)  # the last relaxation's optimum bounds the true one
     status = f"optimal after {rounds} working-set rounds" if converged else ""
     if not converged or ratios.max() > 1.0 + FEASIBILITY_TOLERANCE:
         if warm_start is None or qp.ratios(warm_start).max() > 1.0:
@@ -189,10 +189,14 @@ class _WorkingSetQP:
         self.dim = problem.points.shape[1]
         self.n_interior = problem.n_control_points - 2
         self.band, self.rhs = problem.interior_system(lam)
-        ends = np.zeros((problem.n_control_points, self.dim))
-        ends[[0, -1]] = problem.end_points
-        # q_j minus the fixed end control points' share of s(u_j): e_j = B_I,j X - target_j.
-        self.target = problem.points - problem.evaluate(ends)
+        # q_j minus the fixed end control points' share of s(u_j): e_j = B_I,j X - target_j. Only the
+        # samples of the first and last spans see the end control points.
+        p, last = problem.degree, problem.n_control_points - 1
+        first_span = (problem.spans - p == 0)[:, None]
+        last_span = (problem.spans == last)[:, None]
+        q0, qn = problem.end_points
+        self.target = problem.points - np.where(first_span, problem.basis[:, :1] * q0, 0.0)
+        self.target -= np.where(last_span, problem.basis[:, p : p + 1] * qn, 0.0)
         self.interior_samples = np.arange(1, problem.points.shape[0] - 1)
         self._rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (samples, directions, scales)
         self._constrained = np.zeros(problem.points.shape[0], dtype=bool)
