@@ -30,7 +30,7 @@ from app.synthetic import OBSTACLE_COURSE, TILTED_WELDING_POINTS
 __all__ = ["StudioGui"]
 
 TICK_S = 0.02  # 50 Hz scene updates; physics runs 20 steps a tick
-DEBOUNCE_S = 0.12
+DEBOUNCE_S = 0.08
 ZONE_COLOURS = {"red": (220, 40, 40), "yellow": (240, 190, 0), "free": (150, 150, 150)}
 
 
@@ -81,6 +81,7 @@ class StudioGui:
         self.demo_id: str | None = None
         self.result: OptimizationResult | None = None
         self.version = 0  # increments each time new splines are drawn
+        self.tick_seconds = 0.0  # wall time of the last loop tick
         self.status = "ready"
         self.solve_ms = 0.0
         self._worker: threading.Thread | None = None
@@ -280,6 +281,7 @@ class StudioGui:
         with self._plots_folder:
             self.plot_sigma = None
             self.plot_speed = None
+            self.plot_acceleration = None
             self.plot_deviation = None
 
         with gui.add_folder("Execute", expand_by_default=False):
@@ -300,6 +302,8 @@ class StudioGui:
             self.guide_method = gui.add_dropdown("Phase law", ["lqt", "gn", "vm"], initial_value="lqt")
             start, stop_guide = gui.add_button("Start guidance"), gui.add_button("Back to teaching")
             self.guide_text = gui.add_markdown("Drag the hand: the reference follows the optimized path.")
+            self._guide_folder = gui.add_folder("Phase", expand_by_default=True)
+            self.plot_phase = None
 
             @start.on_click
             def _(_event) -> None:
@@ -353,6 +357,9 @@ class StudioGui:
     def _on_studio_event(self, event: str, recording_id: str | None) -> None:
         if event in ("recording", "deleted"):
             self.recording_dropdown.options = self._recording_options()
+        if event == "recording" and recording_id is not None and recording_id != self.demo_id:
+            with self.intents.lock:
+                self.intents.select_request = recording_id  # an upload appears in the scene
         if event == "optimized" and recording_id == self.demo_id and self._worker is None:
             result = self.studio.latest(recording_id)
             self._pending = (result, 0.0)
@@ -383,8 +390,10 @@ class StudioGui:
     def _loop(self) -> None:
         next_tick = time.perf_counter()
         while self._running:
+            started = time.perf_counter()
             try:
                 self._tick()
+                self.tick_seconds = time.perf_counter() - started
             except Exception as error:  # the loop must survive anything a user does
                 self._set_status(f"error: {error}")
             next_tick += TICK_S
@@ -615,17 +624,20 @@ class StudioGui:
         rho_mm = result.position.tolerance[::step] * 1000
         columns = result.sample(t)
         speed = np.hypot(np.hypot(columns["vx"], columns["vy"]), columns["vz"])
-        raw_speed = np.linalg.norm(np.gradient(demo.position, demo.t, axis=0), axis=1)[::step]
+        accel = np.hypot(np.hypot(columns["ax"], columns["ay"]), columns["az"])
+        raw_velocity = np.gradient(demo.position, demo.t, axis=0)
+        raw_speed = np.linalg.norm(raw_velocity, axis=1)[::step]
+        raw_accel = np.linalg.norm(np.gradient(raw_velocity, demo.t, axis=0), axis=1)[::step]
         ratio = result.position.ratios[::step]
         gui = self.server.gui
-        for attr in ("plot_sigma", "plot_speed", "plot_deviation"):
+        for attr in ("plot_sigma", "plot_speed", "plot_acceleration", "plot_deviation"):
             handle = getattr(self, attr)
             if handle is not None:
                 handle.remove()
         with self._plots_folder:
-            self._add_plots(gui, uplot, t, sigma, rho_mm, raw_speed, speed, ratio)
+            self._add_plots(gui, uplot, t, sigma, rho_mm, (raw_speed, speed), (raw_accel, accel), ratio)
 
-    def _add_plots(self, gui, uplot, t, sigma, rho_mm, raw_speed, speed, ratio) -> None:
+    def _add_plots(self, gui, uplot, t, sigma, rho_mm, speeds, accelerations, ratio) -> None:
         def plot(title: str, *curves: tuple[str, str, np.ndarray]):
             series = (
                 uplot.Series(label="t [s]"),
@@ -638,7 +650,14 @@ class StudioGui:
             ("sigma", "red", sigma),
             ("rho / rho_max", "blue", rho_mm / max(rho_mm.max(), 1e-9)),
         )
-        self.plot_speed = plot("Speed", ("demonstration [m/s]", "gray", raw_speed), ("optimized [m/s]", "green", speed))
+        self.plot_speed = plot(
+            "Speed", ("demonstration [m/s]", "gray", speeds[0]), ("optimized [m/s]", "green", speeds[1])
+        )
+        self.plot_acceleration = plot(
+            "Acceleration",
+            ("demonstration [m/s^2]", "gray", accelerations[0]),
+            ("optimized [m/s^2]", "green", accelerations[1]),
+        )
         self.plot_deviation = plot("Deviation against tolerance", ("deviation / rho", "purple", ratio))
 
     def _apply_visibility(self) -> None:
@@ -713,9 +732,32 @@ class StudioGui:
         guide["q"], _ = solve_ik(self.model, guide["x"], None, guide["q"], tolerance=1e-5, max_iterations=10)
         self._q_display = guide["q"]
         self._reference.position = guide["path"].position(state.s)
+        history = guide.setdefault("history", [])
+        history.append((time.perf_counter(), state.s, state.s_dot))
+        del history[:-250]  # the last 5 s
+        if len(history) % 10 == 0:
+            self._draw_phase(np.array(history))
         self.guide_text.content = (
             f"phase s = {state.s:.3f} m of {guide['path'].length:.3f} m, s_dot = {state.s_dot:.3f} m/s"
         )
+
+    def _draw_phase(self, history: np.ndarray) -> None:
+        import viser.uplot as uplot
+
+        if self.plot_phase is not None:
+            self.plot_phase.remove()
+        t = history[:, 0] - history[-1, 0]
+        with self._guide_folder:
+            self.plot_phase = self.server.gui.add_uplot(
+                (t, history[:, 1], history[:, 2]),
+                (
+                    uplot.Series(label="t [s]"),
+                    uplot.Series(label="s [m]", stroke="green"),
+                    uplot.Series(label="s_dot [m/s]", stroke="orange"),
+                ),
+                title="Phase",
+                aspect=2.0,
+            )
 
     def _download(self, client, kind: str) -> None:
         if self.demo_id is None or self.result is None:
@@ -746,4 +788,5 @@ class StudioGui:
             "rho_min": float(self.rho_min.value) / 1000,
             "max_violation_ratio": pos.max_violation_ratio if pos else None,
             "solve_ms": self.solve_ms,
+            "tick_ms": 1e3 * self.tick_seconds,
         }
