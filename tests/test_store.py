@@ -52,3 +52,13 @@ def test_atomic_write_leaves_no_partial_file(tmp_path, monkeypatch):
         atomic_write_text(target, "new")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["rec.csv"]
+
+
+def test_too_many_rows_are_refused_without_loading_them(monkeypatch):
+    """A file over the row limit (10^7 rows in practice) is refused with a message, not loaded."""
+    import app.store as store
+
+    monkeypatch.setattr(store, "MAX_ROWS", 1000)
+    text = "t,x,y,z,stiffness\n" + "".join(f"{k},0,0,0,0\n" for k in range(1500))
+    with pytest.raises(DemonstrationError, match="more than 1000 rows"):
+        parse_demonstration_csv(text)
