@@ -88,7 +88,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     opt.add_argument("--report", metavar="REPORT.json", help="write the optimization report JSON here")
     opt.add_argument(
-        "--time-budget", type=_positive_float, default=60.0, metavar="S", help="give up after this many seconds (60)"
+        "--time-budget",
+        dest="time_budget_s",
+        type=_positive_float,
+        default=60.0,
+        metavar="S",
+        help="give up after this many seconds (60)",
     )
     opt.add_argument("--semg-rate", type=_positive_float, metavar="HZ", help="rate of an sEMG file without a t column")
     opt.add_argument("--no-joints", action="store_true", help="leave out the q1..q7 columns (skips inverse kinematics)")
@@ -206,15 +211,7 @@ def _optimize(args: argparse.Namespace) -> None:
     from app.splines import OptimizationConfig, optimize_demonstration
     from app.store import atomic_write_text, read_demonstration, trajectory_csv, write_json
 
-    config = OptimizationConfig(
-        rho_min=args.rho_min,
-        rho_max=args.rho_max,
-        rho_min_rot=args.rho_min_rot,
-        rho_max_rot=args.rho_max_rot,
-        lam=args.lam,
-        constraint=args.constraint,
-        time_budget_s=args.time_budget,
-    )
+    config = OptimizationConfig.from_mapping(vars(args))
     demo = read_demonstration(args.demo)
     if args.semg or args.calibration:
         demo = _with_semg_stiffness(demo, args)

@@ -48,15 +48,7 @@ class OptimizeRequest(BaseModel):
     def config(self) -> OptimizationConfig:
         if not 0 < self.time_budget_s <= 60:
             raise InvalidParameterError(f"time_budget_s must be in (0, 60] s, got {self.time_budget_s}")
-        return OptimizationConfig(
-            rho_min=self.rho_min,
-            rho_max=self.rho_max,
-            rho_min_rot=self.rho_min_rot,
-            rho_max_rot=self.rho_max_rot,
-            lam=self.lam,
-            constraint=self.constraint,
-            time_budget_s=self.time_budget_s,
-        )
+        return OptimizationConfig.from_mapping(self.model_dump())
 
 
 async def _read_upload(upload: UploadFile | None, what: str) -> str | None:

@@ -9,7 +9,7 @@ part of the search.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -72,6 +72,12 @@ class OptimizationConfig:
     n_start: int = 3
     mapping_shape: float = 0.0
     time_budget_s: float = 60.0
+
+    @classmethod
+    def from_mapping(cls, values) -> OptimizationConfig:
+        """The configuration from any mapping (parsed options, a request body): unknown keys are ignored."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in dict(values).items() if k in names and v is not None})
 
     def __post_init__(self) -> None:
         check_tolerance_limits(self.rho_min, self.rho_max, "m")
