@@ -22,7 +22,7 @@ SENT = {"requests": 0}
 
 
 @schema.parametrize()
-@settings(max_examples=EXAMPLES_PER_OPERATION, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=EXAMPLES_PER_OPERATION, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
 def test_no_server_errors(case):
     """Every generated request is answered without a 5xx, and errors carry a string detail."""
     response = case.call()
