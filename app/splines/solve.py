@@ -32,7 +32,7 @@ __all__ = ["ConstrainedSolution", "solve_constrained"]
 FEASIBILITY_TOLERANCE = 1e-6  # the contract: every sample within (1 + 1e-6) rho_j
 _SHRINK = 1e-8  # the QP aims slightly inside the tolerance, so rounding never leaves it
 _CONVERGED = 1e-7  # a relaxation this close to feasible is accepted as the optimum
-_NEAR = 0.99  # samples above this ratio join the working set before they are violated
+_NEAR = 0.95  # samples above this ratio join the working set before they are violated
 SOLVER_NAME = "casadi/piqp (working set)"
 
 
