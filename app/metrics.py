@@ -4,14 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.splines.bspline import BSpline
-
 __all__ = [
     "approximation_error",
     "finite_difference_derivatives",
     "jerk_mav_mhav",
     "motion_peaks",
-    "roughness",
 ]
 
 
@@ -25,11 +22,6 @@ def approximation_error(fitted: np.ndarray, samples: np.ndarray, weights: np.nda
     """
     sq = np.sum((np.asarray(fitted) - np.asarray(samples)) ** 2, axis=1)
     return float(np.sum(sq if weights is None else weights * sq))
-
-
-def roughness(spline: BSpline) -> float:
-    """J2 = integral over u in [0, 1] of ||s''(u)||^2, exact."""
-    return spline.roughness()
 
 
 def finite_difference_derivatives(t: np.ndarray, x: np.ndarray, order: int = 3) -> list[np.ndarray]:

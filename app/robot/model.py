@@ -148,10 +148,6 @@ class PandaModel:
         except Exception as error:
             raise RobotModelError(f"MuJoCo could not compile the Panda: {error}") from error
 
-    @property
-    def nq(self) -> int:
-        return self.pin_model.nq
-
     @cached_property
     def effort_limits(self) -> np.ndarray:
         """Shape (7,), joint torque limits [N m] (87 for joints 1-4, 12 for 5-7)."""
@@ -164,10 +160,6 @@ class PandaModel:
     @cached_property
     def upper_limits(self) -> np.ndarray:
         return np.asarray(self.pin_model.upperPositionLimit, dtype=float).copy()
-
-    @cached_property
-    def velocity_limits(self) -> np.ndarray:
-        return np.asarray(self.pin_model.velocityLimit, dtype=float).copy()
 
     # Pinocchio side -------------------------------------------------------------------------
 

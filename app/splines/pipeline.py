@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from app.errors import DemonstrationError, InvalidParameterError
+from app.metrics import approximation_error, finite_difference_derivatives, jerk_mav_mhav, motion_peaks
 from app.splines.bspline import BSpline
 from app.splines.constraints import (
     ConstraintType,
@@ -315,8 +316,6 @@ class OptimizationResult:
     def motion_metrics(self) -> dict[str, dict[str, float]]:
         """Table II and Sec. VI-D figures of the demonstration (finite differences) and of the
         optimized trajectory (closed form), at the demonstration's samples."""
-        from app.metrics import finite_difference_derivatives, jerk_mav_mhav, motion_peaks
-
         demo = self.demonstration
         vel, acc, jerk = finite_difference_derivatives(demo.t, demo.position)
         raw = motion_peaks(vel, acc)
@@ -432,15 +431,16 @@ class TrajectoryOptimizer:
         solve_seconds = time.perf_counter() - start
         smoothing = problem.solve(config.lam) if config.lam > 0 else search.control_points
         final = solution.control_points
+        fitted = problem.evaluate(final)  # once, for both the ratios and J1
         return SplineResult(
             spline=BSpline(final),
             approximating=BSpline(search.control_points),
             smoothing=BSpline(smoothing),
             tolerance=rho,
-            ratios=ratios(problem.deviations(final)),
+            ratios=ratios(fitted - points),
             constraint=kind,
             lam=config.lam,
-            J1=problem.approximation_error(final),
+            J1=approximation_error(fitted, points, cache.weights),
             J2=problem.roughness(final),
             max_violation_ratio=solution.max_violation_ratio,
             optimal=solution.optimal,

@@ -16,6 +16,7 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from app.errors import InvalidParameterError
+from app.metrics import approximation_error
 from app.splines.bspline import BSpline, basis_functions, clamped_uniform_knots, roughness_matrix
 
 __all__ = ["SplineFitProblem", "smoothing_spline"]
@@ -149,8 +150,7 @@ class SplineFitProblem:
 
     def approximation_error(self, control_points: np.ndarray) -> float:
         """J1 = sum_j w_j ||s(u_j) - q_j||^2, eq. (16) with weights."""
-        dev = self.deviations(control_points)
-        return float(np.sum(self.weights * np.sum(dev * dev, axis=1)))
+        return approximation_error(self.evaluate(control_points), self.points, self.weights)
 
     def roughness(self, control_points: np.ndarray) -> float:
         """J2 = tr(P^T G P)."""
