@@ -1,0 +1,195 @@
+"""Paper 000 reproduced on the shipped obstacle-course demonstration (Sec. V-A, VI-B, VI-D).
+
+Every figure comes from the project's public functions: the optimizer (Alg. 1 and the constrained
+smoothing B-spline), the metrics, the sEMG chain and the simulated Panda's execution.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from app.metrics import approximation_error, finite_difference_derivatives, jerk_mav_mhav
+from app.robot import PandaModel, execute_tool_trajectory
+from app.semg import calibrate, stiffness_at, stiffness_from_semg
+from app.splines import (
+    BSpline,
+    OptimizationConfig,
+    SplineFitProblem,
+    TrajectoryOptimizer,
+    cylinder_frames,
+    solve_constrained,
+)
+
+__all__ = ["DEMONSTRATION", "STIFFNESS_LEVELS", "run_paper_000"]
+
+DEMONSTRATION = "obstacle_course_synthetic"
+# The task's three requested accuracy levels (Sec. V-A): minimum, intermediate, highest.
+STIFFNESS_LEVELS = (("minimum", 0.0, 0.25), ("intermediate", 0.25, 0.75), ("highest", 0.75, 1.0 + 1e-9))
+# Table III's constrained rows by their tolerance scale.
+SCALE_KEYS = {1.0: "constrained_rho", 0.5: "constrained_half_rho", 2.0: "constrained_double_rho"}
+RHO_SCALES_FULL = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
+RHO_SCALES_QUICK = (0.5, 1.0, 2.0)
+
+
+def _read(recordings: Path):
+    from app.store import read_demonstration, read_semg
+
+    demo = read_demonstration(recordings / f"{DEMONSTRATION}.csv")
+    semg = read_semg(recordings / f"{DEMONSTRATION}_semg.csv")
+    truth = np.loadtxt(recordings / f"{DEMONSTRATION}_semg_truth.csv", delimiter=",", skiprows=1)
+    mvc = read_semg(recordings / "mvc_calibration_synthetic_semg.csv")
+    return demo, semg, truth, mvc
+
+
+def _scaled(config: OptimizationConfig, scale: float) -> OptimizationConfig:
+    return OptimizationConfig(rho_min=config.rho_min * scale, rho_max=config.rho_max * scale, lam=config.lam)
+
+
+def _j1_j2(spline: BSpline, u: np.ndarray, points: np.ndarray) -> dict[str, float]:
+    return {"J1": approximation_error(spline.evaluate(u), points), "J2": spline.roughness()}
+
+
+def _jerk_by_level(demo, spline: BSpline) -> dict:
+    _, _, jerk_raw = finite_difference_derivatives(demo.t, demo.position)
+    jerk_opt = spline.evaluate(demo.u, 3) / demo.duration**3
+    out = {}
+    for name, low, high in STIFFNESS_LEVELS:
+        mask = (demo.stiffness >= low) & (demo.stiffness < high)
+        raw_mav, raw_mhav = jerk_mav_mhav(jerk_raw[mask])
+        opt_mav, opt_mhav = jerk_mav_mhav(jerk_opt[mask])
+        out[name] = {
+            "samples": int(mask.sum()),
+            "demonstration": {"mav": raw_mav, "mhav": raw_mhav},
+            "optimized": {"mav": opt_mav, "mhav": opt_mhav},
+        }
+    return out
+
+
+def _table3_at_one_n(demo, config: OptimizationConfig, n_control_points: int) -> dict:
+    """Table III with every spline on the same N + 1 (the count Alg. 1 needs for rho*/2).
+
+    With one basis for all five rows, only lambda and the tolerance differ between them, which is
+    the comparison the paper's Table III draws.
+    """
+    u, q = demo.u, demo.position
+    problem = SplineFitProblem(u, q, np.ones(len(u)), n_control_points)
+    frames = cylinder_frames(q)
+    out = {
+        "approximated": _j1_j2(BSpline(problem.solve(0.0)), u, q),
+        "smoothing": _j1_j2(BSpline(problem.solve(config.lam)), u, q),
+    }
+    warm = problem.solve(0.0)
+    for scale in (1.0, 0.5, 2.0):
+        rho = _scaled(config, scale)
+        tolerance = demo.position_tolerance(rho)
+        solution = solve_constrained(problem, config.lam, tolerance, config.constraint, frames, warm)
+        entry = _j1_j2(BSpline(solution.control_points), u, q)
+        entry["max_violation_ratio"] = solution.max_violation_ratio
+        out[SCALE_KEYS[scale]] = entry
+    for entry in out.values():
+        entry["n_control_points"] = n_control_points
+    return out
+
+
+def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
+    """Run every paper 000 experiment that a simulation can address.
+
+    Args:
+        recordings: the folder of the shipped samples.
+        quick: fewer tolerance levels in the N + 1 sweep.
+
+    Returns:
+        (measured numbers, JSON-ready; arrays for the figures).
+    """
+    demo, semg, truth, mvc = _read(recordings)
+    config = OptimizationConfig()  # paper 000 Sec. V-A: rho 5-25 mm, lambda 1e-5, cylinders
+    optimizer = TrajectoryOptimizer()
+    result = optimizer.optimize(demo, config)
+    position = result.position
+    u, q = demo.u, demo.position
+    measured: dict = {"demonstration": DEMONSTRATION, "n_samples": demo.n_samples, "duration_s": demo.duration}
+    measured["config"] = {"rho_min": config.rho_min, "rho_max": config.rho_max, "lambda": config.lam,
+                          "constraint": config.constraint.value}
+
+    # Table II: peak and mean of speed and acceleration.
+    motion = result.motion_metrics()
+    measured["table2"] = {"original": motion["demonstration"], "optimized": motion["optimized"]}
+
+    # Table III: J1 and J2 of the five splines (the constrained ones at rho*, rho*/2, 2 rho*).
+    table3 = {
+        "approximated": _j1_j2(position.approximating, u, q),
+        "smoothing": _j1_j2(position.smoothing, u, q),
+    }
+    table3["approximated"]["n_control_points"] = position.approximating.n_control_points
+    table3["smoothing"]["n_control_points"] = position.smoothing.n_control_points
+    constrained = {1.0: result}
+    for scale in (0.5, 2.0):
+        constrained[scale] = optimizer.optimize(demo, _scaled(config, scale))
+    for scale, run in constrained.items():
+        entry = _j1_j2(run.position.spline, u, q)
+        entry["n_control_points"] = run.position.spline.n_control_points
+        entry["J1_reported"], entry["J2_reported"] = run.position.J1, run.position.J2
+        entry["max_violation_ratio"] = run.position.max_violation_ratio
+        table3[SCALE_KEYS[scale]] = entry
+    measured["table3"] = table3
+    measured["table3_one_n"] = _table3_at_one_n(demo, config, constrained[0.5].position.spline.n_control_points)
+
+    # N + 1 against the tolerance scale (Alg. 1's count).
+    scales = RHO_SCALES_QUICK if quick else RHO_SCALES_FULL
+    sweep = {scale: (constrained[scale] if scale in constrained else optimizer.optimize(demo, _scaled(config, scale)))
+             for scale in scales}
+    measured["control_points"] = {
+        "rho_scale": list(scales),
+        "rho_min_m": [config.rho_min * s for s in scales],
+        "rho_max_m": [config.rho_max * s for s in scales],
+        "n_control_points": [sweep[s].position.spline.n_control_points for s in scales],
+        "J2": [sweep[s].position.J2 for s in scales],
+    }
+
+    # Sec. VI-D: jerk MAV and MHAV per requested stiffness level, demonstrated and optimized.
+    measured["jerk"] = _jerk_by_level(demo, position.spline)
+    measured["jerk"]["all"] = {
+        "demonstration": {"mav": motion["demonstration"]["jerk_mav"], "mhav": motion["demonstration"]["jerk_mhav"]},
+        "optimized": {"mav": motion["optimized"]["jerk_mav"], "mhav": motion["optimized"]["jerk_mhav"]},
+    }
+
+    # Fig. 10 / 12: stiffness from the sEMG (calibrated on the MVC recording) and the tolerance.
+    calibration = calibrate(mvc.signal, mvc.rate_hz).calibration
+    sigma_semg = stiffness_at(semg.t, stiffness_from_semg(semg.signal, semg.rate_hz, calibration), demo.t)
+    sigma_truth = np.interp(demo.t, truth[:, 0], truth[:, 1])
+    deviation = np.linalg.norm(position.spline.evaluate(u) - q, axis=1)
+    measured["stiffness"] = {
+        "semg_rms_error": float(np.sqrt(np.mean((sigma_semg - sigma_truth) ** 2))),
+        "semg_correlation": float(np.corrcoef(sigma_semg, sigma_truth)[0, 1]),
+        "max_violation_ratio": position.max_violation_ratio,
+        "max_deviation_m": float(deviation.max()),
+    }
+
+    # Table I: the raw and the optimized trajectory executed on the simulated Panda.
+    model = PandaModel()
+    raw_log, _ = execute_tool_trajectory(model, demo.t, demo.position, demo.quaternion)
+    columns = result.sample()
+    optimized_log, _ = execute_tool_trajectory(model, demo.t, np.c_[columns["x"], columns["y"], columns["z"]], None)
+    measured["table1"] = {"original": raw_log.pav(), "optimized": optimized_log.pav()}
+
+    stride = max(1, len(raw_log.t) // 3000)
+    series = {
+        "t": demo.t,
+        "position": q,
+        "optimized": position.spline.evaluate(u),
+        "approximating": position.approximating.evaluate(u),
+        "smoothing": position.smoothing.evaluate(u),
+        "stiffness": demo.stiffness,
+        "stiffness_semg": sigma_semg,
+        "stiffness_truth": sigma_truth,
+        "tolerance": position.tolerance,
+        "deviation": deviation,
+        "speed": (np.linalg.norm(finite_difference_derivatives(demo.t, q, 1)[0], axis=1),
+                  np.linalg.norm(position.spline.evaluate(u, 1), axis=1) / demo.duration),
+        "execution_t": raw_log.t[::stride],
+        "execution_error": (raw_log.tracking_error[::stride], optimized_log.tracking_error[::stride]),
+        "execution_torque": (raw_log.tau[::stride], optimized_log.tau[::stride]),
+    }
+    return measured, series

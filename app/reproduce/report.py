@@ -1,0 +1,79 @@
+"""One command for both papers: run, compare, draw, write DIR/index.html and DIR/results.json."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from app.reproduce.comparison import build_claims, build_tables
+from app.reproduce.demonstration_runs import run_paper_000
+from app.reproduce.figures import render_figures
+from app.reproduce.guidance_runs import run_paper_001
+from app.reproduce.html import render_html
+from app.reproduce.paper import paper_values
+
+__all__ = ["COMMAND", "default_recordings", "reproduce"]
+
+COMMAND = "python -m app reproduce"
+
+
+def default_recordings() -> Path:
+    """The shipped samples folder (recordings/ next to the package)."""
+    return Path(__file__).resolve().parents[2] / "recordings"
+
+
+def _plain(value):
+    """JSON-ready: numpy scalars and arrays to Python, non-finite floats to None."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.bool_ | bool):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return float(value) if math.isfinite(value) else None
+    return value
+
+
+def reproduce(out_dir: str | Path, quick: bool = False, recordings: str | Path | None = None) -> dict:
+    """Reproduce both papers' tables and figures that a simulation can address.
+
+    Args:
+        out_dir: folder to write ``index.html`` and ``results.json`` to (created if missing).
+        quick: a reduced run (shorter guidance runs, one simulated user, fewer tolerance levels).
+        recordings: the samples folder; the shipped ``recordings/`` by default.
+
+    Returns:
+        The results, as written to results.json.
+    """
+    from app.store import atomic_write_text
+
+    start = time.perf_counter()
+    folder = Path(recordings) if recordings is not None else default_recordings()
+    measured_000, series_000 = run_paper_000(folder, quick)
+    measured_001, series_001 = run_paper_001(quick)
+    measured = _plain({"p000": measured_000, "p001": measured_001})
+    results = {
+        "command": COMMAND + (" --quick" if quick else ""),
+        "quick": bool(quick),
+        "measured": measured,
+        "paper": {key: value._asdict() for key, value in paper_values().items()},
+        "tables": _plain(build_tables(measured)),
+        "claims": _plain(build_claims(measured)),
+    }
+    figures = render_figures({"p000": series_000, "p001": series_001}, measured)
+    results["figures"] = [{"id": f["id"], "title": f["title"], "caption": f["caption"]} for f in figures]
+    results["runtime_s"] = time.perf_counter() - start
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "results.json", json.dumps(results, indent=1, allow_nan=False) + "\n")
+    atomic_write_text(out / "index.html", render_html(results, figures))
+    return results
