@@ -5,6 +5,7 @@ import pytest
 
 from app.errors import InvalidParameterError
 from app.fixture import (
+    Admittance,
     ArcLengthPath,
     GaussNewtonPhase,
     LqtConfig,
@@ -15,6 +16,7 @@ from app.fixture import (
     make_phase_law,
     near_eds,
     run_scenario,
+    scenario_lqt,
     spatial_sampling,
     target_following_path,
 )
@@ -181,3 +183,93 @@ def test_bad_parameters_are_refused(arc):
         LqtConfig(window=1)
     with pytest.raises(InvalidParameterError, match="center-reaching, target-following"):
         run_scenario("dancing", "gn")
+    with pytest.raises(InvalidParameterError, match="gn, lqt, vm, gc"):
+        run_scenario("center-reaching", "newton")
+    with pytest.raises(InvalidParameterError, match="speed"):
+        run_scenario("target-following", "gn", speed=-1.0)
+
+
+def test_scenarios_use_the_papers_lqt_weights():
+    """Center reaching: c1 47.8, c2 0.02; target following: c1 400, c2 0.14; both c3 0.01, R 1e-5."""
+    center, target = scenario_lqt("center-reaching"), scenario_lqt("target-following")
+    assert (center.c1, center.c2, center.c3, center.r) == (47.8, 0.02, 0.01, 1e-5)
+    assert (target.c1, target.c2, target.c3, target.r) == (400.0, 0.14, 0.01, 1e-5)
+
+
+@pytest.mark.parametrize("method", ["gn", "lqt"])
+def test_center_reaching_user_reaches_and_crosses_the_osculating_centre(arc, method):
+    """Against the fixture's spring the integral-action hand brings the end effector onto the centre
+    and past it, into the region where the closest point of the curve jumps."""
+    log, report, path = run_scenario("center-reaching", method, duration=4.0)
+    center = path.osculating_center(0.5 * path.length)
+    start = path.position(0.5 * path.length)
+    inward = (center - start) / np.linalg.norm(center - start)
+    assert np.min(np.linalg.norm(log.x - center, axis=1)) < 1e-3
+    assert np.max((log.x - center) @ inward) > 2e-3  # beyond the centre
+    assert report["min_eds_margin"] < 0  # eq. (8) violated there
+
+
+def test_admittance_reaches_the_terminal_velocity_of_a_constant_force():
+    """Without the spring, M x'' + B x' = F settles at x' = F / B (eq. 17 with K = 0)."""
+    admittance = Admittance.gravity_compensation()
+    x, v = np.zeros(3), np.zeros(3)
+    force = np.array([3.0, -1.5, 0.0])
+    for _ in range(5000):
+        x, v = admittance.step(x, v, force, np.array([9.0, 9.0, 9.0]), 0.001)  # the reference is ignored
+    np.testing.assert_allclose(v, force / admittance.damping, rtol=1e-6)
+
+
+def test_admittance_spring_balances_the_force_at_f_over_k():
+    """With the fixture's spring, a constant force holds the end effector F / K from mu(s)."""
+    admittance = Admittance()
+    x, v = np.zeros(3), np.zeros(3)
+    force = np.array([0.0, 4.0, 0.0])
+    for _ in range(20000):
+        x, v = admittance.step(x, v, force, np.zeros(3), 0.001)
+    np.testing.assert_allclose(x, force / admittance.stiffness, atol=1e-9)
+
+
+def test_gravity_compensation_baseline_is_not_tied_to_the_curve():
+    """In GC the phase law only observes: the end effector moves as the free admittance, and the
+    figures of Table I are computed as for the fixtures."""
+    log, report, path = run_scenario("target-following", "gc", duration=2.0, tremor=0.0, speed=0.07)
+    assert report["mean_error_m"] < 0.05
+    assert np.isfinite(report["dsj_position"]) and np.isfinite(report["force_off_tangent_mean"])
+
+
+def test_without_tremor_the_user_force_is_smooth():
+    """tremor = 0 removes the 8-12 Hz component: the force's angle rate collapses."""
+    _, with_tremor, _ = run_scenario("target-following", "gn", duration=3.0, speed=0.07)
+    _, without, _ = run_scenario("target-following", "gn", duration=3.0, speed=0.07, tremor=0.0)
+    assert without["force_angle_rate_median"] < with_tremor["force_angle_rate_median"] / 10
+    assert without["dsj_position"] < with_tremor["dsj_position"]
+
+
+def test_dsj_rate_independent_of_a_minimum_jerk_move_is_720():
+    """The rate-independent DSJ of x = L (10 r^3 - 15 r^4 + 6 r^5), r = t / T, is 720 at any rate."""
+    from app.metrics import dsj, dsj_rate_independent
+
+    for dt in (0.002, 0.0005):  # the sum misses ~3 dt of the end jerk: 1.5 % at 2 ms
+        t = np.arange(0.0, 2.0 + dt / 2, dt)
+        r = t / 2.0
+        x = 0.3 * (10 * r**3 - 15 * r**4 + 6 * r**5)
+        assert dsj_rate_independent(x, dt, 0.3) == pytest.approx(720.0, rel=2e-2)
+        assert dsj(x, dt, 0.3) == pytest.approx(dsj_rate_independent(x, dt, 0.3) / dt, rel=1e-12)
+
+
+def test_force_rates_of_a_rotating_and_growing_force():
+    """A force turning at w rad/s in a plane while its modulus grows at a N/s gives rates w and a;
+    ||F|| - |F_tau| is 0 along the tangent and ||F|| across it."""
+    from app.metrics import force_angle_rate, force_magnitude_rate, force_off_tangent
+
+    dt, w, a = 0.001, 2.5, 4.0
+    t = np.arange(0, 1, dt)
+    magnitude = 1.0 + a * t
+    force = magnitude[:, None] * np.c_[np.cos(w * t), np.sin(w * t), 0 * t]
+    np.testing.assert_allclose(force_angle_rate(force, dt), w, rtol=1e-6)
+    np.testing.assert_allclose(force_magnitude_rate(force, dt), a, rtol=1e-6)
+    tangent = np.c_[np.cos(w * t), np.sin(w * t), 0 * t]
+    normal = np.c_[-np.sin(w * t), np.cos(w * t), 0 * t]
+    np.testing.assert_allclose(force_off_tangent(force, tangent), 0.0, atol=1e-12)
+    np.testing.assert_allclose(force_off_tangent(force, normal), magnitude, rtol=1e-12)
+    assert np.isnan(force_angle_rate(np.zeros((3, 3)), dt)).all()

@@ -110,8 +110,12 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
     position = result.position
     u, q = demo.u, demo.position
     measured: dict = {"demonstration": DEMONSTRATION, "n_samples": demo.n_samples, "duration_s": demo.duration}
-    measured["config"] = {"rho_min": config.rho_min, "rho_max": config.rho_max, "lambda": config.lam,
-                          "constraint": config.constraint.value}
+    measured["config"] = {
+        "rho_min": config.rho_min,
+        "rho_max": config.rho_max,
+        "lambda": config.lam,
+        "constraint": config.constraint.value,
+    }
 
     # Table II: peak and mean of speed and acceleration.
     motion = result.motion_metrics()
@@ -138,8 +142,10 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
 
     # N + 1 against the tolerance scale (Alg. 1's count).
     scales = RHO_SCALES_QUICK if quick else RHO_SCALES_FULL
-    sweep = {scale: (constrained[scale] if scale in constrained else optimizer.optimize(demo, _scaled(config, scale)))
-             for scale in scales}
+    sweep = {
+        scale: (constrained[scale] if scale in constrained else optimizer.optimize(demo, _scaled(config, scale)))
+        for scale in scales
+    }
     measured["control_points"] = {
         "rho_scale": list(scales),
         "rho_min_m": [config.rho_min * s for s in scales],
@@ -186,8 +192,10 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
         "stiffness_truth": sigma_truth,
         "tolerance": position.tolerance,
         "deviation": deviation,
-        "speed": (np.linalg.norm(finite_difference_derivatives(demo.t, q, 1)[0], axis=1),
-                  np.linalg.norm(position.spline.evaluate(u, 1), axis=1) / demo.duration),
+        "speed": (
+            np.linalg.norm(finite_difference_derivatives(demo.t, q, 1)[0], axis=1),
+            np.linalg.norm(position.spline.evaluate(u, 1), axis=1) / demo.duration,
+        ),
         "execution_t": raw_log.t[::stride],
         "execution_error": (raw_log.tracking_error[::stride], optimized_log.tracking_error[::stride]),
         "execution_torque": (raw_log.tau[::stride], optimized_log.tau[::stride]),

@@ -73,10 +73,11 @@ def joint_table(series: dict, measured: dict) -> bytes:
     paper = paper_values()
     joints = np.arange(1, 8)
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-    for ax, key, label in zip(axes, ("pav_tracking_error", "pav_torque"), ("tracking error", "torque")):
-        ours = [100 * (b - a) / a for a, b in zip(t1["original"][key], t1["optimized"][key])]
+    for ax, key, label in zip(axes, ("pav_tracking_error", "pav_torque"), ("tracking error", "torque"), strict=True):
+        ours = [100 * (b - a) / a for a, b in zip(t1["original"][key], t1["optimized"][key], strict=True)]
         theirs = [
-            100 * (paper[f"p000.table1.optimized.{key}.{i}"].value - paper[f"p000.table1.original.{key}.{i}"].value)
+            100
+            * (paper[f"p000.table1.optimized.{key}.{i}"].value - paper[f"p000.table1.original.{key}.{i}"].value)
             / paper[f"p000.table1.original.{key}.{i}"].value
             for i in range(7)
         ]
@@ -112,13 +113,21 @@ def table3_plane(series: dict, measured: dict) -> bytes:
     keys = ("approximated", "constrained_half_rho", "constrained_rho", "constrained_double_rho", "smoothing")
     labels = ("lambda = 0", "rho*/2", "rho*", "2 rho*", "smoothing")
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for table, marker, name in (("table3", "s", "ours, Alg. 1's N + 1 per row"), ("table3_one_n", "o", "ours, one N + 1")):
+    for table, marker, name in (
+        ("table3", "s", "ours, Alg. 1's N + 1 per row"),
+        ("table3_one_n", "o", "ours, one N + 1"),
+    ):
         t3 = measured["p000"][table]
         ax.plot([t3[k]["J1"] for k in keys], [t3[k]["J2"] for k in keys], marker=marker, label=name)
-    ax.plot([paper[f"p000.table3.{k}.J1"].value for k in keys], [paper[f"p000.table3.{k}.J2"].value for k in keys],
-            marker="^", color="0.5", label="paper")
+    ax.plot(
+        [paper[f"p000.table3.{k}.J1"].value for k in keys],
+        [paper[f"p000.table3.{k}.J2"].value for k in keys],
+        marker="^",
+        color="0.5",
+        label="paper",
+    )
     t3 = measured["p000"]["table3_one_n"]
-    for k, label in zip(keys, labels):
+    for k, label in zip(keys, labels, strict=True):
         ax.annotate(label, (t3[k]["J1"], t3[k]["J2"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -208,8 +217,9 @@ def center_reaching(series: dict, measured: dict) -> bytes:
     b1.boxplot([rates[law][0] for law in laws], tick_labels=[law.upper() for law in laws], showfliers=False)
     b1.set_ylabel("d|F|/dt near the EDS [N/s]")
     b1.set_title("(d), (e) over all runs, near the EDS")
-    b2.boxplot([rates[law][1] for law in laws], tick_labels=[law.upper() for law in laws], showfliers=False,
-               whis=(5, 95))
+    b2.boxplot(
+        [rates[law][1] for law in laws], tick_labels=[law.upper() for law in laws], showfliers=False, whis=(5, 95)
+    )
     b2.set_yscale("log")
     b2.set_ylabel("d angle(F)/dt near the EDS [rad/s]")
     return _png(fig)
@@ -225,7 +235,7 @@ def target_following(series: dict, measured: dict) -> bytes:
     ax.plot(*any_log.target.T, color="k", lw=1.5, label="mu")
     for law, log in logs.items():
         ax.plot(*log.x.T, color=COLORS[law], lw=0.6, label=law.upper())
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left")
     ax.set_title("(b) end effector")
     from app.metrics import force_off_tangent
 
@@ -275,8 +285,7 @@ def dsj_bars(series: dict, measured: dict) -> bytes:
     a.set_ylabel("DSJ(s), eq. (21) as printed")
     a.legend(fontsize=8)
     b.bar(x - 0.27, [tf[k]["with_tremor"]["dsj_position"] for k in laws], 0.27, label="ours, tremor", color="tab:blue")
-    b.bar(x, [tf[k]["without_tremor"]["dsj_position"] for k in laws], 0.27, label="ours, no tremor",
-          color="tab:cyan")
+    b.bar(x, [tf[k]["without_tremor"]["dsj_position"] for k in laws], 0.27, label="ours, no tremor", color="tab:cyan")
     b.bar(x + 0.27, [paper[f"p001.table1.{k}.dsj_position"].value for k in laws], 0.27, label="paper", color="0.6")
     b.set_xticks(x, [k.upper() for k in laws])
     b.set_yscale("log")
@@ -287,10 +296,14 @@ def dsj_bars(series: dict, measured: dict) -> bytes:
 
 # (id, title, caption, function)
 FIGURES = (
-    ("stiffness-tolerance", "Paper 000, Fig. 10 / 12: stiffness and tolerance along the demonstration",
-     "Top: the stiffness the task asks for, the one estimated from the shipped sEMG, and the demonstration's "
-     "column. Bottom: the tolerance rho_j mapped from it and the optimized spline's deviation, which stays "
-     "inside.", stiffness_tolerance),
+    (
+        "stiffness-tolerance",
+        "Paper 000, Fig. 10 / 12: stiffness and tolerance along the demonstration",
+        "Top: the stiffness the task asks for, the one estimated from the shipped sEMG, and the demonstration's "
+        "column. Bottom: the tolerance rho_j mapped from it and the optimized spline's deviation, which stays "
+        "inside.",
+        stiffness_tolerance,
+    ),
     ("paths", "Paper 000, Fig. 10-11: demonstrated and optimized path and speed", "", paths_and_speed),
     ("table1", "Paper 000, Table I: change of the peak joint error and torque", "", joint_table),
     ("execution", "Paper 000, Fig. 13: joint errors and torques on the simulated Panda", "", execution_traces),
@@ -298,10 +311,13 @@ FIGURES = (
     ("control-points", "Paper 000, Alg. 1: N + 1 against the tolerance", "", control_points),
     ("jerk", "Paper 000, Fig. 21: jerk MAV by stiffness level", "", jerk_levels),
     ("fig3", "Paper 001, Fig. 3: LQT phase velocity for several c2", "", lqt_reaching),
-    ("fig5", "Paper 001, Fig. 5: center reaching near the EDS",
-     "Force smoothed over 20 samples (20 ms), as x before DSJ(x); its argument is the angle in the plane of the "
-     "curve. Box plots: samples where the margin of eq. (8) is below 0.2, all simulated users; whiskers 5-95 %.",
-     center_reaching),
+    (
+        "fig5",
+        "Paper 001, Fig. 5: center reaching near the EDS",
+        "Force smoothed over 20 samples (20 ms), as x before DSJ(x); its argument is the angle in the plane of the "
+        "curve. Box plots: samples where the margin of eq. (8) is below 0.2, all simulated users; whiskers 5-95 %.",
+        center_reaching,
+    ),
     ("fig6", "Paper 001, Fig. 6: target following", "", target_following),
     ("dsj", "Paper 001, Table I: DSJ of phase and position", "", dsj_bars),
 )

@@ -13,12 +13,14 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from app.fixture import (
+    TARGET_SPEED,
     TREMOR_M,
     LqtConfig,
     MinimumJerkLqtPhase,
     center_reaching_path,
     run_scenario,
     scenario_lqt,
+    target_following_path,
 )
 from app.metrics import force_angle_rate, force_magnitude_rate, moving_average
 
@@ -31,7 +33,8 @@ FIG3_C2 = (2.0, 0.14, 0.02)
 
 def _run(task: tuple) -> tuple[tuple, object, dict]:
     scenario, method, duration, seed, tremor = task
-    log, report, _ = run_scenario(scenario, method, duration=duration, seed=seed, tremor=tremor)
+    speed = TARGET_SPEED if scenario == "target-following" else None
+    log, report, _ = run_scenario(scenario, method, duration=duration, seed=seed, tremor=tremor, speed=speed)
     return task, log, report
 
 
@@ -66,8 +69,11 @@ def _fig3(quick: bool) -> dict:
         law = MinimumJerkLqtPhase(path, 0.001, LqtConfig(c2=c2))
         law.reset(0.0)
         s_dot = np.array([law.step(target, np.zeros(3)).s_dot for _ in range(steps)])
-        out[f"{c2:g}"] = {"s_dot": s_dot, "reverses": bool(s_dot.min() < -0.05 * s_dot.max()),
-                          "min_over_peak": float(s_dot.min() / s_dot.max())}
+        out[f"{c2:g}"] = {
+            "s_dot": s_dot,
+            "reverses": bool(s_dot.min() < -0.05 * s_dot.max()),
+            "min_over_peak": float(s_dot.min() / s_dot.max()),
+        }
     return out
 
 
@@ -85,7 +91,9 @@ def run_paper_001(quick: bool = False, workers: int | None = None) -> tuple[dict
     Returns:
         (measured numbers, JSON-ready; logs and arrays for the figures).
     """
-    center_duration, target_duration = (4.0, 6.0) if quick else (12.0, 50.0)
+    # Target following at the paper's speed over the whole path (quick: its first part).
+    full_target = target_following_path().length / TARGET_SPEED
+    center_duration, target_duration = (4.0, 6.0) if quick else (12.0, round(full_target, 1))
     center_seeds = (0,) if quick else (0, 1, 2)  # paper: three users
     target_seeds = (0,) if quick else (0, 1)
     tasks = [("center-reaching", m, center_duration, seed, TREMOR_M) for m in CENTER_METHODS for seed in center_seeds]
@@ -110,6 +118,8 @@ def run_paper_001(quick: bool = False, workers: int | None = None) -> tuple[dict
             "target_duration_s": target_duration,
             "center_users": len(center_seeds),
             "target_users": len(target_seeds),
+            "target_speed_m_s": TARGET_SPEED,
+            "target_path_length_m": target_following_path().length,
         }
     }
     series: dict = {"center": {}, "target": {}, "center_rates": {}}
@@ -144,6 +154,7 @@ def run_paper_001(quick: bool = False, workers: int | None = None) -> tuple[dict
     measured["target_following"] = target
     fig3 = _fig3(quick)
     series["fig3"] = fig3
-    measured["fig3"] = {k: {"reverses": v["reverses"], "min_over_peak": v["min_over_peak"]}
-                        for k, v in fig3.items() if k != "t"}
+    measured["fig3"] = {
+        k: {"reverses": v["reverses"], "min_over_peak": v["min_over_peak"]} for k, v in fig3.items() if k != "t"
+    }
     return measured, series

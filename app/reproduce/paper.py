@@ -90,8 +90,6 @@ def _table_001() -> dict[str, PaperValue]:
     out["p001.settings.center_reaching.c2"] = PaperValue(0.02, settings + "-B", "center reaching", "c2")
     out["p001.settings.target_following.c1"] = PaperValue(400.0, settings + "-C", "target following", "c1")
     out["p001.settings.target_following.c2"] = PaperValue(0.14, settings + "-C", "target following", "c2")
-    out["p001.settings.target_following.duration_s"] = PaperValue(50.0, settings + "-C", "target following", "T [s]")
-    out["p001.settings.target_following.length_m"] = PaperValue(3.5, settings + "-C", "target following", "L [m]")
     return out
 
 
