@@ -88,7 +88,7 @@ def test_the_page_is_self_contained_and_shows_every_row(report):
         assert base64.b64decode(data)[:8] == b"\x89PNG\r\n\x1a\n"
     for table in results["tables"]:
         for row in table["rows"]:
-            assert f"<td class='num'>{format_number(row['ours'])}</td>" in page
+            assert f"<span class='ours'>{format_number(row['ours'])}</span>" in page
 
 
 def test_lqt_weights_are_the_papers_per_scenario(report):

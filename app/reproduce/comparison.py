@@ -216,8 +216,56 @@ def _settings_001(m: dict) -> dict:
     return t.table
 
 
+def _median_ratio(ours: list, theirs: list) -> float:
+    ratios = sorted(a / b for a, b in zip(ours, theirs, strict=True))
+    return ratios[len(ratios) // 2]
+
+
+def _notes(m: dict) -> dict[str, str]:
+    """One sentence per table: where ours and the paper's differ, and why."""
+    paper = paper_values()
+    t1 = m["p000"]["table1"]
+    error_ratio = _median_ratio(
+        t1["original"]["pav_tracking_error"],
+        [paper[f"p000.table1.original.pav_tracking_error.{i}"].value for i in range(7)],
+    )
+    t3 = m["p000"]["table3_one_n"]
+    j2_ratio = paper["p000.table3.approximated.J2"].value / t3["approximated"]["J2"]
+    settings = m["p001"]["settings"]
+    return {
+        "p000-table1": f"Our peak errors are {error_ratio:.2g} times the paper's (median over joints): the simulated "
+        "Panda has an exact model, no friction, no sensor noise and no delay, and executes a synthetic "
+        "demonstration of another path; compare the changes.",
+        "p000-table2": "The paper prints no unit; ours are m/s and m/s^2 on a slower synthetic demonstration sampled "
+        "at 100 Hz, so only the changes compare.",
+        "p000-table3": "With Alg. 1's N + 1 per row each spline has its own basis, and at rho* and 2 rho* the "
+        "smoothing spline already lies inside the tube, so the constrained rows equal it.",
+        "p000-table3-one-n": f"The paper's J2 is {j2_ratio:.2g} times ours for the approximating spline: its path "
+        "has more and sharper corners per unit of u; on one basis only lambda and rho differ between the rows.",
+        "p000-jerk": "The paper reports box plots over ten subjects; ours is one synthetic demonstration, "
+        "its jerk by finite differences at 100 Hz.",
+        "p000-control-points": "The paper gives no such sweep; it states that looser tubes need fewer control "
+        "points, which the counts check.",
+        "p001-table1": "Our T and L are "
+        f"{settings['target_duration_s']:g} s and {settings['target_path_length_m']:.2f} m against the paper's 50 s "
+        "and 3.5 m, and the paper's DSJ sums samples at its own rate, so compare ratios between laws; our errors are "
+        "smaller because the simulated user's only imprecisions are a 0.15 s reaction delay and tremor.",
+        "p001-fig5": "The paper gives this figure as box plots without numbers; ours pools every simulated user's "
+        "samples near the EDS.",
+        "p001-settings": "As in the paper.",
+    }
+
+
 def build_tables(measured: dict) -> list[dict]:
-    """Every ours-vs-paper table of the report."""
+    """Every ours-vs-paper table of the report, each with its note on how ours differ."""
+    tables = _tables(measured)
+    notes = _notes(measured)
+    for table in tables:
+        table["note"] = notes[table["id"]]
+    return tables
+
+
+def _tables(measured: dict) -> list[dict]:
     return [
         _table1_000(measured),
         _table2_000(measured),
