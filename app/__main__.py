@@ -165,7 +165,7 @@ def _serve(args: argparse.Namespace) -> None:
 
 def _guide(args: argparse.Namespace) -> None:
     from app.fixture import ArcLengthPath, run_scenario
-    from app.store import atomic_write_text, read_report_spline, trajectory_csv, write_json
+    from app.io import atomic_write_text, read_report_spline, trajectory_csv, write_json
 
     path = ArcLengthPath.from_spline(read_report_spline(args.path)) if args.path else None
     log, report, used = run_scenario(args.scenario, args.method, path, args.duration, seed=args.seed)
@@ -181,7 +181,7 @@ def _guide(args: argparse.Namespace) -> None:
 
 def _calibrate(args: argparse.Namespace) -> None:
     from app.semg import calibrate
-    from app.store import read_semg, write_json
+    from app.io import read_semg, write_json
 
     recording = read_semg(args.semg, args.semg_rate)
     result = calibrate(recording.signal, recording.rate_hz, args.mains)
@@ -194,7 +194,7 @@ def _calibrate(args: argparse.Namespace) -> None:
 
 def _stiffness(args: argparse.Namespace) -> None:
     from app.semg import stiffness_at, stiffness_from_semg
-    from app.store import atomic_write_text, read_calibration, read_semg, trajectory_csv
+    from app.io import atomic_write_text, read_calibration, read_semg, trajectory_csv
 
     recording = read_semg(args.semg, args.semg_rate)
     calibration = read_calibration(args.calibration)
@@ -209,7 +209,7 @@ def _stiffness(args: argparse.Namespace) -> None:
 
 def _optimize(args: argparse.Namespace) -> None:
     from app.splines import OptimizationConfig, optimize_demonstration
-    from app.store import atomic_write_text, read_demonstration, trajectory_csv, write_json
+    from app.io import atomic_write_text, read_demonstration, trajectory_csv, write_json
 
     config = OptimizationConfig.from_mapping(vars(args))
     demo = read_demonstration(args.demo)
@@ -241,7 +241,7 @@ def _optimize(args: argparse.Namespace) -> None:
 
 def _execute(args: argparse.Namespace) -> None:
     from app.robot import PandaModel, execute_tool_trajectory
-    from app.store import read_demonstration, report_trajectory, write_json
+    from app.io import read_demonstration, report_trajectory, write_json
 
     demo = read_demonstration(args.demo)
     model = PandaModel()
@@ -270,7 +270,8 @@ def _execute(args: argparse.Namespace) -> None:
 
 def _with_semg_stiffness(demo, args: argparse.Namespace):
     from app.errors import InvalidParameterError
-    from app.store import read_calibration, read_semg, semg_stiffness_for_demonstration
+    from app.io import read_calibration, read_semg
+    from app.semg import semg_stiffness_for_demonstration
 
     if not (args.semg and args.calibration):
         raise InvalidParameterError("--semg and --calibration go together: give both files")

@@ -18,8 +18,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from app.errors import TeachingError
-from app.splines.pipeline import Demonstration
-from app.store import atomic_write_text, parse_demonstration_csv, remove_stale_parts
+from app.demonstration import Demonstration
+from app.io import atomic_write_text, parse_demonstration_csv, remove_stale_parts
 
 __all__ = ["NotFoundError", "Recording", "RecordingStore"]
 

@@ -17,7 +17,8 @@ from app.errors import InvalidParameterError, SignalError
 from app.recordings import NotFoundError, Recording, RecordingStore
 from app.semg import Calibration, CalibrationResult, calibrate
 from app.splines import Demonstration, OptimizationConfig, OptimizationResult, TrajectoryOptimizer
-from app.store import parse_demonstration_csv, parse_semg_csv, semg_stiffness_for_demonstration, trajectory_csv
+from app.io import parse_demonstration_csv, parse_semg_csv, trajectory_csv
+from app.semg import semg_stiffness_for_demonstration
 
 __all__ = ["Studio"]
 
@@ -77,7 +78,7 @@ class Studio:
         return entry
 
     def save_demonstration(self, demo: Demonstration, name: str) -> Recording:
-        from app.store import demonstration_csv
+        from app.io import demonstration_csv
 
         entry = self.store.add(demonstration_csv(demo), name)
         self._notify("recording", entry.id)

@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from app.robot import PandaModel, TeachingSimulation, execute_tool_trajectory, trajectory_ik
-from app.store import read_demonstration
+from app.io import read_demonstration
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -11,7 +11,7 @@ import pytest
 
 from app.__main__ import main
 from app.splines import Demonstration
-from app.store import demonstration_csv
+from app.io import demonstration_csv
 from app.synthetic import tilted_welding
 
 ROOT = Path(__file__).resolve().parents[1]

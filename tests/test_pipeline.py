@@ -132,8 +132,10 @@ def test_bad_demonstrations_are_refused_clearly(make, message):
     ("kwargs", "message"),
     [
         ({"rho_min": 0.03}, "must not be larger than rho_max"),
-        ({"rho_min": -0.001}, "rho_min must be a finite number > 0"),
-        ({"lam": -1.0}, "lambda must be a finite number >= 0"),
+        ({"rho_min": -0.001}, r"rho_min must be in \[1e-05, 1\] m, got -0.001"),
+        ({"rho_max": float("nan")}, r"rho_max must be a finite number in \[1e-05, 1\] m"),
+        ({"lam": -1.0}, r"lambda must be in \[0, 1000\], got -1"),
+        ({"lam": 1e308}, r"lambda must be in \[0, 1000\]"),
         ({"constraint": "sphere"}, "valid constraints are: box, ball, cylinder"),
         ({"rotation_constraint": "cylinder"}, "positions only"),
         ({"n_start": 2}, "n_start"),

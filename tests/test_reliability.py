@@ -231,7 +231,7 @@ def test_a_path_that_doubles_back_is_optimized_within_tolerance():
 def test_absurd_rho_and_lambda(kwargs, message):
     """Absurd but finite values give a valid answer; non-finite ones are refused with a message."""
     demo_text = SAMPLE.read_text()
-    from app.store import parse_demonstration_csv
+    from app.io import parse_demonstration_csv
 
     demo = parse_demonstration_csv(demo_text)
     if message is not None:

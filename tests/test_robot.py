@@ -17,7 +17,7 @@ from app.robot import (
     trajectory_ik,
 )
 from app.splines import optimize_demonstration
-from app.store import read_demonstration
+from app.io import read_demonstration
 from tests.test_semg import RECORDINGS
 
 

@@ -21,7 +21,7 @@ from app.semg import (
     stiffness_at,
     stiffness_from_semg,
 )
-from app.store import parse_semg_csv, read_calibration, read_semg
+from app.io import parse_semg_csv, read_calibration, read_semg
 
 RATE = 1000.0
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"

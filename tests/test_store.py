@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from app.errors import DemonstrationError
-from app.store import atomic_write_text, demonstration_csv, parse_demonstration_csv
+from app.io import atomic_write_text, demonstration_csv, parse_demonstration_csv
 
 
 def test_demonstration_round_trip(course_demo):
@@ -56,7 +56,7 @@ def test_atomic_write_leaves_no_partial_file(tmp_path, monkeypatch):
 
 def test_too_many_rows_are_refused_without_loading_them(monkeypatch):
     """A file over the row limit (10^7 rows in practice) is refused with a message, not loaded."""
-    import app.store as store
+    import app.io.table as store
 
     monkeypatch.setattr(store, "MAX_ROWS", 1000)
     text = "t,x,y,z,stiffness\n" + "".join(f"{k},0,0,0,0\n" for k in range(1500))

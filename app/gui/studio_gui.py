@@ -23,7 +23,7 @@ from app.robot import PandaModel, Recorder, SimulatedHuman, TeachingSimulation, 
 from app.robot.execution import execute_tool_trajectory
 from app.semg import stiffness_from_semg
 from app.splines import ConstraintType, Demonstration, OptimizationConfig, OptimizationResult
-from app.store import parse_semg_csv
+from app.io import parse_semg_csv
 from app.studio import Studio
 from app.synthetic import OBSTACLE_COURSE, TILTED_WELDING_POINTS
 

@@ -1,6 +1,8 @@
 """Constrained smoothing B-splines with per-sample tolerances (paper 000 Sec. III, App. A-B)."""
 
+from app.demonstration import Demonstration
 from app.splines.bspline import BSpline, basis_functions, clamped_uniform_knots, roughness_matrix
+from app.splines.config import OptimizationConfig
 from app.splines.constraints import (
     ConstraintType,
     constraint_type,
@@ -8,20 +10,15 @@ from app.splines.constraints import (
     tolerance_from_stiffness,
     violation_ratios,
 )
-from app.splines.pipeline import (
-    Demonstration,
-    OptimizationConfig,
-    OptimizationResult,
-    OrientationSpline,
-    SplineResult,
-    TrajectoryOptimizer,
-    optimize_demonstration,
-)
+from app.splines.optimizer import TrajectoryOptimizer, optimize_demonstration
+from app.splines.result import OptimizationResult, OrientationSpline, SplineResult
+from app.splines.sampling import MAX_RATE_HZ, sample_times, sample_trajectory
 from app.splines.search import FitCache, SearchResult, minimum_control_points
 from app.splines.smoothing import SplineFitProblem, smoothing_spline
 from app.splines.solve import ConstrainedSolution, solve_constrained
 
 __all__ = [
+    "MAX_RATE_HZ",
     "BSpline",
     "ConstrainedSolution",
     "ConstraintType",
@@ -41,6 +38,8 @@ __all__ = [
     "minimum_control_points",
     "optimize_demonstration",
     "roughness_matrix",
+    "sample_times",
+    "sample_trajectory",
     "smoothing_spline",
     "solve_constrained",
     "tolerance_from_stiffness",

@@ -1,8 +1,8 @@
 """The first stage of paper 000 Alg. 1: the smallest N whose approximating spline is feasible.
 
 Feasibility of the lambda = 0 spline is not monotone in N (paper 000 Fig. 5), so the search scans
-N upwards from the start value and stops at the first feasible one: that N is exactly the smallest,
-not an upper bound. The least-squares fits depend on the samples only, not on rho or lambda, so a
+N upwards from the start value and stops at the first feasible one: the smallest N whose
+least-squares fit is feasible (the constrained problem itself may be feasible with fewer). The least-squares fits depend on the samples only, not on rho or lambda, so a
 :class:`FitCache` keeps them: when only the tolerance limits move (the live sliders), the scan
 re-reads cached deviations instead of refitting.
 """
@@ -56,6 +56,7 @@ class FitCache:
         self._memory_limit = memory_limit_bytes
         self._memory = 0
         self._lock = threading.Lock()
+        self.lock = threading.RLock()  # held by the optimization using these fits (optimizer.py)
 
     @property
     def n_samples(self) -> int:

@@ -1,0 +1,131 @@
+"""The demonstration: the domain record every part of the studio passes around.
+
+A demonstration is samples j = 0..n of time, end-effector pose and hand stiffness (or tolerance),
+as taught (paper 000 Sec. II). The spline optimization, the robot, the recordings store and the
+file formats all take and return this one record.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from app.errors import DemonstrationError
+
+__all__ = ["Demonstration", "ToleranceLimits"]
+
+
+class ToleranceLimits(Protocol):
+    """What the stiffness-to-tolerance map needs of a configuration (eq. 3)."""
+
+    rho_min: float
+    rho_max: float
+    mapping_shape: float
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """A demonstration: samples j = 0..n of time, pose and stiffness (or tolerance).
+
+    Attributes:
+        t: Shape (n + 1,), strictly increasing [s].
+        position: Shape (n + 1, 3) [m], end effector in the robot base frame.
+        quaternion: Shape (n + 1, 4) unit (w, x, y, z), or None.
+        stiffness: Shape (n + 1,), sigma in [0, 1], or None.
+        tolerance: Shape (n + 1,), rho_j [m], or None (used when no stiffness is given).
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    quaternion: np.ndarray | None = None
+    stiffness: np.ndarray | None = None
+    tolerance: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t, dtype=float).ravel()
+        position = np.asarray(self.position, dtype=float)
+        n = t.shape[0]
+        if n < 4:
+            raise DemonstrationError(f"a demonstration needs at least 4 samples for a cubic spline, got {n}")
+        if position.shape != (n, 3):
+            raise DemonstrationError(f"position must have shape ({n}, 3) to match t, got {position.shape}")
+        _check_finite("t", t)
+        _check_finite("position", position)
+        steps = np.diff(t)
+        if np.any(steps <= 0):
+            j = int(np.argmax(steps <= 0)) + 1
+            raise DemonstrationError(
+                f"times must be strictly increasing, but t[{j}] = {t[j]:g} s follows t[{j - 1}] = {t[j - 1]:g} s"
+            )
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "position", position)
+        if self.quaternion is not None:
+            q = np.asarray(self.quaternion, dtype=float)
+            if q.shape != (n, 4):
+                raise DemonstrationError(f"quaternion must have shape ({n}, 4), got {q.shape}")
+            _check_finite("quaternion", q)
+            norms = np.linalg.norm(q, axis=1)
+            if np.any(norms < 1e-6):
+                j = int(np.argmax(norms < 1e-6))
+                raise DemonstrationError(f"the quaternion of sample {j} has zero length; it must be a unit quaternion")
+            object.__setattr__(self, "quaternion", q / norms[:, None])
+        if self.stiffness is not None:
+            sigma = np.asarray(self.stiffness, dtype=float).ravel()
+            if sigma.shape != (n,):
+                raise DemonstrationError(f"stiffness must have {n} values, got {sigma.shape[0]}")
+            _check_finite("stiffness", sigma)
+            if sigma.min() < 0 or sigma.max() > 1:
+                j = int(np.argmax((sigma < 0) | (sigma > 1)))
+                raise DemonstrationError(f"stiffness must be in [0, 1], got {sigma[j]:g} at sample {j}")
+            object.__setattr__(self, "stiffness", sigma)
+        if self.tolerance is not None:
+            rho = np.asarray(self.tolerance, dtype=float).ravel()
+            if rho.shape != (n,):
+                raise DemonstrationError(f"tolerance must have {n} values, got {rho.shape[0]}")
+            _check_finite("tolerance", rho)
+            if rho.min() <= 0:
+                j = int(np.argmin(rho))
+                raise DemonstrationError(f"tolerance must be > 0 m, got {rho[j]:g} at sample {j}")
+            object.__setattr__(self, "tolerance", rho)
+
+    @property
+    def n_samples(self) -> int:
+        """n + 1."""
+        return self.t.shape[0]
+
+    @property
+    def duration(self) -> float:
+        """t_n - t_0 [s]."""
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def u(self) -> np.ndarray:
+        """Shape (n + 1,), u_j = (t_j - t_0) / (t_n - t_0), eq. (20)."""
+        return (self.t - self.t[0]) / self.duration
+
+    def sigma(self, config: ToleranceLimits) -> np.ndarray:
+        """The stiffness of every sample; inferred from the tolerance column when only it is given."""
+        if self.stiffness is not None:
+            return self.stiffness
+        if self.tolerance is not None:
+            return np.clip((config.rho_max - self.tolerance) / (config.rho_max - config.rho_min), 0.0, 1.0)
+        raise DemonstrationError(
+            "the demonstration has neither a stiffness nor a tolerance column; give one, or an sEMG recording"
+        )
+
+    def position_tolerance(self, config: ToleranceLimits) -> np.ndarray:
+        """rho_j [m]: the given tolerance column, else mapped from stiffness (eq. 3)."""
+        from app.splines.constraints import tolerance_from_stiffness  # the splines package imports this module
+
+        if self.stiffness is None and self.tolerance is not None:
+            return self.tolerance
+        return tolerance_from_stiffness(self.sigma(config), config.rho_min, config.rho_max, config.mapping_shape)
+
+
+def _check_finite(name: str, values: np.ndarray) -> None:
+    bad = ~np.isfinite(values)
+    if bad.any():
+        j = int(np.argmax(bad.reshape(len(values), -1).any(axis=1)))
+        raise DemonstrationError(f"{name} must be finite numbers, but sample {j} holds NaN or inf")

@@ -1,0 +1,80 @@
+"""The sEMG CSV and the calibration JSON (docs/formats.md)."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+
+from app.errors import DemonstrationError, InvalidParameterError, SignalError
+from app.io.table import csv_text, numeric_table, read_text
+from app.semg import Calibration, SemgRecording
+
+__all__ = ["parse_calibration_json", "parse_semg_csv", "read_calibration", "read_semg", "semg_csv"]
+
+_TIME_NAMES = ("t", "time", "timestamp", "time_s")
+
+
+def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
+    """An sEMG recording from CSV text: with or without header, with or without a time column.
+
+    Without a time column the rate must be given. Any number of channels >= 1 is accepted.
+    """
+    try:
+        header, body = numeric_table(text, "sEMG", header_optional=True)
+    except DemonstrationError as error:
+        raise SignalError(str(error)) from None
+    names = header if header is not None else [f"ch{k + 1}" for k in range(body.shape[1])]
+    time_columns = [k for k, name in enumerate(names) if name in _TIME_NAMES]
+    channels = [k for k in range(len(names)) if k not in time_columns]
+    if not channels:
+        raise SignalError("the sEMG file has a time column but no channel columns; it needs at least one channel")
+    if body.shape[0] < 2:
+        raise SignalError(f"the sEMG file has {body.shape[0]} sample; it needs many (1 kHz is usual)")
+    if time_columns:
+        t = body[:, time_columns[0]]
+        if not np.isfinite(t).all():
+            raise SignalError("the sEMG time column holds NaN or inf")
+        steps = np.diff(t)
+        if np.any(steps <= 0):
+            j = int(np.argmax(steps <= 0)) + 1
+            raise SignalError(f"sEMG times must increase, but row {j + 1} has t = {t[j]:g} after {t[j - 1]:g}")
+        step = float(np.median(steps))
+        if np.max(np.abs(steps - step)) > 0.5 * step:
+            raise SignalError("the sEMG samples are not evenly spaced in time; resample the recording to a fixed rate")
+        measured = float(np.round(1.0 / step, 6))  # the rate as written, without rounding noise
+        rate = measured if rate_hz is None else float(rate_hz)
+    else:
+        if rate_hz is None:
+            raise SignalError("the sEMG file has no t column; give its sampling rate (--semg-rate HZ)")
+        rate = float(rate_hz)
+        if not np.isfinite(rate) or rate <= 0:
+            raise InvalidParameterError(f"the sEMG rate must be > 0 Hz, got {rate_hz}")
+        t = np.arange(body.shape[0]) / rate
+    return SemgRecording(t, body[:, channels], rate, [names[k] for k in channels])
+
+
+def read_semg(path: str | os.PathLike, rate_hz: float | None = None) -> SemgRecording:
+    """Read an sEMG CSV file."""
+    return parse_semg_csv(read_text(path, "an sEMG recording"), rate_hz)
+
+
+def semg_csv(t: np.ndarray, signal: np.ndarray) -> str:
+    """The sEMG CSV text (t, ch1..chN) of a recording, at 6 significant digits."""
+    columns = {"t": t} | {f"ch{k + 1}": signal[:, k] for k in range(signal.shape[1])}
+    return csv_text(columns, ["%.10g"] + ["%.6g"] * signal.shape[1])
+
+
+def parse_calibration_json(text: str, where: str = "the calibration") -> Calibration:
+    """A calibration from its JSON text."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise InvalidParameterError(f"{where} is not valid JSON: {error.msg} at line {error.lineno}") from None
+    return Calibration.from_dict(data)
+
+
+def read_calibration(path: str | os.PathLike) -> Calibration:
+    """Read a calibration JSON file."""
+    return parse_calibration_json(read_text(path, "a calibration"), str(path))

@@ -1,0 +1,131 @@
+"""CSV tables as the project reads and writes them: one header row, numbers below.
+
+Readers report the offending row and column in their messages; they accept ``,``, ``;`` or tab
+as the delimiter and any of LF, CRLF or CR line endings.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+
+from app.errors import DemonstrationError
+
+__all__ = ["MAX_FIELD_CHARS", "MAX_ROWS", "csv_text", "is_number", "numeric_table", "read_text"]
+
+MAX_ROWS = 2_000_000  # about 33 minutes at 1 kHz; larger files are refused, not loaded
+MAX_FIELD_CHARS = 1000  # a number never needs more; longer cells are refused with a message
+
+
+def is_number(text: str) -> bool:
+    """Whether text parses as a float."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def numeric_table(text: str, what: str, header_optional: bool = False) -> tuple[list[str] | None, np.ndarray]:
+    """Header and numeric body of a CSV text, with messages that name the offending cell.
+
+    Args:
+        text: the file's content.
+        what: what the file is, for messages ("demonstration", "sEMG").
+        header_optional: a first row of numbers is data, and the header is then None.
+
+    Returns:
+        (lower-case column names or None, Shape (rows, columns) float array).
+    """
+    if not text.strip():
+        raise DemonstrationError(f"the {what} file is empty; it needs a header row and one row per sample")
+    if "\x00" in text[:4096]:
+        raise DemonstrationError(f"the {what} file is binary, not CSV text")
+    if "\r" in text:
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
+    sample = text[:4096]
+    delimiter = ","
+    if sample.count(",") == 0:
+        for candidate in (";", "\t"):
+            if candidate in sample:
+                delimiter = candidate
+                break
+    reader = csv.reader(io.StringIO(text), delimiter=delimiter)
+    try:
+        return _rows(reader, what, header_optional)
+    except csv.Error as error:
+        raise DemonstrationError(
+            f"the {what} file is not a CSV table (line {reader.line_num}: {error}); "
+            f"cells are numbers of at most {MAX_FIELD_CHARS} characters"
+        ) from None
+
+
+def _rows(reader, what: str, header_optional: bool) -> tuple[list[str] | None, np.ndarray]:
+    first = next(reader, [])
+    _check_cells(first, 1, what)
+    header: list[str] | None = [h.strip().lower() for h in first]
+    rows = []
+    if header_optional and header and all(is_number(h) for h in header):
+        rows.append(first)  # no header: the first row is data
+        header = None
+    elif not header or all(not h for h in header):
+        raise DemonstrationError(f"the {what} file has an empty header row")
+    width = len(header) if header is not None else len(first)
+    for number, row in enumerate(reader, start=2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        if len(row) != width:
+            raise DemonstrationError(
+                f"row {number} of the {what} file has {len(row)} values but the header has {width} columns"
+            )
+        _check_cells(row, number, what)
+        if len(rows) >= MAX_ROWS:
+            raise DemonstrationError(f"the {what} file has more than {MAX_ROWS} rows; split it or downsample it")
+        rows.append(row)
+    if not rows:
+        raise DemonstrationError(f"the {what} file has a header but no data rows")
+    try:
+        body = np.array(rows, dtype=float)
+    except ValueError:
+        names = header if header is not None else [f"column {k + 1}" for k in range(width)]
+        for number, row in enumerate(rows, start=2 if header is not None else 1):
+            for name, cell in zip(names, row, strict=True):
+                if not is_number(cell):
+                    raise DemonstrationError(
+                        f"row {number}, column {name!r} of the {what} file is {cell.strip()[:40]!r}, not a number"
+                    ) from None
+        raise
+    return header, body
+
+
+def _check_cells(row: list[str], number: int, what: str) -> None:
+    for cell in row:
+        if len(cell) > MAX_FIELD_CHARS:
+            raise DemonstrationError(
+                f"row {number} of the {what} file has a cell of {len(cell)} characters; "
+                f"cells are numbers or names of at most {MAX_FIELD_CHARS} characters"
+            )
+
+
+def csv_text(columns: dict[str, np.ndarray], fmt: str | list[str] = "%.17g") -> str:
+    """CSV text of named columns of equal length (a header row, then full-precision numbers)."""
+    names = list(columns)
+    matrix = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
+    buffer = io.StringIO()
+    buffer.write(",".join(names) + "\n")
+    np.savetxt(buffer, matrix, delimiter=",", fmt=fmt)
+    return buffer.getvalue()
+
+
+def read_text(path: str | os.PathLike, what: str) -> str:
+    """A text file's content, with a clear error when it is missing or not UTF-8."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise DemonstrationError(f"{path} is not UTF-8 text; {what} is a CSV or JSON file") from None
+    except OSError as error:
+        raise DemonstrationError(f"cannot read {path}: {error.strerror}") from None

@@ -1,0 +1,151 @@
+"""Declared parameters: every default, bound, unit and help text lives in one dataclass field.
+
+A configuration dataclass declares each field with :func:`parameter`; the command line, the HTTP
+schema, the page (through ``GET /api/config``) and the GUI sliders all read that declaration
+(:func:`describe`), so a default or a bound is written once. :func:`check_bounds` is what every
+configuration calls in ``__post_init__``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import MISSING, dataclass, field, fields
+from typing import Any
+
+from app.errors import InvalidParameterError
+
+__all__ = ["ParameterSpec", "check_bounds", "describe", "from_mapping", "parameter", "specs"]
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """How one configuration field is shown and checked.
+
+    Attributes:
+        name: the dataclass field name.
+        default: its default value.
+        help: one line for a user.
+        unit: the SI unit ("" for none).
+        low, high: the valid closed range (None: unbounded on that side).
+        low_open: True when ``low`` itself is not valid (> instead of >=).
+        choices: the valid values of a named choice, else None.
+        key: the name in HTTP bodies and on the page (default: ``name``).
+        flag: the command line option (default: ``--`` + name with dashes).
+        display_scale: factor from SI to the unit sliders show (1000 for mm), and display_unit.
+        slider: (low, high, step) in display units for a GUI slider, or None.
+    """
+
+    name: str
+    default: Any
+    help: str
+    unit: str = ""
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    choices: tuple[str, ...] | None = None
+    key: str = ""
+    flag: str = ""
+    display_scale: float = 1.0
+    display_unit: str = ""
+    slider: tuple[float, float, float] | None = None
+
+    def check(self, value: Any) -> None:
+        """Raise InvalidParameterError unless value is valid; the message names the valid range."""
+        if self.choices is not None:
+            if str(value) not in self.choices:
+                raise InvalidParameterError(
+                    f"{self.key} must be one of {' | '.join(self.choices)}, got {str(value)[:40]!r}"
+                )
+            return
+        if isinstance(self.default, bool):
+            return
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            raise InvalidParameterError(f"{self.key} must be a number, got {str(value)[:40]!r}") from None
+        valid = self.range_text()
+        if not math.isfinite(number):
+            raise InvalidParameterError(f"{self.key} must be a finite number {valid}, got {value}")
+        if isinstance(self.default, int) and number != int(number):
+            raise InvalidParameterError(f"{self.key} must be a whole number {valid}, got {value}")
+        too_low = self.low is not None and (number < self.low or (self.low_open and number <= self.low))
+        too_high = self.high is not None and number > self.high
+        if too_low or too_high:
+            raise InvalidParameterError(f"{self.key} must be {valid}, got {number:g}{self._unit()}")
+
+    def _unit(self) -> str:
+        return f" {self.unit}" if self.unit else ""
+
+    def range_text(self) -> str:
+        """'in (0, 1] m', '>= 0', ... ."""
+        if self.low is not None and self.high is not None:
+            return f"in {'(' if self.low_open else '['}{self.low:g}, {self.high:g}]{self._unit()}"
+        if self.low is not None:
+            return f"{'>' if self.low_open else '>='} {self.low:g}{self._unit()}"
+        if self.high is not None:
+            return f"<= {self.high:g}{self._unit()}"
+        return ""
+
+    def to_dict(self) -> dict:
+        """The JSON description served to the page."""
+        out = {
+            "name": self.name,
+            "key": self.key,
+            "default": self.default,
+            "help": self.help,
+            "unit": self.unit,
+            "min": self.low,
+            "max": self.high,
+            "min_exclusive": self.low_open,
+        }
+        if self.choices is not None:
+            out["choices"] = list(self.choices)
+        if self.slider is not None:
+            out["display"] = {"scale": self.display_scale, "unit": self.display_unit, "slider": list(self.slider)}
+        return out
+
+
+def parameter(default: Any, help: str, **spec: Any) -> Any:
+    """A dataclass field carrying its :class:`ParameterSpec` (everything but name and default)."""
+    return field(default=default, metadata={"parameter": (help, spec)})
+
+
+def specs(cls: type) -> list[ParameterSpec]:
+    """The declared parameters of a configuration dataclass, in field order."""
+    out = []
+    for f in fields(cls):
+        if "parameter" not in f.metadata:
+            continue
+        help_text, spec = f.metadata["parameter"]
+        default = f.default if f.default is not MISSING else None
+        if hasattr(default, "value"):  # an Enum default shows as its value
+            default = default.value
+        spec = dict(spec)
+        spec.setdefault("key", f.name)
+        spec.setdefault("flag", "--" + spec["key"].replace("_", "-"))
+        out.append(ParameterSpec(name=f.name, default=default, help=help_text, **spec))
+    return out
+
+
+def describe(cls: type) -> list[dict]:
+    """The JSON description of every declared parameter of cls."""
+    return [spec.to_dict() for spec in specs(cls)]
+
+
+def check_bounds(config: Any) -> None:
+    """Check every declared field of a configuration instance against its spec."""
+    for spec in specs(type(config)):
+        value = getattr(config, spec.name)
+        spec.check(value.value if hasattr(value, "value") else value)
+
+
+def from_mapping(cls: type, values: Any) -> Any:
+    """An instance of cls from any mapping keyed by field name or by HTTP key; None means default."""
+    by_key = {spec.key: spec.name for spec in specs(cls)}
+    names = {f.name for f in fields(cls) if f.init}
+    chosen = {}
+    for key, value in dict(values).items():
+        name = by_key.get(key, key)
+        if name in names and value is not None:
+            chosen[name] = value
+    return cls(**chosen)

@@ -1,0 +1,39 @@
+"""A raw sEMG recording, and the join of its stiffness onto a demonstration's samples."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.demonstration import Demonstration
+from app.semg.calibration import Calibration, stiffness_at
+from app.semg.stiffness import stiffness_from_semg
+
+__all__ = ["SemgRecording", "semg_stiffness_for_demonstration"]
+
+
+@dataclass(frozen=True)
+class SemgRecording:
+    """A raw sEMG recording.
+
+    Attributes:
+        t: Shape (n,), sample times [s].
+        signal: Shape (n, channels), raw values in the device's unit.
+        rate_hz: sampling rate [Hz].
+        channel_names: the column names.
+    """
+
+    t: np.ndarray
+    signal: np.ndarray
+    rate_hz: float
+    channel_names: list[str]
+
+
+def semg_stiffness_for_demonstration(
+    demo: Demonstration, recording: SemgRecording, calibration: Calibration
+) -> Demonstration:
+    """The demonstration with its stiffness taken from an sEMG recording on the same clock."""
+    sigma = stiffness_from_semg(recording.signal, recording.rate_hz, calibration)
+    at_samples = stiffness_at(recording.t, sigma, demo.t)
+    return Demonstration(demo.t, demo.position, demo.quaternion, stiffness=at_samples)

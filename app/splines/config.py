@@ -1,0 +1,83 @@
+"""The parameters of one optimization (paper 000 Sec. V-VI), declared once for every face."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.errors import InvalidParameterError
+from app.parameters import check_bounds, from_mapping, parameter
+from app.splines.constraints import ConstraintType, check_tolerance_limits, constraint_type
+
+__all__ = ["OptimizationConfig"]
+
+_CONSTRAINTS = tuple(c.value for c in ConstraintType)
+_ROTATION_CONSTRAINTS = ("box", "ball")
+
+
+@dataclass(frozen=True)
+class OptimizationConfig:
+    """Parameters of one optimization; defaults follow paper 000's experiments.
+
+    Attributes:
+        rho_min: tolerance at full stiffness [m].
+        rho_max: tolerance of a relaxed hand [m].
+        rho_min_rot: orientation tolerance at full stiffness [rad] (0.1 degree).
+        rho_max_rot: orientation tolerance of a relaxed hand [rad] (1 degree).
+        lam: lambda, weight of the roughness J2 (paper: 1e-5).
+        constraint: position constraint, box | ball | cylinder.
+        rotation_constraint: orientation constraint, box (per axis, as in the paper) | ball.
+        n_start: first N of the minimum-N search (N + 1 control points).
+        mapping_shape: 0 for the paper's linear stiffness-to-tolerance map, else the shape of
+            the nonlinear map (see tolerance_from_stiffness).
+        time_budget_s: the whole optimization stops with a clear error after this long.
+    """
+
+    rho_min: float = parameter(
+        0.005, "tolerance at full stiffness", unit="m", low=1e-5, high=1.0,
+        display_scale=1000.0, display_unit="mm", slider=(0.5, 20.0, 0.1),
+    )  # fmt: skip
+    rho_max: float = parameter(
+        0.025, "tolerance of a relaxed hand", unit="m", low=1e-5, high=1.0,
+        display_scale=1000.0, display_unit="mm", slider=(1.0, 60.0, 0.5),
+    )  # fmt: skip
+    rho_min_rot: float = parameter(
+        float(np.deg2rad(0.1)), "orientation tolerance at full stiffness", unit="rad", low=1e-6, high=float(np.pi),
+        display_scale=float(np.rad2deg(1.0)), display_unit="deg", slider=(0.05, 5.0, 0.05),
+    )  # fmt: skip
+    rho_max_rot: float = parameter(
+        float(np.deg2rad(1.0)), "orientation tolerance of a relaxed hand", unit="rad", low=1e-6, high=float(np.pi),
+        display_scale=float(np.rad2deg(1.0)), display_unit="deg", slider=(0.1, 10.0, 0.1),
+    )  # fmt: skip
+    lam: float = parameter(
+        1e-5, "smoothing weight lambda of the roughness J2", low=0.0, high=1e3, key="lambda",
+    )  # fmt: skip
+    constraint: ConstraintType | str = parameter(ConstraintType.CYLINDER, "position constraint", choices=_CONSTRAINTS)
+    rotation_constraint: ConstraintType | str = parameter(
+        ConstraintType.BOX, "orientation constraint (per axis as in the paper, or ball)", choices=_ROTATION_CONSTRAINTS
+    )
+    n_start: int = parameter(3, "first N of the minimum-N search (N + 1 control points)", low=3, high=100_000)
+    mapping_shape: float = parameter(
+        0.0, "0: the paper's linear stiffness-to-tolerance map; else the shape of the nonlinear map", low=-50, high=50
+    )
+    time_budget_s: float = parameter(
+        60.0, "give up after this many seconds", unit="s", low=0.0, low_open=True, high=3600.0, flag="--time-budget"
+    )
+
+    @classmethod
+    def from_mapping(cls, values) -> OptimizationConfig:
+        """The configuration from any mapping (parsed options, a request body): unknown keys are ignored."""
+        return from_mapping(cls, values)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "constraint", constraint_type(self.constraint))
+        rotation = constraint_type(self.rotation_constraint)
+        if rotation is ConstraintType.CYLINDER:
+            raise InvalidParameterError(
+                "the cylinder constraint applies to positions only; use box or ball for orientation"
+            )
+        object.__setattr__(self, "rotation_constraint", rotation)
+        check_bounds(self)
+        check_tolerance_limits(self.rho_min, self.rho_max, "m")
+        check_tolerance_limits(self.rho_min_rot, self.rho_max_rot, "rad")
