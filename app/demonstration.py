@@ -23,6 +23,7 @@ class ToleranceLimits(Protocol):
     rho_min: float
     rho_max: float
     mapping_shape: float
+    uniform_stiffness: float
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,7 @@ class Demonstration:
             if q.shape != (n, 4):
                 raise DemonstrationError(f"quaternion must have shape ({n}, 4), got {q.shape}")
             _check_finite("quaternion", q)
+            q = q / np.maximum(np.abs(q).max(axis=1, keepdims=True), 1e-300)  # no overflow for huge entries
             norms = np.linalg.norm(q, axis=1)
             if np.any(norms < 1e-6):
                 j = int(np.argmax(norms < 1e-6))
@@ -106,14 +108,23 @@ class Demonstration:
         return (self.t - self.t[0]) / self.duration
 
     def sigma(self, config: ToleranceLimits) -> np.ndarray:
-        """The stiffness of every sample; inferred from the tolerance column when only it is given."""
+        """The stiffness of every sample: the stiffness column; else inferred from the tolerance column;
+        else the configuration's uniform stiffness (a plain t, x, y, z demonstration)."""
         if self.stiffness is not None:
             return self.stiffness
         if self.tolerance is not None:
-            return np.clip((config.rho_max - self.tolerance) / (config.rho_max - config.rho_min), 0.0, 1.0)
-        raise DemonstrationError(
-            "the demonstration has neither a stiffness nor a tolerance column; give one, or an sEMG recording"
-        )
+            span = config.rho_max - config.rho_min
+            if span <= 0:  # rho_min = rho_max: every tolerance maps to the same tube
+                return np.zeros_like(self.tolerance)
+            return np.clip((config.rho_max - self.tolerance) / span, 0.0, 1.0)
+        return np.full(self.n_samples, float(config.uniform_stiffness))
+
+    @property
+    def stiffness_source(self) -> str:
+        """Where the stiffness comes from: "stiffness", "tolerance" (columns) or "uniform"."""
+        if self.stiffness is not None:
+            return "stiffness"
+        return "tolerance" if self.tolerance is not None else "uniform"
 
     def position_tolerance(self, config: ToleranceLimits) -> np.ndarray:
         """rho_j [m]: the given tolerance column, else mapped from stiffness (eq. 3)."""

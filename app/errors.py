@@ -8,11 +8,13 @@ from __future__ import annotations
 
 __all__ = [
     "BudgetExceededError",
+    "BusyError",
     "DemonstrationError",
     "InfeasibleError",
     "InvalidParameterError",
     "SignalError",
     "SolverError",
+    "StorageError",
     "TeachingError",
 ]
 
@@ -43,3 +45,23 @@ class SolverError(TeachingError):
 
 class BudgetExceededError(TeachingError):
     """An optimization ran out of its time budget before it finished."""
+
+
+class StorageError(TeachingError):
+    """The recordings folder cannot be written (read-only, full, or gone); nothing was half-written.
+
+    Attributes:
+        full: the disk (or quota) is full, as opposed to the folder being unwritable.
+    """
+
+    def __init__(self, message: str, full: bool = False) -> None:
+        super().__init__(message)
+        self.full = full
+
+
+class BusyError(TeachingError):
+    """Too many optimizations are running or waiting; try again after ``retry_after_s``."""
+
+    def __init__(self, message: str, retry_after_s: float = 1.0) -> None:
+        super().__init__(message)
+        self.retry_after_s = retry_after_s

@@ -1,30 +1,40 @@
-"""Recordings on disk: demonstrations (and their sEMG) kept in one folder, written atomically.
+"""Recordings on disk: the user's demonstrations (and their sEMG) in one folder, plus read-only samples.
 
 Each recording is ``<id>.csv`` (the demonstration), optionally ``<id>_semg.csv`` (its raw sEMG) and
-``<id>.meta.json`` (name and creation time). Files are written to a temporary name and renamed in
+``<id>.meta.json`` (name, creation time, and the figures the listing shows, written at save time so
+that listing never parses a demonstration). Files are written to a temporary name and renamed in
 one step, the metadata last, so a crash mid-save leaves every earlier recording intact and never a
 half-written file under a listed name. Ids are checked against a strict pattern, so no id can
-reach outside the folder.
+reach outside the folder. Demonstrations and sEMG are biometric data: they are written readable by
+their owner only unless the store is told otherwise.
+
+Bundled samples live in a second, read-only folder: they are listed and read like recordings but
+cannot be overwritten or deleted.
 """
 
 from __future__ import annotations
 
+import errno
 import json
+import logging
 import re
 import secrets
 import threading
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from app.errors import TeachingError
 from app.demonstration import Demonstration
-from app.io import atomic_write_text, parse_demonstration_csv, remove_stale_parts
+from app.errors import StorageError, TeachingError
+from app.io import PRIVATE, atomic_write_text, parse_demonstration_csv, remove_stale_parts
 
-__all__ = ["NotFoundError", "Recording", "RecordingStore"]
+__all__ = ["NotFoundError", "ReadOnlyError", "Recording", "RecordingStore"]
+
+log = logging.getLogger(__name__)
 
 _ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]{0,79}$")
 _AUXILIARY = ("_semg", "_semg_truth", "_truth")
+_SUFFIXES = (".meta.json", "_semg.csv", ".csv")  # every file of one recording; the demonstration last
 
 
 class NotFoundError(TeachingError, KeyError):
@@ -34,9 +44,24 @@ class NotFoundError(TeachingError, KeyError):
         return str(self.args[0]) if self.args else "not found"
 
 
+class ReadOnlyError(TeachingError, PermissionError):
+    """The recording is a bundled sample, which the studio never changes."""
+
+
 @dataclass(frozen=True)
 class Recording:
-    """One stored recording (the entry of GET /api/recordings)."""
+    """One stored recording (the entry of GET /api/recordings).
+
+    Attributes:
+        id: the recording's id (its file name without suffix).
+        name: the name the user gave.
+        n_samples: n + 1.
+        duration_s: t_n - t_0 [s].
+        created: ISO 8601 time of the save.
+        has_semg: an sEMG file was stored with it.
+        has_orientation: the demonstration has qw..qz.
+        sample: a bundled, read-only sample.
+    """
 
     id: str
     name: str
@@ -45,24 +70,39 @@ class Recording:
     created: str
     has_semg: bool
     has_orientation: bool
+    sample: bool = False
 
     def to_dict(self) -> dict:
-        return dict(self.__dict__)
+        return asdict(self)
+
+
+def _storage_error(error: OSError, what: str) -> StorageError:
+    full = error.errno in (errno.ENOSPC, errno.EDQUOT)
+    reason = "the disk is full" if full else (error.strerror or str(error))
+    return StorageError(f"cannot {what}: {reason} ({error.filename or ''})", full=full)
 
 
 class RecordingStore:
-    """The recordings folder.
+    """The recordings folder, and optionally a read-only folder of bundled samples.
 
     Args:
-        root: the folder (created if missing).
+        root: the user's folder (created if missing; a read-only folder still opens).
+        samples: a folder of bundled samples, listed but never written, or None.
+        private: write demonstrations and sEMG readable by the owner only.
     """
 
-    def __init__(self, root: str | Path) -> None:
+    def __init__(self, root: str | Path, samples: str | Path | None = None, private: bool = True) -> None:
         self.root = Path(root)
-        self.root.mkdir(parents=True, exist_ok=True)
-        remove_stale_parts(self.root)  # leftovers of a save interrupted by a crash
+        self.samples = Path(samples) if samples is not None else None
+        self.mode = PRIVATE if private else None
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            remove_stale_parts(self.root)  # leftovers of a save interrupted by a crash
+        except OSError as error:
+            log.warning("recordings folder %s is not writable (%s); saving will fail", self.root, error.strerror)
         self._lock = threading.RLock()
         self._cache: dict[str, tuple[float, Demonstration]] = {}
+        self._entries: dict[str, tuple[float, Recording]] = {}
 
     @staticmethod
     def check_id(recording_id: str) -> str:
@@ -71,90 +111,178 @@ class RecordingStore:
             raise NotFoundError(f"no recording {str(recording_id)[:80]!r}: ids are 1-80 letters, digits, '-' or '_'")
         return recording_id
 
-    def _path(self, recording_id: str, suffix: str = ".csv") -> Path:
-        return self.root / f"{self.check_id(recording_id)}{suffix}"
+    def _folder(self, recording_id: str) -> Path:
+        """Where a listed recording lives (the user's folder first); NotFoundError if it is not listed."""
+        self.check_id(recording_id)
+        for folder in (self.root, self.samples):
+            if folder is not None and recording_id in self._ids_in(folder):
+                return folder
+        raise NotFoundError(f"no recording {recording_id!r}")
 
-    def ids(self) -> list[str]:
-        """Ids of the stored demonstrations, sorted."""
-        out = []
-        for path in self.root.glob("*.csv"):
+    def _path(self, recording_id: str, suffix: str = ".csv", folder: Path | None = None) -> Path:
+        return (folder or self.root) / f"{self.check_id(recording_id)}{suffix}"
+
+    @staticmethod
+    def _ids_in(folder: Path) -> set[str]:
+        out = set()
+        try:
+            paths = list(folder.glob("*.csv"))
+        except OSError:
+            return out
+        for path in paths:
             stem = path.stem
             if stem.startswith(".") or any(stem.endswith(s) for s in _AUXILIARY) or not _ID.match(stem):
                 continue
-            out.append(stem)
-        return sorted(out)
+            out.add(stem)
+        return out
+
+    def ids(self) -> list[str]:
+        """Ids of the stored demonstrations (user's and samples), sorted."""
+        ids = self._ids_in(self.root)
+        if self.samples is not None:
+            ids |= self._ids_in(self.samples)
+        return sorted(ids)
+
+    def is_sample(self, recording_id: str) -> bool:
+        """Whether the recording is a read-only bundled sample (NotFoundError if it is not listed)."""
+        return self._folder(recording_id) == self.samples
 
     def demonstration(self, recording_id: str) -> Demonstration:
         """The demonstration of a recording (parsed once per file version)."""
-        path = self._path(recording_id)
-        if not path.is_file():
-            raise NotFoundError(f"no recording {recording_id!r}")
-        mtime = path.stat().st_mtime_ns
+        path = self._path(recording_id, folder=self._folder(recording_id))
+        try:
+            mtime = path.stat().st_mtime_ns
+        except FileNotFoundError:
+            raise NotFoundError(f"no recording {recording_id!r}") from None
         with self._lock:
             cached = self._cache.get(recording_id)
             if cached and cached[0] == mtime:
                 return cached[1]
-        demo = parse_demonstration_csv(path.read_text(encoding="utf-8"))
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise TeachingError(f"recording {recording_id!r} is not UTF-8 text; the file is damaged") from None
+        demo = parse_demonstration_csv(text)
         with self._lock:
             self._cache[recording_id] = (mtime, demo)
         return demo
 
     def semg_text(self, recording_id: str) -> str | None:
         """The raw sEMG CSV stored with a recording, if any."""
-        path = self._path(recording_id, "_semg.csv")
+        path = self._path(recording_id, "_semg.csv", self._folder(recording_id))
         return path.read_text(encoding="utf-8") if path.is_file() else None
 
     def entry(self, recording_id: str) -> Recording:
-        demo = self.demonstration(recording_id)
-        meta_path = self._path(recording_id, ".meta.json")
-        meta = {}
-        if meta_path.is_file():
-            try:
-                meta = json.loads(meta_path.read_text(encoding="utf-8"))
-            except (OSError, json.JSONDecodeError):
-                meta = {}
-        created = (
-            meta.get("created") or datetime.fromtimestamp(self._path(recording_id).stat().st_mtime, UTC).isoformat()
-        )
-        return Recording(
+        """The listing entry, from the metadata written at save time (parsing only when it lacks figures)."""
+        folder = self._folder(recording_id)
+        path = self._path(recording_id, folder=folder)
+        try:
+            mtime = path.stat().st_mtime_ns
+        except FileNotFoundError:
+            raise NotFoundError(f"no recording {recording_id!r}") from None
+        with self._lock:
+            cached = self._entries.get(recording_id)
+            if cached and cached[0] == mtime:
+                return cached[1]
+        meta = self._meta(recording_id, folder)
+        if not all(k in meta for k in ("n_samples", "duration_s", "has_orientation")):
+            demo = self.demonstration(recording_id)
+            meta |= {
+                "n_samples": demo.n_samples,
+                "duration_s": demo.duration,
+                "has_orientation": demo.quaternion is not None,
+            }
+        created = meta.get("created") or datetime.fromtimestamp(mtime / 1e9, UTC).isoformat(timespec="seconds")
+        entry = Recording(
             id=recording_id,
-            name=str(meta.get("name", recording_id)),
-            n_samples=demo.n_samples,
-            duration_s=demo.duration,
-            created=created,
-            has_semg=self._path(recording_id, "_semg.csv").is_file(),
-            has_orientation=demo.quaternion is not None,
+            name=str(meta.get("name", recording_id))[:200],
+            n_samples=int(meta["n_samples"]),
+            duration_s=float(meta["duration_s"]),
+            created=str(created),
+            has_semg=self._path(recording_id, "_semg.csv", folder).is_file(),
+            has_orientation=bool(meta["has_orientation"]),
+            sample=folder == self.samples,
         )
+        with self._lock:
+            self._entries[recording_id] = (mtime, entry)
+        return entry
+
+    def _meta(self, recording_id: str, folder: Path) -> dict:
+        meta_path = self._path(recording_id, ".meta.json", folder)
+        if not meta_path.is_file():
+            return {}
+        try:
+            meta = json.loads(meta_path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+            log.warning("ignoring the unreadable metadata of recording %r: %s", recording_id, error)
+            return {}
+        if not isinstance(meta, dict):
+            log.warning("ignoring the metadata of recording %r: not a JSON object", recording_id)
+            return {}
+        return meta
+
+    def metadata(self, recording_id: str) -> dict:
+        """The recording's metadata object (name, created, and what other parts stored there)."""
+        return self._meta(recording_id, self._folder(recording_id))
 
     def list(self) -> list[Recording]:
+        """Every readable recording; an unreadable one is skipped with a warning in the log."""
         out = []
         for recording_id in self.ids():
             try:
                 out.append(self.entry(recording_id))
-            except TeachingError:
-                continue  # an unreadable file is not listed (it stays on disk for the user)
+            except (TeachingError, OSError, ValueError, KeyError, TypeError) as error:
+                log.warning("not listing recording %r: %s", recording_id, error)
         return out
 
     def add(self, demonstration_csv: str, name: str | None = None, semg_csv: str | None = None) -> Recording:
         """Store a new recording; the text must already have been validated by the caller."""
+        demo = parse_demonstration_csv(demonstration_csv)
         label = (name or "recording").strip()[:60] or "recording"
         slug = re.sub(r"[^A-Za-z0-9_-]+", "-", label).strip("-_")[:40] or "recording"
         with self._lock:
             recording_id = f"{slug}-{secrets.token_hex(3)}"
-            while self._path(recording_id).exists():
+            while recording_id in self.ids():
                 recording_id = f"{slug}-{secrets.token_hex(3)}"
-            if semg_csv is not None:
-                atomic_write_text(self._path(recording_id, "_semg.csv"), semg_csv)
-            atomic_write_text(self._path(recording_id), demonstration_csv)
-            meta = {"name": label, "created": datetime.now(UTC).isoformat(timespec="seconds")}
-            atomic_write_text(self._path(recording_id, ".meta.json"), json.dumps(meta) + "\n")
+            meta = {
+                "name": label,
+                "created": datetime.now(UTC).isoformat(timespec="seconds"),
+                "n_samples": demo.n_samples,
+                "duration_s": demo.duration,
+                "has_orientation": demo.quaternion is not None,
+            }
+            try:
+                if semg_csv is not None:
+                    atomic_write_text(self._path(recording_id, "_semg.csv"), semg_csv, self.mode)
+                atomic_write_text(self._path(recording_id), demonstration_csv, self.mode)
+                atomic_write_text(self._path(recording_id, ".meta.json"), json.dumps(meta) + "\n", self.mode)
+            except OSError as error:
+                for suffix in _SUFFIXES:
+                    self._path(recording_id, suffix).unlink(missing_ok=True)
+                raise _storage_error(error, "save the recording") from error
         return self.entry(recording_id)
 
-    def delete(self, recording_id: str) -> None:
-        path = self._path(recording_id)
-        if not path.is_file():
-            raise NotFoundError(f"no recording {recording_id!r}")
+    def update_metadata(self, recording_id: str, **values) -> None:
+        """Merge values into a user recording's metadata (atomically)."""
+        if self.is_sample(recording_id):
+            raise ReadOnlyError(f"recording {recording_id!r} is a bundled sample and cannot be changed")
         with self._lock:
-            for suffix in (".meta.json", "_semg.csv", ".csv"):
-                self._path(recording_id, suffix).unlink(missing_ok=True)
+            meta = self._meta(recording_id, self.root) | values
+            try:
+                atomic_write_text(self._path(recording_id, ".meta.json"), json.dumps(meta) + "\n", self.mode)
+            except OSError as error:
+                raise _storage_error(error, "save the recording's metadata") from error
+            self._entries.pop(recording_id, None)
+
+    def delete(self, recording_id: str) -> None:
+        """Remove exactly this recording's files (demonstration, its sEMG, its metadata)."""
+        if self.is_sample(recording_id):
+            raise ReadOnlyError(f"recording {recording_id!r} is a bundled sample; samples cannot be deleted")
+        with self._lock:
+            try:
+                for suffix in _SUFFIXES:  # the demonstration last: until then it is still listed whole
+                    self._path(recording_id, suffix).unlink(missing_ok=True)
+            except OSError as error:
+                raise _storage_error(error, "delete the recording") from error
             self._cache.pop(recording_id, None)
+            self._entries.pop(recording_id, None)

@@ -1,22 +1,36 @@
 """Start the studio: the FastAPI app under uvicorn and the viser scene, in one process.
 
 Both bind to 127.0.0.1 unless told otherwise; binding elsewhere prints a warning, because the
-studio has no authentication. The bundled sample demonstration, its sEMG calibration and an
-optimized spline are loaded at start, so a new user sees a tube and a spline at once.
+studio has no authentication. Both answer only requests addressed to the studio and accept
+changes only from its own pages (app/security.py). The bundled sample demonstration, its sEMG
+calibration and an optimized spline are loaded at start, so a new user sees a tube and a spline at
+once. What users record goes to their own folder (``--recordings``, by default outside the
+checkout); the bundled samples are read-only.
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
+import os
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+SAMPLES = ROOT / "recordings"
 SAMPLE = "obstacle_course_synthetic"
 SAMPLE_CALIBRATION = "mvc_calibration_synthetic_semg.csv"
 
-__all__ = ["main", "parse_args"]
+__all__ = ["default_recordings_folder", "main", "parse_args"]
+
+
+def default_recordings_folder() -> Path:
+    """Where the user's recordings go: $EMG_STUDIO_HOME, else $XDG_DATA_HOME/emg-teaching-studio/recordings."""
+    if os.environ.get("EMG_STUDIO_HOME"):
+        return Path(os.environ["EMG_STUDIO_HOME"]) / "recordings"
+    data = Path(os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share")
+    return data / "emg-teaching-studio" / "recordings"
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -24,9 +38,31 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--host", default="127.0.0.1", help="address to bind both servers to (127.0.0.1)")
     parser.add_argument("--port", type=int, default=8000, help="HTTP port of the page and API (8000)")
     parser.add_argument("--viser-port", type=int, default=8080, help="port of the 3D scene (8080)")
-    parser.add_argument("--recordings", default=str(ROOT / "recordings"), help="folder of the recordings")
+    parser.add_argument(
+        "--recordings",
+        default=str(default_recordings_folder()),
+        help=f"folder of your recordings and calibration ({default_recordings_folder()})",
+    )
+    parser.add_argument(
+        "--samples", default=str(SAMPLES), help="folder of the bundled, read-only samples (the project's recordings/)"
+    )
+    parser.add_argument("--no-samples", action="store_true", help="do not list the bundled samples")
+    parser.add_argument(
+        "--shared-files",
+        action="store_true",
+        help="write recordings readable by other users too (default: owner only; they are biometric data)",
+    )
     parser.add_argument("--no-gui", action="store_true", help="serve the API and page without the 3D scene")
     return parser.parse_args(argv)
+
+
+def _check_ports(args: argparse.Namespace) -> str | None:
+    for name, port in (("--port", args.port), ("--viser-port", args.viser_port)):
+        if not 1 <= port <= 65535:
+            return f"{name} must be a port number in 1-65535, got {port}"
+    if args.port == args.viser_port:
+        return "--port and --viser-port must differ"
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,37 +73,43 @@ def main(argv: list[str] | None = None) -> int:
             "and read and write its recordings (there is no authentication)",
             file=sys.stderr,
         )
-    for name, port in (("--port", args.port), ("--viser-port", args.viser_port)):
-        if not 1 <= port <= 65535:
-            print(f"error: {name} must be a port number in 1-65535, got {port}", file=sys.stderr)
-            return 2
-    if args.port == args.viser_port:
-        print("error: --port and --viser-port must differ", file=sys.stderr)
+    problem = _check_ports(args)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
         return 2
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     import uvicorn
 
     from app.api import create_app
+    from app.security import OriginPolicy
     from app.studio import Studio
 
     start = time.perf_counter()
-    studio = Studio.open(args.recordings)
-    calibration = Path(args.recordings) / SAMPLE_CALIBRATION
-    if calibration.is_file():
-        studio.set_calibration_from_semg(calibration.read_text(encoding="utf-8"))
+    samples = None if args.no_samples else args.samples
+    studio = Studio.open(args.recordings, samples, private=not args.shared_files)
+    bundled_calibration = Path(args.samples) / SAMPLE_CALIBRATION
+    if studio.calibration is None and bundled_calibration.is_file():
+        studio.set_calibration_from_semg(bundled_calibration.read_text(encoding="utf-8"), persist=False)
+    policy = OriginPolicy.for_server(args.host, (args.port, args.viser_port))
     gui = None
     viser_url = ""
-    if not args.no_gui:
-        import viser
-
-        from app.gui import StudioGui
-
-        server = viser.ViserServer(host=args.host, port=args.viser_port, label="Teaching studio", verbose=False)
-        initial = SAMPLE if SAMPLE in studio.store.ids() else (studio.store.ids() or [None])[0]
-        gui = StudioGui(server, studio, initial=initial)
-        shown_host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
-        viser_url = f"http://{shown_host}:{args.viser_port}"
-    app = create_app(studio, viser_url, scene_state=gui.snapshot if gui else None)
     shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
+    if not args.no_gui:
+        from app.gui import StudioGui
+        from app.viser_guard import guarded_viser_server
+
+        server = guarded_viser_server(
+            policy, host=args.host, port=args.viser_port, label="Teaching studio", verbose=False
+        )
+        if server.get_port() != args.viser_port:
+            server.stop()
+            print(f"error: --viser-port {args.viser_port} is in use; choose another port", file=sys.stderr)
+            return 2
+        ids = studio.store.ids()
+        initial = SAMPLE if SAMPLE in ids else (ids or [None])[0]
+        gui = StudioGui(server, studio, initial=initial)
+        viser_url = f"http://{shown}:{server.get_port()}"
+    app = create_app(studio, viser_url, scene_state=gui.snapshot if gui else None, policy=policy)
     print(f"Teaching studio ready in {time.perf_counter() - start:.1f} s: open http://{shown}:{args.port}/", flush=True)
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
     if gui is not None:

@@ -93,8 +93,9 @@ def test_upload_too_large_is_413(client):
     ("payload", "message"),
     [
         ({"rho_min": 0.03}, "must not be larger than rho_max"),
-        ({"rho_min": -1}, "rho_min must be a finite number > 0"),
-        ({"lambda": -1}, "lambda must be a finite number >= 0"),
+        ({"rho_min": -1}, "rho_min must be in [1e-05, 1] m"),
+        ({"lambda": 1e308}, "lambda must be in [0, 1000]"),
+        ({"lambda": -1}, "lambda must be in [0, 1000]"),
         ({"constraint": "cube"}, "box, ball, cylinder"),
         ({"rho_min": "abc"}, "rho_min"),
         ({"unknown": 1}, "unknown"),
@@ -117,7 +118,6 @@ def test_invalid_parameters_are_422(client, payload, message):
         (b"t,x,y,z,stiffness\n0,0,0,0,0\n", "at least 4 samples"),
         (b"t,x,y,z,stiffness\n0,0,0,0,0\n1,nan,0,0,0\n2,0,0,0,0\n3,0,0,0,0\n", "NaN"),
         (b"t,x,y,z,stiffness\n0,0,0,0,0\n0,1,0,0,0\n2,0,0,0,0\n3,0,0,0,0\n", "strictly increasing"),
-        (b"t,x,y,z\n0,0,0,0\n1,1,0,0\n2,2,0,0\n3,3,0,0\n", "neither a stiffness nor a tolerance"),
     ],
 )
 def test_unreadable_demonstrations_are_422_and_not_stored(client, content, message):
@@ -161,3 +161,12 @@ def test_shipped_samples_are_listed_as_recordings(tmp_path):
     client = TestClient(create_app(Studio.open(folder)))
     ids = [e["id"] for e in client.get("/api/recordings").json()]
     assert ids == ["obstacle_course_synthetic", "tilted_welding_synthetic"]
+
+
+def test_plain_demonstration_is_accepted_with_a_uniform_stiffness(client):
+    """A t,x,y,z upload is stored; optimizing it uses the request's uniform stiffness for every sample."""
+    rows = "".join(f"{k * 0.1},{0.4 + 0.01 * k},{0.1 * (k % 3) * 0.001},0.3\n" for k in range(40))
+    entry = client.post("/api/recordings", files={"file": ("plain.csv", "t,x,y,z\n" + rows, "text/csv")}).json()
+    body = {"rho_min": 0.002, "rho_max": 0.01, "uniform_stiffness": 0.5, "constraint": "ball"}
+    report = client.post(f"/api/recordings/{entry['id']}/optimize", json=body).json()
+    assert report["feasible"] and report["max_violation_ratio"] <= 1 + 1e-6

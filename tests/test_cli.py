@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.__main__ import main
+from app.cli import main
 from app.splines import Demonstration
 from app.io import demonstration_csv
 from app.synthetic import tilted_welding
@@ -123,14 +123,15 @@ def test_bad_files_exit_nonzero_with_one_line(tmp_path, content, message):
 
 
 def test_negative_lambda_is_refused_by_the_parser(demo_file):
-    """argparse rejects lambda < 0 with a usage error."""
+    """The parser rejects lambda < 0 in one line that names the valid range."""
     proc = subprocess.run(
         [sys.executable, "-m", "app", "optimize", str(demo_file), "--lambda", "-1"],
         capture_output=True,
         text=True,
         cwd=ROOT,
     )
-    assert proc.returncode != 0 and ">= 0" in proc.stderr
+    assert proc.returncode != 0 and "lambda must be in [0, 1000]" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
 
 
 def test_calibrate_stiffness_and_optimize_with_semg(tmp_path):

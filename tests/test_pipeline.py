@@ -147,12 +147,15 @@ def test_bad_parameters_are_refused_clearly(kwargs, message):
         OptimizationConfig(**kwargs)
 
 
-def test_missing_stiffness_and_tolerance_is_explained():
-    """A demonstration without stiffness or tolerance says what is needed."""
-    t = np.linspace(0, 1, 20)
-    demo = Demonstration(t, np.c_[t, t, t])
-    with pytest.raises(TeachingError, match="neither a stiffness nor a tolerance"):
-        optimize_demonstration(demo)
+def test_missing_stiffness_means_the_uniform_stiffness():
+    """A plain t, x, y, z demonstration takes the uniform stiffness: rho = rho_max - (rho_max - rho_min) sigma."""
+    t = np.linspace(0, 1, 40)
+    demo = Demonstration(t, np.c_[t, t**2, 0 * t])
+    assert demo.stiffness_source == "uniform"
+    config = OptimizationConfig(rho_min=0.002, rho_max=0.01, uniform_stiffness=0.25)
+    result = optimize_demonstration(demo, config)
+    np.testing.assert_allclose(result.position.tolerance, 0.01 - 0.008 * 0.25, rtol=1e-12)
+    assert result.position.feasible
 
 
 def test_tolerance_column_is_used_directly():

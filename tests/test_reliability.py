@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import json
-import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -22,48 +20,17 @@ from app.api import create_app
 from app.errors import BudgetExceededError, DemonstrationError, InfeasibleError
 from app.splines import Demonstration, OptimizationConfig, optimize_demonstration
 from app.studio import Studio
+from support import ROOT, StudioProcess, multipart, wait_for
 
-ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "recordings" / "obstacle_course_synthetic.csv"
 
 
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
-
-
-def _start(folder: Path, env_extra: dict | None = None) -> tuple[subprocess.Popen, str]:
-    port = _free_port()
-    env = os.environ | (env_extra or {})
-    process = subprocess.Popen(
-        [sys.executable, str(ROOT / "server.py"), "--no-gui", "--port", str(port), "--recordings", str(folder)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        env=env,
-    )
-    base = f"http://127.0.0.1:{port}"
-    for _ in range(200):
-        try:
-            urllib.request.urlopen(f"{base}/api/health", timeout=1)
-            return process, base
-        except OSError:
-            time.sleep(0.1)
-    process.kill()
-    raise RuntimeError("server did not start")
-
-
-def _multipart(fields: dict[str, tuple[str, bytes]]) -> tuple[bytes, str]:
-    boundary = "----studio-test-boundary"
-    parts = []
-    for name, (filename, data) in fields.items():
-        disposition = f'form-data; name="{name}"' + (f'; filename="{filename}"' if filename else "")
-        parts.append(f"--{boundary}\r\nContent-Disposition: {disposition}\r\n\r\n".encode() + data + b"\r\n")
-    return b"".join(parts) + f"--{boundary}--\r\n".encode(), f"multipart/form-data; boundary={boundary}"
+def _start(folder: Path, script: Path | None = None) -> StudioProcess:
+    return StudioProcess(folder, script=script)
 
 
 def _post_recording(base: str, name: str, data: bytes, timeout: float = 30) -> dict:
-    body, content_type = _multipart({"file": ("demo.csv", data), "name": ("", name.encode())})
+    body, content_type = multipart({"file": ("demo.csv", data), "name": ("", name.encode())})
     request = urllib.request.Request(f"{base}/api/recordings", body, {"Content-Type": content_type})
     with urllib.request.urlopen(request, timeout=timeout) as response:
         return json.loads(response.read())
@@ -78,45 +45,43 @@ def test_sigkill_in_the_middle_of_a_save_loses_nothing(tmp_path):
     """Kill -9 during a save: earlier recordings are intact, no half file is listed, restart lists them all."""
     folder = tmp_path / "recordings"
     data = SAMPLE.read_bytes()
-    process, base = _start(folder, {"STUDIO_TEST_WRITE_PAUSE_S": "3"})
+    server = _start(folder, script=ROOT / "tests" / "slow_save_server.py")  # every write pauses 3 s half-way
     try:
-        kept = [_post_recording(base, f"kept-{k}", data) for k in range(2)]
+        kept = [_post_recording(server.base, f"kept-{k}", data) for k in range(2)]
         snapshot = {p.name: p.read_bytes() for p in folder.iterdir()}
         pool = concurrent.futures.ThreadPoolExecutor(1)
-        pool.submit(_post_recording, base, "interrupted", data)
-        deadline = time.time() + 20
-        while time.time() < deadline and not list(folder.glob(".*.part")):
-            time.sleep(0.05)
-        assert list(folder.glob(".*.part")), "the save never started"
-        process.send_signal(signal.SIGKILL)
-        process.wait(timeout=10)
+        pool.submit(_post_recording, server.base, "interrupted", data)
+        assert wait_for(lambda: list(folder.glob(".*.part")), timeout=20), "the save never started"
+        server.process.send_signal(signal.SIGKILL)
+        server.process.wait(timeout=10)
         pool.shutdown(wait=False, cancel_futures=True)
     finally:
-        if process.poll() is None:
-            process.kill()
+        server.stop()
     for name, content in snapshot.items():
         assert (folder / name).read_bytes() == content, f"{name} changed"
-    process, base = _start(folder)
+    server = _start(folder)
     try:
-        listed = _list(base)
+        listed = _list(server.base)
     finally:
-        process.terminate()
-        process.wait(timeout=10)
-    assert sorted(e["id"] for e in listed) == sorted(e["id"] for e in kept)
+        server.stop()
+    assert sorted(e["id"] for e in listed if not e["sample"]) == sorted(e["id"] for e in kept)
     assert not list(folder.glob(".*.part")), "the restart cleans the leftovers of the interrupted save"
     for entry in listed:
-        assert entry["n_samples"] == 6001
+        if not entry["sample"]:
+            assert entry["n_samples"] == 6001
 
 
 def test_concurrent_clients_optimize_and_download_without_errors(tmp_path):
     """8 concurrent clients optimizing and downloading for 6 s: no error, files intact."""
     folder = tmp_path / "recordings"
-    process, base = _start(folder)
+    server = _start(folder)
+    base = server.base
     try:
         entry = _post_recording(base, "shared", SAMPLE.read_bytes())
         before = (folder / f"{entry['id']}.csv").read_bytes()
         stop = time.time() + 6
         rng = np.random.default_rng(0)
+        busy: list[int] = []
 
         def client(seed: int) -> list[int]:
             local = np.random.default_rng(seed)
@@ -131,11 +96,19 @@ def test_concurrent_clients_optimize_and_download_without_errors(tmp_path):
                 request = urllib.request.Request(
                     f"{base}/api/recordings/{entry['id']}/optimize", payload, {"Content-Type": "application/json"}
                 )
-                with urllib.request.urlopen(request, timeout=60) as response:
-                    statuses.append(response.status)
+                try:
+                    with urllib.request.urlopen(request, timeout=60) as response:
+                        statuses.append(response.status)
+                        result_id = json.loads(response.read())["result_id"]
+                except urllib.error.HTTPError as error:  # a full pool answers 503 at once, with Retry-After
+                    assert error.code == 503 and error.headers["Retry-After"], error.read()
+                    busy.append(1)
+                    time.sleep(0.05)
+                    continue
                 with urllib.request.urlopen(
-                    f"{base}/api/recordings/{entry['id']}/trajectory.csv?rate=20", timeout=60
+                    f"{base}/api/recordings/{entry['id']}/trajectory.csv?rate=20&result={result_id}", timeout=60
                 ) as r:
+                    assert r.headers["X-Result-Id"] == result_id  # each caller gets its own result
                     text = r.read().decode()
                     statuses.append(r.status)
                     assert text.startswith("t,x,y,z") and text.count("\n") == 1202  # header + 60 s at 20 Hz
@@ -147,8 +120,7 @@ def test_concurrent_clients_optimize_and_download_without_errors(tmp_path):
         assert statuses and all(s == 200 for s in statuses)
         assert (folder / f"{entry['id']}.csv").read_bytes() == before
     finally:
-        process.terminate()
-        process.wait(timeout=10)
+        server.stop()
 
 
 def test_binding_elsewhere_warns_and_defaults_are_loopback():
@@ -187,16 +159,27 @@ def test_no_route_reads_outside_static_and_recordings(tmp_path):
     assert "access-control-allow-origin" not in {k.lower() for k in preflight.headers}
 
 
-def test_time_budget_stops_a_hopeless_optimization_with_an_explanation():
-    """rho_min far below the sensor noise: the budget runs out and says so, quickly."""
+def _noisy_demo(n: int = 6000) -> Demonstration:
     rng = np.random.default_rng(0)
-    t = np.linspace(0, 60, 6000)
-    position = np.c_[0.4 + 0.1 * np.sin(t / 5), 0.1 * np.cos(t / 7), 0.3 + 0 * t] + 1e-3 * rng.normal(size=(6000, 3))
-    demo = Demonstration(t, position, stiffness=np.ones(6000))
-    start = time.perf_counter()
-    with pytest.raises((BudgetExceededError, InfeasibleError), match="time budget|no spline"):
-        optimize_demonstration(demo, OptimizationConfig(rho_min=1e-7, rho_max=1e-6, time_budget_s=1.0))
-    assert time.perf_counter() - start < 5.0
+    t = np.linspace(0, 60, n)
+    position = np.c_[0.4 + 0.1 * np.sin(t / 5), 0.1 * np.cos(t / 7), 0.3 + 0 * t] + 1e-3 * rng.normal(size=(n, 3))
+    return Demonstration(t, position, stiffness=np.ones(n))
+
+
+def test_time_budget_stops_a_long_optimization_with_an_explanation():
+    """rho far below the noise makes the search scan many N: a short budget ends it with BudgetExceededError."""
+    with pytest.raises(BudgetExceededError, match="time budget"):
+        optimize_demonstration(_noisy_demo(), OptimizationConfig(rho_min=1e-5, rho_max=2e-5, time_budget_s=0.3))
+
+
+def test_an_infeasible_tolerance_is_reported_as_infeasible():
+    """A 1 cm zig-zag within 20 ms (inside one knot span at every N) cannot meet 10 um: InfeasibleError."""
+    t = np.sort(np.r_[np.linspace(0, 10, 30), 5.0 + np.linspace(0.001, 0.02, 20)])
+    zigzag = 0.01 * ((np.arange(t.size) % 2) * 2 - 1) * ((t > 5) & (t < 5.03))
+    demo = Demonstration(t, np.c_[0.01 * t, zigzag, 0 * t], stiffness=np.ones(t.size))
+    config = OptimizationConfig(rho_min=1e-5, rho_max=1e-5, constraint="ball", time_budget_s=60)
+    with pytest.raises(InfeasibleError, match="no spline with up to 50 control points"):
+        optimize_demonstration(demo, config)
 
 
 def test_a_demonstration_that_stands_still_is_explained_or_solved():
@@ -222,14 +205,16 @@ def test_a_path_that_doubles_back_is_optimized_within_tolerance():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"rho_min": 1e300, "rho_max": 1e301}, None),
-        ({"lam": 1e12}, None),
+        ({"rho_min": 0.5, "rho_max": 1.0}, None),
+        ({"lam": 1e3}, None),
+        ({"rho_min": 1e300, "rho_max": 1e301}, r"rho_min must be in \[1e-05, 1\] m"),
+        ({"lam": 1e308}, r"lambda must be in \[0, 1000\]"),
         ({"lam": float("inf")}, "lambda must be a finite number"),
         ({"rho_max": float("nan")}, "rho_max must be a finite number"),
     ],
 )
 def test_absurd_rho_and_lambda(kwargs, message):
-    """Absurd but finite values give a valid answer; non-finite ones are refused with a message."""
+    """Extreme values within the declared ranges give a valid answer; others are refused with the range."""
     demo_text = SAMPLE.read_text()
     from app.io import parse_demonstration_csv
 
@@ -245,13 +230,12 @@ def test_absurd_rho_and_lambda(kwargs, message):
 
 def test_server_keeps_serving_after_bad_requests(tmp_path):
     """A burst of bad requests, then a good one: the server still answers correctly."""
-    process, base = _start(tmp_path / "recordings")
+    server = _start(tmp_path / "recordings")
     try:
         for data in (b"", b"\x00\x01", b"t,x\n1,2\n", b"a;b;c\n" * 1000):
             with pytest.raises(urllib.error.HTTPError) as error:
-                _post_recording(base, "bad", data)
+                _post_recording(server.base, "bad", data)
             assert error.value.code == 422
-        assert _post_recording(base, "good", SAMPLE.read_bytes())["n_samples"] == 6001
+        assert _post_recording(server.base, "good", SAMPLE.read_bytes())["n_samples"] == 6001
     finally:
-        process.terminate()
-        process.wait(timeout=10)
+        server.stop()

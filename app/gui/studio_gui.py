@@ -19,11 +19,11 @@ from app.errors import TeachingError
 from app.fixture import ArcLengthPath, LqtConfig, make_phase_law
 from app.fixture.simulate import Admittance
 from app.gui.scene import box_glyphs, colormap, cylinder_glyphs, rpy_to_wxyz, tube_mesh, wxyz_from_matrix
+from app.io import parse_semg_csv
 from app.robot import PandaModel, Recorder, SimulatedHuman, TeachingSimulation, solve_ik
 from app.robot.execution import execute_tool_trajectory
 from app.semg import stiffness_from_semg
 from app.splines import ConstraintType, Demonstration, OptimizationConfig, OptimizationResult
-from app.io import parse_semg_csv
 from app.studio import Studio
 from app.synthetic import OBSTACLE_COURSE, TILTED_WELDING_POINTS
 
@@ -510,7 +510,7 @@ class StudioGui:
         def work() -> None:
             start = time.perf_counter()
             try:
-                result = self.studio.optimize(demo_id, config)
+                result = self.studio.optimize(demo_id, config).result
                 self._pending = (result, time.perf_counter() - start)
             except TeachingError as error:
                 self._set_status(f"optimization: {error}")

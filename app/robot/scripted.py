@@ -15,11 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from app.demonstration import Demonstration
 from app.errors import InvalidParameterError
 from app.robot.kinematics import trajectory_ik
 from app.robot.model import PandaModel
 from app.robot.teaching import TeachingConfig, TeachingSimulation
-from app.demonstration import Demonstration
 from app.synthetic import obstacle_course, tilted_welding
 
 __all__ = ["Recorder", "TeachingRun", "scripted_teaching"]

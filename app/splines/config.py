@@ -31,6 +31,8 @@ class OptimizationConfig:
         n_start: first N of the minimum-N search (N + 1 control points).
         mapping_shape: 0 for the paper's linear stiffness-to-tolerance map, else the shape of
             the nonlinear map (see tolerance_from_stiffness).
+        uniform_stiffness: sigma of every sample when the demonstration has no stiffness, tolerance
+            or sEMG (a plain t, x, y, z file); the GUI sends its stiffness slider's value.
         time_budget_s: the whole optimization stops with a clear error after this long.
     """
 
@@ -60,6 +62,9 @@ class OptimizationConfig:
     n_start: int = parameter(3, "first N of the minimum-N search (N + 1 control points)", low=3, high=100_000)
     mapping_shape: float = parameter(
         0.0, "0: the paper's linear stiffness-to-tolerance map; else the shape of the nonlinear map", low=-50, high=50
+    )
+    uniform_stiffness: float = parameter(
+        0.0, "stiffness of every sample of a demonstration without stiffness, tolerance or sEMG", low=0.0, high=1.0
     )
     time_budget_s: float = parameter(
         60.0, "give up after this many seconds", unit="s", low=0.0, low_open=True, high=3600.0, flag="--time-budget"

@@ -2,7 +2,8 @@
 
 Feasibility of the lambda = 0 spline is not monotone in N (paper 000 Fig. 5), so the search scans
 N upwards from the start value and stops at the first feasible one: the smallest N whose
-least-squares fit is feasible (the constrained problem itself may be feasible with fewer). The least-squares fits depend on the samples only, not on rho or lambda, so a
+least-squares fit is feasible (the constrained problem itself may be feasible with fewer).
+The least-squares fits depend on the samples only, not on rho or lambda, so a
 :class:`FitCache` keeps them: when only the tolerance limits move (the live sliders), the scan
 re-reads cached deviations instead of refitting.
 """

@@ -1,0 +1,115 @@
+"""The FastAPI application of the studio (docs/api.md), calling the same Studio as the GUI.
+
+Errors are JSON {"detail": "..."}: 403 refused (another web page, a bundled sample), 404 unknown id,
+413 upload too large, 421 wrong Host, 422 invalid parameters or unreadable file, 503 busy (with
+Retry-After) or recordings folder not writable, 507 disk full. The project's own exceptions carry
+messages meant for the user; anything else is a bug and surfaces as a 500.
+
+Nothing slow runs on the event loop: parsing, optimizing and exporting run in worker threads, so
+``/api/health`` and the page answer while they work.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import FileResponse, JSONResponse
+from fastapi.staticfiles import StaticFiles
+
+from app.api import calibration, recordings
+from app.api.guard import BodyLimit, HostOriginGuard
+from app.api.uploads import MAX_UPLOAD_BYTES, UploadTooLargeError
+from app.errors import BusyError, StorageError, TeachingError
+from app.parameters import describe
+from app.recordings import NotFoundError, ReadOnlyError
+from app.security import OriginPolicy
+from app.splines import MAX_RATE_HZ, OptimizationConfig
+from app.studio import Studio
+
+__all__ = ["ROUTERS", "create_app"]
+
+STATIC = Path(__file__).resolve().parents[2] / "static"
+ROUTERS = (recordings.router, calibration.router)
+
+
+def _validation_message(error: RequestValidationError) -> str:
+    parts = []
+    for item in error.errors():
+        where = ".".join(str(p) for p in item.get("loc", []) if p not in ("body", "query", "path"))
+        parts.append(f"{where or 'request'}: {item.get('msg', 'invalid')}")
+    return "; ".join(parts) or "invalid request"
+
+
+def _detail(status: int, error: Exception, headers: dict | None = None) -> JSONResponse:
+    return JSONResponse({"detail": str(error)}, status_code=status, headers=headers)
+
+
+def create_app(
+    studio: Studio, viser_url: str = "", scene_state=None, policy: OriginPolicy | None = None
+) -> FastAPI:
+    """The FastAPI application of the studio.
+
+    Args:
+        studio: the shared state.
+        viser_url: where the page finds the 3D scene.
+        scene_state: a callable returning what the 3D scene shows (GET /api/scene), if a GUI runs.
+        policy: the Host/Origin policy; None checks neither (an app under test without a server).
+    """
+    app = FastAPI(
+        title="Teaching studio API",
+        description="Programming by demonstration with an sEMG accuracy channel (docs/api.md).",
+        version="0.2.0",
+    )
+    app.state.studio = studio
+    for router in ROUTERS:
+        app.include_router(router)
+
+    handlers = {
+        NotFoundError: lambda e: _detail(404, e),
+        ReadOnlyError: lambda e: _detail(403, e),
+        UploadTooLargeError: lambda e: _detail(413, e),
+        BusyError: lambda e: _detail(503, e, {"Retry-After": str(max(1, round(e.retry_after_s)))}),
+        StorageError: lambda e: _detail(507 if e.full else 503, e),
+        TeachingError: lambda e: _detail(422, e),
+    }
+    for kind, make in handlers.items():
+
+        async def handle(_: Request, error: Exception, make=make):
+            return make(error)
+
+        app.add_exception_handler(kind, handle)
+
+    @app.exception_handler(RequestValidationError)
+    async def bad_request(_: Request, error: RequestValidationError):
+        return JSONResponse({"detail": _validation_message(error)}, status_code=422)
+
+    @app.get("/api/health")
+    async def health() -> dict:
+        return {"status": "ok"}
+
+    @app.get("/api/config")
+    async def config() -> dict:
+        """Where the scene is, the upload limit, and every optimization parameter with its default and range."""
+        return {
+            "viser_url": viser_url,
+            "max_upload_bytes": MAX_UPLOAD_BYTES,
+            "max_rate_hz": MAX_RATE_HZ,
+            "parameters": describe(OptimizationConfig),
+        }
+
+    @app.get("/api/scene")
+    async def scene() -> dict:
+        if scene_state is None:
+            raise NotFoundError("no 3D scene runs in this server")
+        return scene_state()
+
+    @app.get("/", include_in_schema=False)
+    async def index() -> FileResponse:
+        return FileResponse(STATIC / "index.html")
+
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    app.add_middleware(BodyLimit, max_bytes=MAX_UPLOAD_BYTES + 65536)
+    app.add_middleware(HostOriginGuard, policy=policy)  # added last: runs first
+    return app

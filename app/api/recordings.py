@@ -1,0 +1,109 @@
+"""Routes of the recordings: list, upload, delete, optimize, and each optimization's exports."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, File, Form, Query, Request, UploadFile
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import Response
+
+from app.api.schema import HTTP_DEFAULT_BUDGET_S, MAX_HTTP_BUDGET_S, OptimizeRequest
+from app.api.uploads import read_upload
+from app.errors import InvalidParameterError
+from app.splines import MAX_RATE_HZ, OptimizationConfig
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/api/recordings", tags=["recordings"])
+
+ResultQuery = Annotated[
+    str | None, Query(max_length=40, description="an optimization's result_id (default: the latest)")
+]
+
+
+def _studio(request: Request):
+    return request.app.state.studio
+
+
+@router.get("")
+async def list_recordings(request: Request) -> list[dict]:
+    """Every recording (the user's and the bundled samples), from the metadata written at save time."""
+    entries = await run_in_threadpool(_studio(request).store.list)
+    return [entry.to_dict() for entry in entries]
+
+
+@router.post("")
+async def post_recording(
+    request: Request,
+    file: Annotated[UploadFile, File(description="demonstration CSV")],
+    name: Annotated[str | None, Form(max_length=200)] = None,
+    semg: Annotated[UploadFile | None, File(description="optional sEMG CSV on the same clock")] = None,
+) -> dict:
+    """Store a demonstration (and its sEMG); parsed and written off the event loop."""
+    text = await read_upload(file, "demonstration")
+    semg_text = await read_upload(semg, "sEMG") if semg is not None and semg.filename else None
+    entry = await run_in_threadpool(_studio(request).add_recording, text, name, semg_text)
+    return entry.to_dict()
+
+
+@router.get("/{recording_id}")
+async def get_recording(request: Request, recording_id: str) -> dict:
+    """One recording's entry."""
+    studio = _studio(request)
+    return (await run_in_threadpool(studio.store.entry, recording_id)).to_dict()
+
+
+@router.delete("/{recording_id}")
+async def delete_recording(request: Request, recording_id: str) -> dict:
+    """Delete exactly this recording's files and its results; bundled samples are refused (403)."""
+    await run_in_threadpool(_studio(request).delete_recording, recording_id)
+    return {"deleted": recording_id}
+
+
+@router.post("/{recording_id}/optimize")
+async def optimize(request: Request, recording_id: str, body: OptimizeRequest | None = None) -> dict:
+    """Optimize on the bounded pool; the report carries the result's identity (``result_id``)."""
+    studio = _studio(request)
+    values = body.config_values() if body is not None else {}
+    if values.get("time_budget_s") is None:
+        values["time_budget_s"] = HTTP_DEFAULT_BUDGET_S
+    if not 0 < values["time_budget_s"] <= MAX_HTTP_BUDGET_S:
+        raise InvalidParameterError(
+            f"time_budget_s must be in (0, {MAX_HTTP_BUDGET_S:g}] s over HTTP, got {values['time_budget_s']}"
+        )
+    config = OptimizationConfig.from_mapping(values)
+    stored = await run_in_threadpool(studio.optimize, recording_id, config)
+    return stored.report()
+
+
+@router.get("/{recording_id}/history")
+async def history(request: Request, recording_id: str) -> list[dict]:
+    """The optimizations of this recording kept by the running studio, oldest first."""
+    studio = _studio(request)
+    return [stored.summary() for stored in await run_in_threadpool(studio.history, recording_id)]
+
+
+@router.get("/{recording_id}/report.json")
+async def report(request: Request, recording_id: str, result: ResultQuery = None) -> dict:
+    """The report of an optimization: ``?result=ID``, or the latest (the last one to finish)."""
+    stored = await run_in_threadpool(_studio(request).result, recording_id, result)
+    return stored.report()
+
+
+@router.get("/{recording_id}/trajectory.csv")
+async def trajectory(
+    request: Request,
+    recording_id: str,
+    rate: Annotated[float | None, Query(gt=0, le=MAX_RATE_HZ, description="sample rate [Hz]")] = None,
+    result: ResultQuery = None,
+) -> Response:
+    """The trajectory CSV of an optimization (``?result=ID`` or the latest), computed off the event loop."""
+    studio = _studio(request)
+    stored = await run_in_threadpool(studio.result, recording_id, result)
+    text = await run_in_threadpool(studio.trajectory_csv, recording_id, rate, True, stored.result_id)
+    headers = {
+        "Content-Disposition": f'attachment; filename="{recording_id}_{stored.result_id}_trajectory.csv"',
+        "X-Result-Id": stored.result_id,
+    }
+    return Response(text, media_type="text/csv", headers=headers)

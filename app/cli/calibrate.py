@@ -1,0 +1,38 @@
+"""``calibrate``: the MVC calibration of an sEMG recording (paper 000 eq. 2)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from app.cli.options import positive_float
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    """Add the calibrate subcommand."""
+    cal = sub.add_parser(
+        "calibrate",
+        help="MVC calibration from an sEMG recording",
+        description="Detect the maximum voluntary contractions (three expected) and compute e_max (paper 000 eq. 2).",
+    )
+    cal.add_argument("semg", metavar="SEMG.csv", help="sEMG recording (t, ch1..chN; header and t column optional)")
+    cal.add_argument("--out", required=True, metavar="CAL.json", help="write the calibration JSON here")
+    cal.add_argument("--semg-rate", type=positive_float, metavar="HZ", help="rate of a file without a t column")
+    cal.add_argument("--mains", type=float, choices=(50.0, 60.0), default=50.0, help="mains frequency to notch (50)")
+    cal.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> None:
+    """Calibrate and write the calibration JSON."""
+    from app.io import read_semg, write_json
+    from app.semg import calibrate
+
+    recording = read_semg(args.semg, args.semg_rate)
+    result = calibrate(recording.signal, recording.rate_hz, args.mains)
+    write_json(args.out, result.calibration.to_dict())
+    for warning in result.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    windows = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in result.calibration.windows)
+    print(f"e_max = {result.calibration.e_max:.6g} from {len(result.calibration.windows)} contractions ({windows})")

@@ -1,0 +1,45 @@
+"""``guide``: simulated guidance along a virtual fixture (paper 001's experiments)."""
+
+from __future__ import annotations
+
+import argparse
+
+from app.cli.options import positive_float
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    """Add the guide subcommand."""
+    guide = sub.add_parser(
+        "guide",
+        help="simulated guidance along a virtual fixture (paper 001's experiments)",
+        description="Run the center-reaching or target-following experiment of paper 001 with a "
+        "simulated user, the admittance of eq. (17) and a phase law: gn (Gauss-Newton), lqt "
+        "(minimum-jerk LQT) or vm (virtual mechanism).",
+    )
+    guide.add_argument("--scenario", required=True, choices=("center-reaching", "target-following"))
+    guide.add_argument("--method", required=True, choices=("gn", "lqt", "vm"))
+    guide.add_argument("--path", metavar="REPORT.json", help="use the optimized spline of this report as the fixture")
+    guide.add_argument("--out", required=True, metavar="LOG.csv", help="write the time log here")
+    guide.add_argument("--report", required=True, metavar="R.json", help="write the Table I figures here")
+    guide.add_argument("--duration", type=positive_float, metavar="S", help="length of the run [s]")
+    guide.add_argument("--seed", type=int, default=0, help="seed of the simulated user's tremor")
+    guide.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> None:
+    """Run the scenario and write its log and figures."""
+    from app.fixture import ArcLengthPath, run_scenario
+    from app.io import atomic_write_text, read_report_spline, trajectory_csv, write_json
+
+    path = ArcLengthPath.from_spline(read_report_spline(args.path)) if args.path else None
+    log, report, used = run_scenario(args.scenario, args.method, path, args.duration, seed=args.seed)
+    report |= {"scenario": args.scenario, "method": args.method}
+    atomic_write_text(args.out, trajectory_csv(log.columns()))
+    write_json(args.report, report)
+    print(
+        f"{args.scenario} with {args.method}: mean error {report['mean_error_m'] * 100:.2f} cm, "
+        f"max phase rate {report['max_phase_rate']:.3g} m/s, DSJ(s) {report['dsj_phase']:.3g}, "
+        f"path {used.length:.3f} m, {report['duration_s']:.1f} s"
+    )

@@ -1,0 +1,70 @@
+"""The 3D scene's handshake, checked by the studio's Host/Origin policy.
+
+viser serves its client and its websocket through ``websockets.asyncio.server.serve`` and checks
+neither the Host nor the Origin of a connection, so any web page could drive the shared scene.
+:func:`guarded_viser_server` starts the viser server with its ``process_request`` hook wrapped:
+every HTTP request and websocket handshake whose Host or Origin the policy refuses is answered 403
+before viser sees it.
+"""
+
+from __future__ import annotations
+
+import http
+import threading
+from contextlib import contextmanager
+
+import websockets.asyncio.server
+from websockets.datastructures import Headers
+from websockets.http11 import Response
+
+from app.security import OriginPolicy
+
+__all__ = ["guarded_viser_server"]
+
+_PATCH_LOCK = threading.Lock()
+
+
+def _refusal(reason: str) -> Response:
+    body = f"403 Forbidden: {reason}\n".encode()
+    return Response(
+        http.HTTPStatus.FORBIDDEN,
+        "Forbidden",
+        Headers({"Content-Type": "text/plain; charset=utf-8", "Content-Length": str(len(body))}),
+        body,
+    )
+
+
+def _guard(policy: OriginPolicy, inner):
+    def process_request(connection, request):
+        if not policy.host_allowed(request.headers.get("Host")):
+            return _refusal("this scene answers only to its own address")
+        if not policy.origin_allowed(request.headers.get("Origin")):
+            return _refusal("connections from other web pages are refused")
+        return inner(connection, request) if inner is not None else None
+
+    return process_request
+
+
+@contextmanager
+def _guarded_serve(policy: OriginPolicy):
+    original = websockets.asyncio.server.serve
+
+    def serve(*args, **kwargs):
+        kwargs["process_request"] = _guard(policy, kwargs.get("process_request"))
+        return original(*args, **kwargs)
+
+    with _PATCH_LOCK:
+        websockets.asyncio.server.serve = serve
+        try:
+            yield
+        finally:
+            websockets.asyncio.server.serve = original
+
+
+def guarded_viser_server(policy: OriginPolicy, **kwargs):
+    """A started ``viser.ViserServer(**kwargs)`` whose HTTP and websocket handshakes obey the policy."""
+    import viser
+
+    with _guarded_serve(policy):
+        # ViserServer binds its socket (calling serve) before its constructor returns.
+        return viser.ViserServer(**kwargs)

@@ -1,0 +1,100 @@
+"""Helpers shared by the tests that start real servers: free ports, waits, a studio process."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RECORDINGS = ROOT / "recordings"
+
+__all__ = ["RECORDINGS", "ROOT", "StudioProcess", "free_port", "multipart", "wait_for"]
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on right now."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def wait_for(condition, timeout: float = 30.0, interval: float = 0.05) -> bool:
+    """Poll condition() until it is true (returns True) or the timeout passes (returns False)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(interval)
+    return bool(condition())
+
+
+def multipart(fields: dict[str, tuple[str, bytes]]) -> tuple[bytes, str]:
+    """A multipart/form-data body and its content type; fields map name -> (filename or "", data)."""
+    boundary = "----studio-test-boundary"
+    parts = []
+    for name, (filename, data) in fields.items():
+        disposition = f'form-data; name="{name}"' + (f'; filename="{filename}"' if filename else "")
+        parts.append(f"--{boundary}\r\nContent-Disposition: {disposition}\r\n\r\n".encode() + data + b"\r\n")
+    return b"".join(parts) + f"--{boundary}--\r\n".encode(), f"multipart/form-data; boundary={boundary}"
+
+
+class StudioProcess:
+    """``server.py`` in a subprocess on free ports, started and waited for.
+
+    Args:
+        recordings: the user's recordings folder.
+        gui: start the 3D scene too.
+        args: more command-line arguments.
+        env: more environment variables.
+        script: run this Python file instead of server.py (it must call app.server.main).
+    """
+
+    def __init__(
+        self,
+        recordings: Path,
+        gui: bool = False,
+        args: tuple[str, ...] = (),
+        env: dict | None = None,
+        script: Path | None = None,
+    ) -> None:
+        self.port = free_port()
+        self.viser_port = free_port() if gui else None
+        command = [sys.executable, str(script or ROOT / "server.py"), "--port", str(self.port)]
+        command += ["--recordings", str(recordings)]
+        command += ["--viser-port", str(self.viser_port)] if gui else ["--no-gui"]
+        self.process = subprocess.Popen(
+            [*command, *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            env=os.environ | {"PYTHONPATH": str(ROOT)} | (env or {}),
+            cwd=ROOT,
+        )
+        self.base = f"http://127.0.0.1:{self.port}"
+        if not wait_for(self._healthy, timeout=60, interval=0.1):
+            self.stop()
+            output = self.process.stdout.read().decode(errors="replace") if self.process.stdout else ""
+            raise RuntimeError(f"the studio did not start:\n{output[-2000:]}")
+
+    def _healthy(self) -> bool:
+        if self.process.poll() is not None:
+            return False
+        try:
+            with urllib.request.urlopen(f"{self.base}/api/health", timeout=1):
+                return True
+        except OSError:
+            return False
+
+    def stop(self) -> None:
+        """Terminate the process (kill it after 10 s)."""
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
