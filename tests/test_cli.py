@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from app.splines import Demonstration
 from app.io import demonstration_csv
+from app.splines import Demonstration
 from app.synthetic import tilted_welding
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from app.errors import DemonstrationError, InvalidParameterError, TeachingError
+from app.errors import DemonstrationError, InvalidParameterError
 from app.splines import ConstraintType, Demonstration, OptimizationConfig, TrajectoryOptimizer, optimize_demonstration
 from app.synthetic import tilted_welding
 

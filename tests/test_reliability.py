@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
+from support import ROOT, StudioProcess, multipart, wait_for
 
 from app.api import create_app
 from app.errors import BudgetExceededError, DemonstrationError, InfeasibleError
 from app.splines import Demonstration, OptimizationConfig, optimize_demonstration
 from app.studio import Studio
-from support import ROOT, StudioProcess, multipart, wait_for
 
 SAMPLE = ROOT / "recordings" / "obstacle_course_synthetic.csv"
 

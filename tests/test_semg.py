@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from app.errors import InvalidParameterError, SignalError
+from app.io import parse_semg_csv, read_calibration, read_semg
 from app.semg import (
     Calibration,
     EmgChain,
@@ -21,7 +22,6 @@ from app.semg import (
     stiffness_at,
     stiffness_from_semg,
 )
-from app.io import parse_semg_csv, read_calibration, read_semg
 
 RATE = 1000.0
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"

@@ -46,9 +46,7 @@ def _detail(status: int, error: Exception, headers: dict | None = None) -> JSONR
     return JSONResponse({"detail": str(error)}, status_code=status, headers=headers)
 
 
-def create_app(
-    studio: Studio, viser_url: str = "", scene_state=None, policy: OriginPolicy | None = None
-) -> FastAPI:
+def create_app(studio: Studio, viser_url: str = "", scene_state=None, policy: OriginPolicy | None = None) -> FastAPI:
     """The FastAPI application of the studio.
 
     Args:

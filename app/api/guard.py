@@ -90,7 +90,7 @@ class BodyLimit:
             if event["type"] == "http.request":
                 received += len(event.get("body", b""))
                 if received > self.max_bytes:
-                    raise _TooLarge
+                    raise _BodyTooLargeError
             return event
 
         async def tracking_send(event):
@@ -101,10 +101,10 @@ class BodyLimit:
 
         try:
             await self.app(scope, limited_receive, tracking_send)
-        except _TooLarge:
+        except _BodyTooLargeError:
             if not started:
                 await _send_json(send, 413, message)
 
 
-class _TooLarge(Exception):
+class _BodyTooLargeError(Exception):
     pass
