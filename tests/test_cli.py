@@ -1,4 +1,4 @@
-"""The command line of shared/CONTRACT.md."""
+"""The command line of docs/cli.md."""
 
 import csv
 import json

@@ -24,7 +24,7 @@ _EXPECTED = 3  # the protocol asks for three contractions
 
 @dataclass(frozen=True)
 class Calibration:
-    """The calibration JSON of shared/CONTRACT.md.
+    """The calibration JSON of docs/formats.md.
 
     Attributes:
         e_max: max over time of sum_i e_i inside the contractions (eq. 2), in the envelope's unit.
