@@ -34,7 +34,7 @@ RHO_SCALES_QUICK = (0.5, 1.0, 2.0)
 
 
 def _read(recordings: Path):
-    from app.store import read_demonstration, read_semg
+    from app.io import read_demonstration, read_semg
 
     demo = read_demonstration(recordings / f"{DEMONSTRATION}.csv")
     semg = read_semg(recordings / f"{DEMONSTRATION}_semg.csv")

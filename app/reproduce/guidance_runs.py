@@ -63,7 +63,7 @@ def _fig3(quick: bool) -> dict:
     """LQT phase velocity from rest toward a still hand 0.15 m ahead, for several c2 (Fig. 3)."""
     path = center_reaching_path()
     target = path.position(0.15)
-    steps = 1200 if quick else 2500
+    steps = 1000 if quick else 2500
     out = {"t": (np.arange(steps) * 0.001).tolist()}
     for c2 in FIG3_C2:
         law = MinimumJerkLqtPhase(path, 0.001, LqtConfig(c2=c2))
@@ -93,7 +93,7 @@ def run_paper_001(quick: bool = False, workers: int | None = None) -> tuple[dict
     """
     # Target following at the paper's speed over the whole path (quick: its first part).
     full_target = target_following_path().length / TARGET_SPEED
-    center_duration, target_duration = (4.0, 6.0) if quick else (12.0, round(full_target, 1))
+    center_duration, target_duration = (4.0, 4.0) if quick else (12.0, round(full_target, 1))
     center_seeds = (0,) if quick else (0, 1, 2)  # paper: three users
     target_seeds = (0,) if quick else (0, 1)
     tasks = [("center-reaching", m, center_duration, seed, TREMOR_M) for m in CENTER_METHODS for seed in center_seeds]

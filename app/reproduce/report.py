@@ -54,7 +54,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, recordings: str | Path |
     Returns:
         The results, as written to results.json.
     """
-    from app.store import atomic_write_text
+    from app.io import atomic_write_text
 
     start = time.perf_counter()
     folder = Path(recordings) if recordings is not None else default_recordings()
