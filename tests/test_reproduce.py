@@ -73,7 +73,17 @@ def test_the_required_tables_and_figures_are_present(report):
         "p001-settings",
     } <= tables
     figures = {figure["id"] for figure in results["figures"]}
-    assert {"stiffness-tolerance", "table1", "table3", "control-points", "jerk", "fig5", "fig6", "dsj"} <= figures
+    assert {
+        "stiffness-tolerance",
+        "table1",
+        "table3",
+        "control-points",
+        "j1-n",
+        "jerk",
+        "fig5",
+        "fig6",
+        "dsj",
+    } <= figures
     for claim in results["claims"]:
         assert claim["verdict"] in ("reproduced", "partly", "not reproduced")
         if claim["verdict"] != "reproduced":

@@ -232,24 +232,26 @@ def _notes(m: dict) -> dict[str, str]:
     t3 = m["p000"]["table3_one_n"]
     j2_ratio = paper["p000.table3.approximated.J2"].value / t3["approximated"]["J2"]
     settings = m["p001"]["settings"]
+    rate = m["p000"]["rate_hz"]
     return {
         "p000-table1": f"Our peak errors are {error_ratio:.2g} times the paper's (median over joints): the simulated "
         "Panda has an exact model, no friction, no sensor noise and no delay, and executes a synthetic "
         "demonstration of another path; compare the changes.",
         "p000-table2": "The paper prints no unit; ours are m/s and m/s^2 on a slower synthetic demonstration sampled "
-        "at 100 Hz, so only the changes compare.",
+        f"at {rate:.0f} Hz, so only the changes compare.",
         "p000-table3": "With Alg. 1's N + 1 per row each spline has its own basis, and at rho* and 2 rho* the "
         "smoothing spline already lies inside the tube, so the constrained rows equal it.",
         "p000-table3-one-n": f"The paper's J2 is {j2_ratio:.2g} times ours for the approximating spline: its path "
         "has more and sharper corners per unit of u; on one basis only lambda and rho differ between the rows.",
         "p000-jerk": "The paper reports box plots over ten subjects; ours is one synthetic demonstration, "
-        "its jerk by finite differences at 100 Hz.",
+        f"its jerk by finite differences at {rate:.0f} Hz.",
         "p000-control-points": "The paper gives no such sweep; it states that looser tubes need fewer control "
         "points, which the counts check.",
         "p001-table1": "Our T and L are "
         f"{settings['target_duration_s']:g} s and {settings['target_path_length_m']:.2f} m against the paper's 50 s "
         "and 3.5 m, and the paper's DSJ sums samples at its own rate, so compare ratios between laws; our errors are "
-        "smaller because the simulated user's only imprecisions are a 0.15 s reaction delay and tremor.",
+        f"smaller because the simulated user's only imprecisions are a {settings['reaction_s']:g} s reaction delay "
+        "and tremor.",
         "p001-fig5": "The paper gives this figure as box plots without numbers; ours pools every simulated user's "
         "samples near the EDS.",
         "p001-settings": "As in the paper.",
@@ -318,8 +320,8 @@ def build_claims(measured: dict) -> list[dict]:
             f"peak speed {changes['peak_speed']:+.1f} %, peak acceleration {changes['peak_acceleration']:+.1f} %, "
             f"mean speed {changes['mean_speed']:+.1f} %",
             "The optimized spline does not lower the peaks on this demonstration.",
-            "The acceleration drops more than in the paper because our demonstration is sampled at 100 Hz with "
-            "1-3 mm tremor, which finite differences turn into large accelerations.",
+            f"The acceleration drops more than in the paper because our demonstration is sampled at "
+            f"{p0['rate_hz']:.0f} Hz with tremor, which finite differences turn into large accelerations.",
         )
     )
 
@@ -380,6 +382,20 @@ def build_claims(measured: dict) -> list[dict]:
         )
     )
 
+    sweep = p0["j1_against_n"]
+    j1_values = [v for v in sweep["J1"] if v is not None]
+    claims.append(
+        _claim(
+            "000",
+            "J1 falls as N + 1 grows, but not monotonically: fixed knot spacing moves the knots with N (Fig. 5).",
+            "J1 at the largest N + 1 below a tenth of J1 at the smallest, with at least one rise between",
+            j1_values[-1] < 0.1 * j1_values[0] and sweep["rises"] > 0,
+            f"J1 {j1_values[0]:.3g} at N + 1 = {sweep['n_control_points'][0]}, {j1_values[-1]:.3g} at "
+            f"N + 1 = {sweep['n_control_points'][-1]}; {sweep['rises']} rises",
+            "J1 does not fall with N + 1 as in the paper, or falls monotonically on this demonstration.",
+        )
+    )
+
     t1 = p0["table1"]
     worse = [
         f"{name} joint {i + 1}"
@@ -419,7 +435,8 @@ def build_claims(measured: dict) -> list[dict]:
             "log10(MAV demonstrated / MAV optimized) >= 5",
             orders >= 5,
             f"{orders:.2f} orders of magnitude",
-            f"We get {orders:.1f} orders: the demonstration's jerk is taken by finite differences at 100 Hz, and "
+            f"We get {orders:.1f} orders: the demonstration's jerk is taken by finite differences at "
+            f"{p0['rate_hz']:.0f} Hz, and "
             "finite-difference jerk of the same tremor grows as the cube of the rate, so a 1 kHz recording such as "
             "the paper's shows a larger demonstrated jerk and a larger ratio.",
             partly=3 <= orders < 5,
@@ -467,6 +484,9 @@ def build_claims(measured: dict) -> list[dict]:
     tf = p1["target_following"]
     dsj_s = {law: tf[law]["with_tremor"]["dsj_phase"] for law in ("gn", "lqt", "vm")}
     orders_gn = math.log10(dsj_s["gn"] / dsj_s["lqt"])
+    paper = paper_values()
+    paper_orders = math.log10(paper["p001.table1.gn.dsj_phase"].value / paper["p001.table1.lqt.dsj_phase"].value)
+    lqt_still = tf["lqt"]["without_tremor"]["dsj_phase"]
     claims.append(
         _claim(
             "001",
@@ -474,8 +494,11 @@ def build_claims(measured: dict) -> list[dict]:
             "against 3.61e9).",
             "log10(DSJ(s) GN / DSJ(s) LQT) >= 2 in target following",
             orders_gn >= 2,
-            f"{orders_gn:.1f} orders (paper: {math.log10(1.02e14 / 3.61e9):.1f})",
+            f"{orders_gn:.1f} orders (paper: {paper_orders:.1f})",
             "The simulated LQT phase is not much smoother than GN's.",
+            f"The gap is {orders_gn:.1f} rather than {paper_orders:.1f} orders because LQT's DSJ(s) is set by its "
+            f"start-up from rest, under-damped at c2 = {p1['settings']['target_following']['c2']:g} (Fig. 3): "
+            f"{lqt_still:.3g} without tremor against {dsj_s['lqt']:.3g} with it.",
         )
     )
     claims.append(

@@ -15,6 +15,7 @@ from app.robot import PandaModel, execute_tool_trajectory
 from app.semg import calibrate, stiffness_at, stiffness_from_semg
 from app.splines import (
     BSpline,
+    FitCache,
     OptimizationConfig,
     SplineFitProblem,
     TrajectoryOptimizer,
@@ -93,6 +94,18 @@ def _table3_at_one_n(demo, config: OptimizationConfig, n_control_points: int) ->
     return out
 
 
+def _j1_against_n(demo, quick: bool) -> dict:
+    """Paper 000 Fig. 5: J1 of the approximating (lambda = 0) spline against N + 1."""
+    counts = list(range(4, 101, 8) if quick else range(4, 401, 2))
+    cache = FitCache(demo.u, demo.position, np.ones(demo.n_samples))
+    j1 = []
+    for count in counts:
+        deviations = cache.deviations(count)
+        j1.append(float(np.sum(deviations**2)) if deviations is not None else None)
+    rises = sum(1 for a, b in zip(j1, j1[1:], strict=False) if a is not None and b is not None and b > a)
+    return {"n_control_points": counts, "J1": j1, "rises": rises}
+
+
 def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
     """Run every paper 000 experiment that a simulation can address.
 
@@ -109,7 +122,12 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
     result = optimizer.optimize(demo, config)
     position = result.position
     u, q = demo.u, demo.position
-    measured: dict = {"demonstration": DEMONSTRATION, "n_samples": demo.n_samples, "duration_s": demo.duration}
+    measured: dict = {
+        "demonstration": DEMONSTRATION,
+        "n_samples": demo.n_samples,
+        "duration_s": demo.duration,
+        "rate_hz": float(1.0 / np.median(np.diff(demo.t))),
+    }
     measured["config"] = {
         "rho_min": config.rho_min,
         "rho_max": config.rho_max,
@@ -153,6 +171,8 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
         "n_control_points": [sweep[s].position.spline.n_control_points for s in scales],
         "J2": [sweep[s].position.J2 for s in scales],
     }
+
+    measured["j1_against_n"] = _j1_against_n(demo, quick)
 
     # Sec. VI-D: jerk MAV and MHAV per requested stiffness level, demonstrated and optimized.
     measured["jerk"] = _jerk_by_level(demo, position.spline)

@@ -149,6 +149,17 @@ def control_points(series: dict, measured: dict) -> bytes:
     return _png(fig)
 
 
+def j1_against_n(series: dict, measured: dict) -> bytes:
+    """Paper 000 Fig. 5: J1 of the approximating spline against N + 1."""
+    sweep = measured["p000"]["j1_against_n"]
+    fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    ax.plot(sweep["n_control_points"], sweep["J1"], ".-", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_xlabel("N + 1")
+    ax.set_ylabel("J1 of the approximating spline [m^2]")
+    return _png(fig)
+
+
 def jerk_levels(series: dict, measured: dict) -> bytes:
     """Paper 000 Fig. 21: jerk MAV by stiffness level, demonstrated and optimized."""
     jerk = measured["p000"]["jerk"]
@@ -179,8 +190,11 @@ def lqt_reaching(series: dict, measured: dict) -> bytes:
     return _png(fig)
 
 
-def _force_angle(force: np.ndarray) -> np.ndarray:
-    return np.unwrap(np.arctan2(force[:, 1], force[:, 0]))
+def _force_angle(force: np.ndarray, reference: np.ndarray, min_force: float = 1.0) -> np.ndarray:
+    """Signed angle of F from a reference direction in the x-y plane [rad]; NaN below min_force [N]."""
+    cross = reference[0] * force[:, 1] - reference[1] * force[:, 0]
+    angle = np.arctan2(cross, force[:, :2] @ reference[:2])
+    return np.where(np.linalg.norm(force, axis=1) >= min_force, angle, np.nan)
 
 
 def center_reaching(series: dict, measured: dict) -> bytes:
@@ -189,9 +203,11 @@ def center_reaching(series: dict, measured: dict) -> bytes:
     rates = series["p001"]["center_rates"]
     center = np.array(measured["p001"]["center_reaching"]["osculating_center"])
     fig = plt.figure(figsize=(12, 7))
-    grid = fig.add_gridspec(2, 3)
+    grid = fig.add_gridspec(2, 3, wspace=0.45)
     ax = fig.add_subplot(grid[:, 0])
     window = slice(0, min(6000, len(logs["gn"].t)))  # the first 6 s, as Fig. 5(b)
+    start = logs["gn"].x[0]
+    reach = (center - start) / np.linalg.norm(center - start)
     for law in ("gn", "lqt"):
         ax.plot(logs[law].x[window, 0], logs[law].x[window, 1], color=COLORS[law], lw=0.8, label=law.upper())
     ax.plot(*center[:2], "k+", ms=12, label="osculating centre")
@@ -206,10 +222,10 @@ def center_reaching(series: dict, measured: dict) -> bytes:
         force = moving_average(log.force, 20)
         t = log.t[19:]
         a1.plot(t, np.linalg.norm(force, axis=1), color=COLORS[law], lw=0.8, label=law.upper())
-        a2.plot(t, _force_angle(force), color=COLORS[law], lw=0.8, label=law.upper())
+        a2.plot(t, _force_angle(force, reach), color=COLORS[law], lw=0.8, label=law.upper())
     a1.set_ylabel("|F| [N]")
     a1.set_title("(c) force modulus and argument")
-    a2.set_ylabel("angle(F) in the plane [rad]")
+    a2.set_ylabel("angle(F) from the reach direction [rad]")
     a2.set_xlabel("t [s]")
     a1.legend(fontsize=8)
     b1, b2 = fig.add_subplot(grid[0, 2]), fig.add_subplot(grid[1, 2])
@@ -229,7 +245,7 @@ def target_following(series: dict, measured: dict) -> bytes:
     """Paper 001 Fig. 6: paths, force and off-curve force, phase derivatives."""
     logs = series["p001"]["target"]
     fig = plt.figure(figsize=(12, 7))
-    grid = fig.add_gridspec(2, 3)
+    grid = fig.add_gridspec(2, 3, wspace=0.4)
     ax = fig.add_subplot(grid[:, 0], projection="3d")
     any_log = next(iter(logs.values()))
     ax.plot(*any_log.target.T, color="k", lw=1.5, label="mu")
@@ -257,11 +273,11 @@ def target_following(series: dict, measured: dict) -> bytes:
     e1, e2 = fig.add_subplot(grid[0, 2]), fig.add_subplot(grid[1, 2])
     for law in ("gn", "vm", "lqt"):
         log = logs[law]
-        end = min(len(log.t), 3000)
-        e1.plot(log.t[:end], log.s_dot[:end], color=COLORS[law], lw=0.6, label=law.upper())
-        e2.plot(log.t[:end], log.s_ddot[:end], color=COLORS[law], lw=0.6, label=law.upper())
+        window = slice(max(0, len(log.t) - 3000), len(log.t))  # the last 3 s, after the LQT's start-up
+        e1.plot(log.t[window], log.s_dot[window], color=COLORS[law], lw=0.6, label=law.upper())
+        e2.plot(log.t[window], log.s_ddot[window], color=COLORS[law], lw=0.6, label=law.upper())
     e1.set_ylabel("s_dot [m/s]")
-    e1.set_title("(e) phase derivatives, first 3 s")
+    e1.set_title("(e) phase derivatives, last 3 s")
     e2.set_ylabel("s_ddot [m/s^2]")
     e2.set_yscale("symlog", linthresh=0.1)
     e2.set_xlabel("t [s]")
@@ -309,13 +325,20 @@ FIGURES = (
     ("execution", "Paper 000, Fig. 13: joint errors and torques on the simulated Panda", "", execution_traces),
     ("table3", "Paper 000, Table III: J1 against J2", "", table3_plane),
     ("control-points", "Paper 000, Alg. 1: N + 1 against the tolerance", "", control_points),
+    ("j1-n", "Paper 000, Fig. 5: J1 against N + 1", "", j1_against_n),
     ("jerk", "Paper 000, Fig. 21: jerk MAV by stiffness level", "", jerk_levels),
-    ("fig3", "Paper 001, Fig. 3: LQT phase velocity for several c2", "", lqt_reaching),
+    (
+        "fig3",
+        "Paper 001, Fig. 3: LQT phase velocity for several c2",
+        "From rest toward a still hand 0.15 m along the curve; c1 = 400, c3 = 0.01, R = 1e-5, T_W = 50 at 1 kHz.",
+        lqt_reaching,
+    ),
     (
         "fig5",
         "Paper 001, Fig. 5: center reaching near the EDS",
-        "Force smoothed over 20 samples (20 ms), as x before DSJ(x); its argument is the angle in the plane of the "
-        "curve. Box plots: samples where the margin of eq. (8) is below 0.2, all simulated users; whiskers 5-95 %.",
+        "Force smoothed over 20 samples (20 ms), as x before DSJ(x); its argument is its angle in the plane of the "
+        "curve from the direction of the reach (shown where |F| >= 1 N). Box plots: samples where the margin of "
+        "eq. (8) is below 0.2, all simulated users; whiskers 5-95 %.",
         center_reaching,
     ),
     ("fig6", "Paper 001, Fig. 6: target following", "", target_following),

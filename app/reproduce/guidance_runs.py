@@ -17,6 +17,7 @@ from app.fixture import (
     TREMOR_M,
     LqtConfig,
     MinimumJerkLqtPhase,
+    TargetFollowingUser,
     center_reaching_path,
     run_scenario,
     scenario_lqt,
@@ -119,6 +120,7 @@ def run_paper_001(quick: bool = False, workers: int | None = None) -> tuple[dict
             "center_users": len(center_seeds),
             "target_users": len(target_seeds),
             "target_speed_m_s": TARGET_SPEED,
+            "reaction_s": TargetFollowingUser(path=None).reaction,
             "target_path_length_m": target_following_path().length,
         }
     }
