@@ -467,6 +467,21 @@ def build_claims(measured: dict) -> list[dict]:
             "The optimized spline keeps a level-dependent jerk on our demonstration.",
         )
     )
+    ori = p0["orientation"]
+    claims.append(
+        _claim(
+            "000",
+            "With orientation, the optimized trajectory stays within the 0.1-1 degree bounds and loses the "
+            "oscillations of the demonstrated orientation (Sec. V-B, Fig. 17).",
+            "orientation max deviation / rho <= 1 + 1e-6, and angular jerk MAV lower than the demonstration's",
+            ori["max_violation_ratio"] <= 1 + 1e-6
+            and ori["angular_jerk_mav_optimized"] < ori["angular_jerk_mav_demonstration"],
+            f"max deviation / rho {ori['max_violation_ratio']:.6f} ({ori['max_deviation_deg']:.3f} deg), angular "
+            f"jerk MAV {ori['angular_jerk_mav_demonstration']:.3g} -> {ori['angular_jerk_mav_optimized']:.3g} "
+            f"rad/s^3, N + 1 = {ori['n_control_points']}",
+            "The orientation leaves its bounds or keeps its oscillations.",
+        )
+    )
     st = p0["stiffness"]
     claims.append(
         _claim(

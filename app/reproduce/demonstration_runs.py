@@ -106,6 +106,37 @@ def _j1_against_n(demo, quick: bool) -> dict:
     return {"n_control_points": counts, "J1": j1, "rises": rises}
 
 
+def _orientation(recordings: Path, optimizer: TrajectoryOptimizer) -> tuple[dict, dict]:
+    """Paper 000 Sec. V-B (Fig. 16-17): the tilted welding demonstration, position and orientation.
+
+    The orientation is compared as rotation vectors relative to the optimizer's reference (the
+    coordinates its box constraint bounds by 0.1-1 degree), computed here with scipy.
+    """
+    from scipy.spatial.transform import Rotation
+
+    from app.io import read_demonstration
+
+    demo = read_demonstration(recordings / "tilted_welding_synthetic.csv")
+    result = optimizer.optimize(demo)
+    channel = result.orientation.result
+    reference = Rotation.from_quat(result.orientation.reference[[1, 2, 3, 0]])
+    demonstrated = (reference.inv() * Rotation.from_quat(demo.quaternion[:, [1, 2, 3, 0]])).as_rotvec()
+    optimized = channel.spline.evaluate(demo.u)
+    _, _, jerk_raw = finite_difference_derivatives(demo.t, demonstrated)
+    jerk_opt = channel.spline.evaluate(demo.u, 3) / demo.duration**3
+    measured = {
+        "n_samples": demo.n_samples,
+        "n_control_points": channel.spline.n_control_points,
+        "max_violation_ratio": channel.max_violation_ratio,
+        "position_max_violation_ratio": result.position.max_violation_ratio,
+        "max_deviation_deg": float(np.degrees(np.max(np.abs(optimized - demonstrated)))),
+        "angular_jerk_mav_demonstration": jerk_mav_mhav(jerk_raw)[0],
+        "angular_jerk_mav_optimized": jerk_mav_mhav(jerk_opt)[0],
+    }
+    series = {"u": demo.u, "demonstrated": demonstrated, "optimized": optimized, "tolerance": channel.tolerance}
+    return measured, series
+
+
 def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
     """Run every paper 000 experiment that a simulation can address.
 
@@ -173,6 +204,7 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
     }
 
     measured["j1_against_n"] = _j1_against_n(demo, quick)
+    measured["orientation"], orientation_series = _orientation(recordings, optimizer)
 
     # Sec. VI-D: jerk MAV and MHAV per requested stiffness level, demonstrated and optimized.
     measured["jerk"] = _jerk_by_level(demo, position.spline)
@@ -216,6 +248,7 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
             np.linalg.norm(finite_difference_derivatives(demo.t, q, 1)[0], axis=1),
             np.linalg.norm(position.spline.evaluate(u, 1), axis=1) / demo.duration,
         ),
+        "orientation": orientation_series,
         "execution_t": raw_log.t[::stride],
         "execution_error": (raw_log.tracking_error[::stride], optimized_log.tracking_error[::stride]),
         "execution_torque": (raw_log.tau[::stride], optimized_log.tau[::stride]),

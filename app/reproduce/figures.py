@@ -160,6 +160,22 @@ def j1_against_n(series: dict, measured: dict) -> bytes:
     return _png(fig)
 
 
+def orientation(series: dict, measured: dict) -> bytes:
+    """Paper 000 Fig. 17: the orientation along u, demonstrated and optimized, with its bounds."""
+    o = series["p000"]["orientation"]
+    fig, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
+    for axis, (ax, name) in enumerate(zip(axes, ("r_x", "r_y", "r_z"), strict=True)):
+        demonstrated = np.degrees(o["demonstrated"][:, axis])
+        band = np.degrees(o["tolerance"])
+        ax.fill_between(o["u"], demonstrated - band, demonstrated + band, color="tab:blue", alpha=0.2, lw=0)
+        ax.plot(o["u"], demonstrated, color="tab:red", lw=0.6, label="demonstrated")
+        ax.plot(o["u"], np.degrees(o["optimized"][:, axis]), color="k", lw=1.0, label="optimized")
+        ax.set_ylabel(f"{name} [deg]")
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[-1].set_xlabel("u [-]")
+    return _png(fig)
+
+
 def jerk_levels(series: dict, measured: dict) -> bytes:
     """Paper 000 Fig. 21: jerk MAV by stiffness level, demonstrated and optimized."""
     jerk = measured["p000"]["jerk"]
@@ -326,6 +342,13 @@ FIGURES = (
     ("table3", "Paper 000, Table III: J1 against J2", "", table3_plane),
     ("control-points", "Paper 000, Alg. 1: N + 1 against the tolerance", "", control_points),
     ("j1-n", "Paper 000, Fig. 5: J1 against N + 1", "", j1_against_n),
+    (
+        "orientation",
+        "Paper 000, Fig. 17: orientation of the tilted welding demonstration",
+        "Rotation vector relative to the mean orientation (the coordinates the box constraint bounds), "
+        "demonstrated and optimized; the band is the tolerance of 0.1-1 degree from the stiffness.",
+        orientation,
+    ),
     ("jerk", "Paper 000, Fig. 21: jerk MAV by stiffness level", "", jerk_levels),
     (
         "fig3",
