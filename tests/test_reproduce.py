@@ -79,6 +79,7 @@ def test_the_required_tables_and_figures_are_present(report):
         "table3",
         "control-points",
         "j1-n",
+        "orientation",
         "jerk",
         "fig5",
         "fig6",
