@@ -273,3 +273,13 @@ def test_force_rates_of_a_rotating_and_growing_force():
     np.testing.assert_allclose(force_off_tangent(force, tangent), 0.0, atol=1e-12)
     np.testing.assert_allclose(force_off_tangent(force, normal), magnitude, rtol=1e-12)
     assert np.isnan(force_angle_rate(np.zeros((3, 3)), dt)).all()
+
+
+def test_near_the_eds_the_force_direction_jumps_under_gn_not_under_lqt():
+    """Crossing the osculating centre, GN's force direction changes abruptly (paper 001 Fig. 5(e)):
+    the 95th percentile of d angle(F)/dt near the EDS is several times LQT's, while d|F|/dt is similar."""
+    _, gn, _ = run_scenario("center-reaching", "gn", duration=4.0)
+    _, lqt, _ = run_scenario("center-reaching", "lqt", duration=4.0)
+    assert gn["near_eds_fraction"] > 0.2 and lqt["near_eds_fraction"] > 0.2
+    assert gn["force_angle_rate_p95_near_eds"] > 5 * lqt["force_angle_rate_p95_near_eds"]
+    assert 0.5 < gn["force_rate_median_near_eds"] / lqt["force_rate_median_near_eds"] < 2.0

@@ -72,7 +72,6 @@ def _fig3(quick: bool) -> dict:
         s_dot = np.array([law.step(target, np.zeros(3)).s_dot for _ in range(steps)])
         out[f"{c2:g}"] = {
             "s_dot": s_dot,
-            "reverses": bool(s_dot.min() < -0.05 * s_dot.max()),
             "min_over_peak": float(s_dot.min() / s_dot.max()),
         }
     return out
@@ -156,7 +155,5 @@ def run_paper_001(quick: bool = False, workers: int | None = None) -> tuple[dict
     measured["target_following"] = target
     fig3 = _fig3(quick)
     series["fig3"] = fig3
-    measured["fig3"] = {
-        k: {"reverses": v["reverses"], "min_over_peak": v["min_over_peak"]} for k, v in fig3.items() if k != "t"
-    }
+    measured["fig3"] = {k: {"min_over_peak": v["min_over_peak"]} for k, v in fig3.items() if k != "t"}
     return measured, series
