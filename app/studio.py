@@ -179,7 +179,7 @@ class Studio:
         if persist:
             body = self.calibration_body()
             try:
-                write_json(self.store.root / CALIBRATION_FILE, body)
+                write_json(self.store.root / CALIBRATION_FILE, body, self.store.mode)
             except OSError as error:
                 raise StorageError(f"the calibration is in use but could not be saved: {error.strerror}") from error
         self._notify("calibration")

@@ -82,28 +82,35 @@ class BodyLimit:
         if length is not None and length.isdigit() and int(length) > self.max_bytes:
             return await _send_json(send, 413, message)
         received = 0
-        started = False
+        overflow = False
+        answered = False
 
         async def limited_receive():
-            nonlocal received
+            nonlocal received, overflow
             event = await receive()
             if event["type"] == "http.request":
                 received += len(event.get("body", b""))
                 if received > self.max_bytes:
-                    raise _BodyTooLargeError
+                    overflow = True
+                    raise _BodyTooLargeError  # aborts the handler: nothing truncated is ever processed
             return event
 
-        async def tracking_send(event):
-            nonlocal started
-            if event["type"] == "http.response.start":
-                started = True
+        async def guarded_send(event):
+            nonlocal answered
+            if overflow:  # whatever the app answers to the aborted body, the caller learns why: 413
+                if not answered:
+                    answered = True
+                    await _send_json(send, 413, message)
+                return
+            answered = answered or event["type"] == "http.response.start"
             await send(event)
 
         try:
-            await self.app(scope, limited_receive, tracking_send)
+            await self.app(scope, limited_receive, guarded_send)
         except _BodyTooLargeError:
-            if not started:
-                await _send_json(send, 413, message)
+            pass
+        if overflow and not answered:
+            await _send_json(send, 413, message)
 
 
 class _BodyTooLargeError(Exception):
