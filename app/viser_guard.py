@@ -36,9 +36,10 @@ def _refusal(reason: str) -> Response:
 
 def _guard(policy: OriginPolicy, inner):
     def process_request(connection, request):
-        if not policy.host_allowed(request.headers.get("Host")):
+        hosts, origins = request.headers.get_all("Host"), request.headers.get_all("Origin")
+        if len(hosts) != 1 or not policy.host_allowed(hosts[0]):
             return _refusal("this scene answers only to its own address")
-        if not policy.origin_allowed(request.headers.get("Origin")):
+        if len(origins) > 1 or not policy.origin_allowed(origins[0] if origins else None):
             return _refusal("connections from other web pages are refused")
         return inner(connection, request) if inner is not None else None
 

@@ -1,0 +1,162 @@
+"""A hostile page in real Chromium, served from another origin, tries to change the studio: it gets nothing.
+
+The page (served by a second HTTP server on another port, as any web site the user visits would be)
+sends what a browser lets any site send without asking: a multipart upload by fetch, an HTML form
+posted to the optimize route, a DELETE, a read of the recordings, and a websocket to the 3D scene
+with viser's own subprotocol. The studio must refuse each, and a control websocket opened by a
+script without a browser Origin (as the studio's own scene page does from its own origin) still works.
+"""
+
+from __future__ import annotations
+
+import http.server
+import json
+import os
+import threading
+import urllib.request
+from pathlib import Path
+
+import pytest
+import viser
+from support import RECORDINGS, StudioProcess, free_port, multipart, wait_for
+
+CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+ATTACK = """<!doctype html><html><body>
+<iframe name="sink" style="display:none"></iframe>
+<form id="form" method="POST" enctype="text/plain" target="sink" action="{studio}/api/recordings/{rid}/optimize">
+</form>
+<script>
+const studio = "{studio}", scene = "{scene}", rid = "{rid}";
+window.results = {{}};
+async function attack() {{
+  const body = new FormData();
+  body.append("file", new Blob(["t,x,y,z,stiffness\\n0,0,0,0,0\\n1,1,0,0,0\\n2,2,0,0,0\\n3,3,0,0,0\\n"]), "evil.csv");
+  body.append("name", "planted");
+  try {{ await fetch(studio + "/api/recordings", {{method: "POST", body, mode: "no-cors"}}); results.upload = "sent"; }}
+  catch (e) {{ results.upload = "blocked"; }}
+  document.getElementById("form").submit();
+  try {{ await fetch(studio + "/api/recordings/" + rid, {{method: "DELETE"}}); results.del = "sent"; }}
+  catch (e) {{ results.del = "blocked"; }}
+  try {{ const r = await fetch(studio + "/api/recordings"); results.read = await r.text(); }}
+  catch (e) {{ results.read = "blocked"; }}
+  results.ws = await new Promise((resolve) => {{
+    const ws = new WebSocket(scene, ["viser-v{version}"]);
+    ws.onopen = () => resolve("open");
+    ws.onerror = () => resolve("refused");
+    setTimeout(() => resolve("timeout"), 10000);
+  }});
+  await new Promise((r) => setTimeout(r, 1500));  // let the form post arrive
+  window.done = true;
+}}
+attack();
+</script></body></html>
+"""
+
+
+def _get(url: str):
+    with urllib.request.urlopen(url, timeout=10) as response:
+        return json.loads(response.read())
+
+
+@pytest.fixture(scope="module")
+def studio(tmp_path_factory):
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"Chromium not found at {CHROMIUM}: apt-get install -y chromium (.ci/run does this)")
+    user = tmp_path_factory.mktemp("user")
+    server = StudioProcess(user, gui=True)
+    yield server, user
+    server.stop()
+
+
+def _serve_attack_page(html: str) -> tuple[http.server.HTTPServer, str]:
+    class Page(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):  # noqa: N802 (the http.server API)
+            data = html.encode()
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(data)))
+            self.end_headers()
+            self.wfile.write(data)
+
+        def log_message(self, *args):
+            pass
+
+    port = free_port()
+    httpd = http.server.HTTPServer(("127.0.0.1", port), Page)
+    threading.Thread(target=httpd.serve_forever, daemon=True).start()
+    return httpd, f"http://127.0.0.1:{port}/"
+
+
+def test_a_page_on_another_origin_changes_nothing(studio):
+    """Upload, form post, delete, read and the scene's websocket from another origin are all refused."""
+    from playwright.sync_api import sync_playwright
+
+    server, user = studio
+    data = (RECORDINGS / "tilted_welding_synthetic.csv").read_bytes()
+    body, content_type = multipart({"file": ("mine.csv", data), "name": ("", b"mine")})
+    request = urllib.request.Request(f"{server.base}/api/recordings", body, {"Content-Type": content_type})
+    with urllib.request.urlopen(request, timeout=30) as response:
+        mine = json.loads(response.read())
+    history_url = f"{server.base}/api/recordings/{mine['id']}/history"
+    settled = []  # the scene may optimize the new recording itself: wait until it is done
+
+    def history_settled() -> bool:
+        settled.append(len(_get(history_url)))
+        return len(settled) > 6 and len(set(settled[-6:])) == 1
+
+    assert wait_for(history_settled, timeout=60, interval=0.5)
+    history_before = _get(history_url)
+    files_before = {p.name: p.read_bytes() for p in user.iterdir()}
+    listed_before = sorted(e["id"] for e in _get(f"{server.base}/api/recordings"))
+    html = ATTACK.format(
+        studio=server.base, scene=f"ws://127.0.0.1:{server.viser_port}", rid=mine["id"], version=viser.__version__
+    )
+    httpd, url = _serve_attack_page(html)
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            page = browser.new_page()
+            page.goto(url)
+            page.wait_for_function("window.done === true", timeout=60_000)
+            results = page.evaluate("window.results")
+            browser.close()
+    finally:
+        httpd.shutdown()
+    assert results["ws"] == "refused", results
+    assert results["read"] == "blocked", "another origin must not read the recordings (no CORS)"
+    assert sorted(e["id"] for e in _get(f"{server.base}/api/recordings")) == listed_before
+    assert {p.name: p.read_bytes() for p in user.iterdir()} == files_before
+    assert _get(history_url) == history_before, "the form post (an optimize with no body) must not run"
+
+
+def test_the_scene_accepts_its_own_origin_and_refuses_a_foreign_one(studio):
+    """The websocket handshake itself: the scene's own Origin connects, a foreign Origin or Host gets 403."""
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    server, _ = studio
+    uri = f"ws://127.0.0.1:{server.viser_port}"
+    protocol = [f"viser-v{viser.__version__}"]
+    own = {"Origin": f"http://127.0.0.1:{server.viser_port}"}
+    with connect(uri, subprotocols=protocol, additional_headers=own, open_timeout=10) as ws:
+        assert wait_for(lambda: ws.recv(timeout=10) is not None, timeout=15)
+    for headers in ({"Origin": "http://evil.example"}, {"Origin": "null"}):
+        with pytest.raises(InvalidStatus) as refused:
+            connect(uri, subprotocols=protocol, additional_headers=headers, open_timeout=10)
+        assert refused.value.response.status_code == 403
+    with pytest.raises(InvalidStatus) as rebinding:
+        connect(
+            uri.replace("127.0.0.1", "localhost"), subprotocols=protocol, additional_headers={"Host": "evil.example"}
+        )
+    assert rebinding.value.response.status_code == 403
