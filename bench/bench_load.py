@@ -1,11 +1,12 @@
-"""Load benchmark of the studio's HTTP API (issue 7): concurrent users on loopback.
+"""Load on the HTTP API: round trips under concurrent clients, and /api/health while the studio works.
 
-    python bench/bench_load.py [--clients 20] [--seconds 30]
-
-Starts ``server.py --no-gui`` on a free loopback port, uploads the sample demonstration, then runs
-N concurrent clients that each optimize (random rho and constraint) and download the trajectory,
-in a bounded loop that stops by itself. Prints p50 / p95 latency and throughput, with a single
-client run first in the same process as the baseline. Only 127.0.0.1 is ever contacted.
+Starts ``server.py --no-gui`` on loopback (nothing leaves the machine) and prints, in the same
+process and run:
+1. optimize + download round trips with 1 and with N concurrent clients (p50 / p95 of the successful
+   ones; refusals 503 "busy" and failures counted apart, never mixed into the latencies);
+2. the latency of /api/health alone (the baseline), while a 2,000,000-row upload is parsed, and while
+   45 optimizations are queued at once (goal: <= 100 ms), as ratios to the baseline.
+Every request loop is bounded in count and time.
 """
 
 from __future__ import annotations
@@ -13,103 +14,160 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import json
-import socket
-import subprocess
 import sys
 import tempfile
+import threading
 import time
+import urllib.error
 import urllib.request
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+from support import StudioProcess, multipart  # noqa: E402
 
 
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
-
-
-def _upload(base: str) -> str:
-    boundary = "----bench"
-    data = (ROOT / "recordings" / "obstacle_course_synthetic.csv").read_bytes()
-    body = (
-        f'--{boundary}\r\nContent-Disposition: form-data; name="file"; filename="demo.csv"\r\n\r\n'.encode()
-        + data
-        + f"\r\n--{boundary}--\r\n".encode()
-    )
-    request = urllib.request.Request(
-        f"{base}/api/recordings", body, {"Content-Type": f"multipart/form-data; boundary={boundary}"}
-    )
-    with urllib.request.urlopen(request, timeout=30) as response:
+def _upload(base: str, data: bytes, timeout: float = 30) -> str:
+    body, content_type = multipart({"file": ("demo.csv", data)})
+    request = urllib.request.Request(f"{base}/api/recordings", body, {"Content-Type": content_type})
+    with urllib.request.urlopen(request, timeout=timeout) as response:
         return json.loads(response.read())["id"]
 
 
-def _run(base: str, recording: str, clients: int, seconds: float) -> tuple[list[float], int]:
+def _optimize(base: str, recording: str, payload: dict, timeout: float = 120) -> tuple[str, str | None]:
+    """('ok', result_id) | ('busy', None) | ('failed', None)."""
+    request = urllib.request.Request(
+        f"{base}/api/recordings/{recording}/optimize", json.dumps(payload).encode(), {"Content-Type": "application/json"}
+    )
+    try:
+        with urllib.request.urlopen(request, timeout=timeout) as response:
+            return "ok", json.loads(response.read())["result_id"]
+    except urllib.error.HTTPError as error:
+        return ("busy" if error.code == 503 else "failed"), None
+    except OSError:
+        return "failed", None
+
+
+def _round_trips(base: str, recording: str, clients: int, seconds: float) -> dict:
     stop = time.time() + seconds
 
-    def client(seed: int) -> tuple[list[float], int]:
+    def client(seed: int) -> dict:
         rng = np.random.default_rng(seed)
-        latencies, errors = [], 0
-        while time.time() < stop:
-            payload = json.dumps(
-                {
-                    "rho_min": float(rng.uniform(0.004, 0.008)),
-                    "constraint": str(rng.choice(["box", "ball", "cylinder"])),
-                }
-            ).encode()
+        out = {"latencies": [], "busy": 0, "failed": 0}
+        for _ in range(10_000):
+            if time.time() >= stop:
+                break
+            payload = {"rho_min": float(rng.uniform(0.004, 0.008)), "constraint": str(rng.choice(["box", "ball"]))}
             start = time.perf_counter()
+            outcome, result_id = _optimize(base, recording, payload)
+            if outcome != "ok":
+                out[outcome] += 1
+                time.sleep(0.05 if outcome == "busy" else 0.0)
+                continue
             try:
-                request = urllib.request.Request(
-                    f"{base}/api/recordings/{recording}/optimize", payload, {"Content-Type": "application/json"}
-                )
-                urllib.request.urlopen(request, timeout=120).read()
-                urllib.request.urlopen(f"{base}/api/recordings/{recording}/trajectory.csv?rate=20", timeout=120).read()
+                url = f"{base}/api/recordings/{recording}/trajectory.csv?rate=20&result={result_id}"
+                urllib.request.urlopen(url, timeout=120).read()
             except OSError:
-                errors += 1
-            latencies.append(time.perf_counter() - start)
-        return latencies, errors
+                out["failed"] += 1
+                continue
+            out["latencies"].append(time.perf_counter() - start)
+        return out
 
     with concurrent.futures.ThreadPoolExecutor(clients) as pool:
         results = list(pool.map(client, range(clients)))
-    return [x for r in results for x in r[0]], sum(r[1] for r in results)
+    return {
+        "latencies": [x for r in results for x in r["latencies"]],
+        "busy": sum(r["busy"] for r in results),
+        "failed": sum(r["failed"] for r in results),
+    }
+
+
+def _health_latencies(base: str, while_running: threading.Event | None, count: int = 200) -> np.ndarray:
+    latencies = []
+    for _ in range(count):
+        if while_running is not None and while_running.is_set():
+            break
+        start = time.perf_counter()
+        urllib.request.urlopen(f"{base}/api/health", timeout=60).read()
+        latencies.append(time.perf_counter() - start)
+        time.sleep(0.01)
+    return np.array(latencies) * 1e3
+
+
+def _print_health(label: str, lat: np.ndarray, baseline: float) -> None:
+    if lat.size == 0:
+        print(f"  health {label}: no sample (the load finished first)")
+        return
+    p50, p95, peak = np.percentile(lat, 50), np.percentile(lat, 95), lat.max()
+    print(
+        f"  health {label}: {lat.size} requests, p50 {p50:.1f} ms, p95 {p95:.1f} ms, max {peak:.1f} ms "
+        f"({p95 / baseline:.1f}x the idle p95; goal <= 100 ms)"
+    )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clients", type=int, default=20)
-    parser.add_argument("--seconds", type=float, default=30.0)
+    parser.add_argument("--seconds", type=float, default=20.0)
     args = parser.parse_args()
-    port = _free_port()
-    folder = tempfile.mkdtemp(prefix="studio-load-")
-    server = subprocess.Popen(
-        [sys.executable, str(ROOT / "server.py"), "--no-gui", "--port", str(port), "--recordings", folder],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    base = f"http://127.0.0.1:{port}"
+    folder = Path(tempfile.mkdtemp(prefix="studio-load-"))
+    server = StudioProcess(folder, args=("--no-samples",))
+    base = server.base
     try:
-        for _ in range(200):
-            try:
-                urllib.request.urlopen(f"{base}/api/health", timeout=1)
-                break
-            except OSError:
-                time.sleep(0.1)
-        recording = _upload(base)
+        recording = _upload(base, (ROOT / "recordings" / "obstacle_course_synthetic.csv").read_bytes())
         print(f"optimize + download of a 60 s, 6,000-sample demonstration on {base}")
         for clients, seconds in ((1, min(10.0, args.seconds)), (args.clients, args.seconds)):
-            latencies, errors = _run(base, recording, clients, seconds)
-            lat = np.array(latencies) * 1e3
-            print(
-                f"  {clients:>3} client(s), {seconds:.0f} s: {len(lat)} round trips, {errors} errors, "
-                f"p50 {np.percentile(lat, 50):.0f} ms, p95 {np.percentile(lat, 95):.0f} ms, "
-                f"{len(lat) / seconds:.1f} round trips/s"
+            result = _round_trips(base, recording, clients, seconds)
+            lat = np.array(result["latencies"]) * 1e3
+            figures = (
+                f"p50 {np.percentile(lat, 50):.0f} ms, p95 {np.percentile(lat, 95):.0f} ms" if lat.size else "none"
             )
+            print(
+                f"  {clients:>3} client(s), {seconds:.0f} s: {lat.size} successful round trips ({figures}, "
+                f"{lat.size / seconds:.1f}/s), {result['busy']} refused busy (503), {result['failed']} failed"
+            )
+
+        idle = _health_latencies(base, None, 100)
+        baseline = float(np.percentile(idle, 95))
+        _print_health("idle (baseline)", idle, baseline)
+
+        rows = "".join(f"{k * 1e-3:.3f},0.4,0.0,0.3,0.5\n" for k in range(2_000_000))
+        big = ("t,x,y,z,stiffness\n" + rows).encode()
+        done = threading.Event()
+
+        def upload() -> None:
+            _upload(base, big, timeout=600)
+            done.set()
+
+        worker = threading.Thread(target=upload)
+        start = time.perf_counter()
+        worker.start()
+        time.sleep(0.2)
+        _print_health("during a 2,000,000-row upload", _health_latencies(base, done, 2000), baseline)
+        worker.join()
+        print(f"    (the upload took {time.perf_counter() - start:.1f} s)")
+
+        finished = threading.Event()
+        outcomes: list[str] = []
+
+        def burst() -> None:
+            with concurrent.futures.ThreadPoolExecutor(45) as pool:
+                payloads = [{"rho_min": 0.004 + 1e-5 * k, "constraint": "cylinder"} for k in range(45)]
+                outcomes.extend(o for o, _ in pool.map(lambda p: _optimize(base, recording, p), payloads))
+            finished.set()
+
+        threading.Thread(target=burst).start()
+        time.sleep(0.2)
+        _print_health("with 45 optimizations sent at once", _health_latencies(base, finished, 2000), baseline)
+        finished.wait(600)
+        print(
+            f"    (of the 45: {outcomes.count('ok')} ran, {outcomes.count('busy')} refused busy with Retry-After, "
+            f"{outcomes.count('failed')} failed)"
+        )
     finally:
-        server.terminate()
-        server.wait(timeout=10)
+        server.stop()
 
 
 if __name__ == "__main__":
