@@ -155,12 +155,21 @@ def test_recordings_persist_across_restarts(tmp_path):
 
 
 def test_shipped_samples_are_listed_as_recordings(tmp_path):
-    """The samples in recordings/ appear as recordings (sEMG and truth files do not)."""
-    folder = tmp_path / "r"
-    shutil.copytree(RECORDINGS, folder)
-    client = TestClient(create_app(Studio.open(folder)))
-    ids = [e["id"] for e in client.get("/api/recordings").json()]
-    assert ids == ["obstacle_course_synthetic", "tilted_welding_synthetic"]
+    """Bundled samples appear as read-only recordings; their sEMG and truth files do not."""
+    samples = tmp_path / "samples"
+    samples.mkdir()
+    for name in (
+        "obstacle_course_synthetic.csv",
+        "obstacle_course_synthetic_semg.csv",
+        "obstacle_course_synthetic_semg_truth.csv",
+        "tilted_welding_synthetic.csv",
+        "mvc_calibration_synthetic_semg.csv",
+    ):
+        shutil.copy(RECORDINGS / name, samples / name)
+    client = TestClient(create_app(Studio.open(tmp_path / "user", samples)))
+    entries = client.get("/api/recordings").json()
+    assert [e["id"] for e in entries] == ["obstacle_course_synthetic", "tilted_welding_synthetic"]
+    assert all(e["sample"] for e in entries)
 
 
 def test_plain_demonstration_is_accepted_with_a_uniform_stiffness(client):

@@ -3,13 +3,11 @@
 import shutil
 from pathlib import Path
 
-import pytest
+import schemathesis
+from hypothesis import settings
 
-schemathesis = pytest.importorskip("schemathesis", reason="install the test extra: pip install -e '.[test]'")
-from hypothesis import HealthCheck, settings  # noqa: E402
-
-from app.api import create_app  # noqa: E402
-from app.studio import Studio  # noqa: E402
+from app.api import create_app
+from app.studio import Studio
 
 ROOT = Path(__file__).resolve().parents[1]
 _FOLDER = Path(__import__("tempfile").mkdtemp(prefix="fuzz-recordings-"))
@@ -17,12 +15,12 @@ shutil.copy(ROOT / "recordings" / "obstacle_course_synthetic.csv", _FOLDER / "sa
 APP = create_app(Studio.open(_FOLDER))
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
 
-EXAMPLES_PER_OPERATION = 120  # 10 operations: over 1,000 generated requests in all
+EXAMPLES_PER_OPERATION = 110  # 11 operations: over 1,000 generated requests in all
 SENT = {"requests": 0}
 
 
 @schema.parametrize()
-@settings(max_examples=EXAMPLES_PER_OPERATION, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@settings(max_examples=EXAMPLES_PER_OPERATION, deadline=None, derandomize=True)
 def test_no_server_errors(case):
     """Every generated request is answered without a 5xx, and errors carry a string detail."""
     response = case.call()
