@@ -235,9 +235,15 @@ class RecordingStore:
                 log.warning("not listing recording %r: %s", recording_id, error)
         return out
 
-    def add(self, demonstration_csv: str, name: str | None = None, semg_csv: str | None = None) -> Recording:
-        """Store a new recording; the text must already have been validated by the caller."""
-        demo = parse_demonstration_csv(demonstration_csv)
+    def add(
+        self,
+        demonstration_csv: str,
+        name: str | None = None,
+        semg_csv: str | None = None,
+        demonstration: Demonstration | None = None,
+    ) -> Recording:
+        """Store a new recording (demonstration: the text already parsed, to skip parsing it again)."""
+        demo = demonstration if demonstration is not None else parse_demonstration_csv(demonstration_csv)
         label = (name or "recording").strip()[:60] or "recording"
         slug = re.sub(r"[^A-Za-z0-9_-]+", "-", label).strip("-_")[:40] or "recording"
         with self._lock:

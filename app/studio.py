@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import json
 import logging
+import multiprocessing
 import secrets
 import threading
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
@@ -191,13 +193,13 @@ class Studio:
         self, demonstration_text: str, name: str | None = None, semg_text: str | None = None
     ) -> Recording:
         """Validate and store an uploaded demonstration (and its sEMG)."""
-        demo = parse_demonstration_csv(demonstration_text)  # validates before anything is written
+        demo = _parse(parse_demonstration_csv, demonstration_text)  # validates before anything is written
         if semg_text is not None:
-            recording = parse_semg_csv(semg_text)
+            recording = _parse(parse_semg_csv, semg_text)
             calibration = self.calibration
             if calibration is not None:
                 semg_stiffness_for_demonstration(demo, recording, calibration)  # validates alignment
-        entry = self.store.add(demonstration_text, name, semg_text)
+        entry = self.store.add(demonstration_text, name, semg_text, demo)
         self._notify("recording", entry.id)
         return entry
 
@@ -205,7 +207,7 @@ class Studio:
         """Store a demonstration taught in the studio."""
         from app.io import demonstration_csv
 
-        entry = self.store.add(demonstration_csv(demo), name)
+        entry = self.store.add(demonstration_csv(demo), name, demonstration=demo)
         self._notify("recording", entry.id)
         return entry
 
@@ -321,6 +323,27 @@ class Studio:
             if stored in self._history.get(recording_id, ()):  # not deleted meanwhile
                 self._exports[key] = text
         return text
+
+
+_PARSE_IN_PROCESS_CHARS = 4 * 2**20  # larger texts are parsed in a child process
+_PARSER: ProcessPoolExecutor | None = None
+_PARSER_LOCK = threading.Lock()
+
+
+def _parse(parse, text: str):
+    """parse(text), in a child process for large texts.
+
+    Parsing millions of rows is Python work that holds the GIL; in a thread of this process it
+    would starve the server's event loop (the page and /api/health would stall for seconds).
+    """
+    global _PARSER
+    if len(text) < _PARSE_IN_PROCESS_CHARS:
+        return parse(text)
+    with _PARSER_LOCK:
+        if _PARSER is None:
+            _PARSER = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        pool = _PARSER
+    return pool.submit(parse, text).result()
 
 
 _MODELS = threading.local()  # one Panda model per thread: exports never queue behind each other

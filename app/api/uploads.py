@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from fastapi import UploadFile
+from fastapi.concurrency import run_in_threadpool
 
 from app.errors import InvalidParameterError, TeachingError
 
@@ -16,7 +17,7 @@ class UploadTooLargeError(TeachingError):
 
 
 async def read_upload(upload: UploadFile | None, what: str) -> str | None:
-    """The text of an uploaded file, or None when there is none."""
+    """The text of an uploaded file, or None when there is none (decoded off the event loop)."""
     if upload is None:
         return None
     chunks, size = [], 0
@@ -25,6 +26,10 @@ async def read_upload(upload: UploadFile | None, what: str) -> str | None:
         if size > MAX_UPLOAD_BYTES:
             raise UploadTooLargeError(f"the {what} file is larger than {MAX_UPLOAD_BYTES // 2**20} MB")
         chunks.append(chunk)
+    return await run_in_threadpool(_decode, chunks, what)
+
+
+def _decode(chunks: list[bytes], what: str) -> str:
     data = b"".join(chunks)
     if b"\x00" in data[:4096]:
         raise InvalidParameterError(f"the {what} file is binary, not CSV text")

@@ -19,6 +19,7 @@ __all__ = ["MAX_FIELD_CHARS", "MAX_ROWS", "csv_text", "is_number", "numeric_tabl
 
 MAX_ROWS = 2_000_000  # about 33 minutes at 1 kHz; larger files are refused, not loaded
 MAX_FIELD_CHARS = 1000  # a number never needs more; longer cells are refused with a message
+_BLOCK = 20_000  # rows converted to numbers at a time
 
 
 def is_number(text: str) -> bool:
@@ -68,13 +69,17 @@ def _rows(reader, what: str, header_optional: bool) -> tuple[list[str] | None, n
     first = next(reader, [])
     _check_cells(first, 1, what)
     header: list[str] | None = [h.strip().lower() for h in first]
-    rows = []
+    pending: list[list[str]] = []  # rows not yet converted; kept short so the GC never walks millions of lists
+    blocks: list[np.ndarray] = []
+    first_number = 2  # the file's row number of pending[0]
     if header_optional and header and all(is_number(h) for h in header):
-        rows.append(first)  # no header: the first row is data
-        header = None
+        pending.append(first)  # no header: the first row is data
+        header, first_number = None, 1
     elif not header or all(not h for h in header):
         raise DemonstrationError(f"the {what} file has an empty header row")
     width = len(header) if header is not None else len(first)
+    names = header if header is not None else [f"column {k + 1}" for k in range(width)]
+    count = len(pending)
     for number, row in enumerate(reader, start=2):
         if not row or all(not c.strip() for c in row):
             continue
@@ -83,23 +88,38 @@ def _rows(reader, what: str, header_optional: bool) -> tuple[list[str] | None, n
                 f"row {number} of the {what} file has {len(row)} values but the header has {width} columns"
             )
         _check_cells(row, number, what)
-        if len(rows) >= MAX_ROWS:
+        if count >= MAX_ROWS:
             raise DemonstrationError(f"the {what} file has more than {MAX_ROWS} rows; split it or downsample it")
-        rows.append(row)
-    if not rows:
+        if not pending:
+            first_number = number
+        pending.append(row)
+        count += 1
+        if len(pending) >= _BLOCK:
+            blocks.append(_numbers(pending, first_number, names, what))
+            pending = []
+    if pending:
+        blocks.append(_numbers(pending, first_number, names, what))
+    if not blocks:
         raise DemonstrationError(f"the {what} file has a header but no data rows")
+    return header, np.concatenate(blocks)
+
+
+def _numbers(rows: list[list[str]], first_number: int, names: list[str], what: str) -> np.ndarray:
+    """A block of rows as floats, or an error naming the first cell that is not a number.
+
+    Row numbers are approximate after blank lines, which are skipped.
+    """
     try:
-        body = np.array(rows, dtype=float)
+        return np.array(rows, dtype=float)
     except ValueError:
-        names = header if header is not None else [f"column {k + 1}" for k in range(width)]
-        for number, row in enumerate(rows, start=2 if header is not None else 1):
+        for offset, row in enumerate(rows):
             for name, cell in zip(names, row, strict=True):
                 if not is_number(cell):
                     raise DemonstrationError(
-                        f"row {number}, column {name!r} of the {what} file is {cell.strip()[:40]!r}, not a number"
+                        f"row {first_number + offset}, column {name!r} of the {what} file is "
+                        f"{cell.strip()[:40]!r}, not a number"
                     ) from None
         raise
-    return header, body
 
 
 def _check_cells(row: list[str], number: int, what: str) -> None:
