@@ -21,19 +21,22 @@ from app.fixture import LqtConfig, MinimumJerkLqtPhase, make_phase_law, run_guid
 from app.fixture.simulate import TargetFollowingUser
 
 
-def dense_lqt_step(law: MinimumJerkLqtPhase, x: np.ndarray, x_dot: np.ndarray) -> None:
-    """Eq. (16) with the full stacked matrices: J (7T x 3T), S_u (3T x T-1), Q (7T x 7T)."""
+def dense_lqt_step(law: MinimumJerkLqtPhase, x: np.ndarray, x_dot: np.ndarray, state: np.ndarray) -> np.ndarray:
+    """Eq. (16) with the full stacked matrices: J (7T x 3T), S_u (3T x T-1), Q (7T x 7T).
+
+    Same start state, same path evaluation (``path.frame``) and same stopping rule as the
+    structured step, so the two do the same work and must return the same command sequence.
+    """
     cfg = law.config
     T = cfg.window
     Su = law._Su.reshape(3 * T, T - 1)
     Q = np.diag(np.tile([cfg.c1] * 3 + [cfg.c2] * 3 + [cfg.c3], T))
     u = np.zeros(T - 1)
-    state = np.zeros(3)
     for _ in range(cfg.max_iterations):
         states = (law._Ss @ state + law._Su @ u).reshape(T, 3)
         s, s_dot = states[:, 0], states[:, 1]
-        d1, d2 = law.path.tangent(s), law.path.second(s)
-        f = np.concatenate([np.c_[x - law.path.position(s), x_dot - d1 * s_dot[:, None], states[:, 2]]]).ravel()
+        mu, d1, d2 = law.path.frame(s)
+        f = np.c_[x - mu, x_dot - d1 * s_dot[:, None], states[:, 2]].ravel()
         J = np.zeros((7 * T, 3 * T))
         for t in range(T):
             J[7 * t : 7 * t + 3, 3 * t] = -d1[t]
@@ -43,6 +46,9 @@ def dense_lqt_step(law: MinimumJerkLqtPhase, x: np.ndarray, x_dot: np.ndarray) -
         JS = J @ Su
         delta = np.linalg.solve(JS.T @ Q @ JS + cfg.r * np.eye(T - 1), -JS.T @ Q @ f - cfg.r * u)
         u = u + delta
+        if np.linalg.norm(delta) < cfg.delta_min:
+            break
+    return u
 
 
 def main() -> None:
@@ -62,20 +68,25 @@ def main() -> None:
         print(f"{label:>14} {np.median(times):>10.1f} {np.percentile(times, 99):>9.1f} {times.max():>9.1f}")
     law = MinimumJerkLqtPhase(path, 0.001, LqtConfig(c2=2.0, window=50))
     x, x_dot = path.position(0.3), np.array([0.05, 0.0, 0.0])
-    runs = []
-    for _ in range(50):
-        start = time.perf_counter()
-        dense_lqt_step(law, x, x_dot)
-        runs.append(time.perf_counter() - start)
-    structured = []
+    dense, structured = [], []
     for _ in range(50):
         law.reset(0.3)
+        state = law._state.copy()
+        start = time.perf_counter()
+        u_dense = dense_lqt_step(law, x, x_dot, state)
+        dense.append(time.perf_counter() - start)
         start = time.perf_counter()
         law.step(x, x_dot)
         structured.append(time.perf_counter() - start)
+    law.reset(0.3)
+    u_dense = dense_lqt_step(law, x, x_dot, law._state.copy())
+    law.step(x, x_dot)
+    # After its step the law keeps u[1:] (shifted for the warm start): compare those commands.
+    agreement = np.max(np.abs(u_dense[1:] - law._u[:-1])) / max(np.max(np.abs(u_dense)), 1e-300)
     print(
-        f"LQT T_W=50, one step from a cold start: structured {np.median(structured) * 1e6:.0f} us, "
-        f"dense eq. (16) {np.median(runs) * 1e6:.0f} us, ratio {np.median(runs) / np.median(structured):.1f}x"
+        f"LQT T_W=50, one step from the same cold start: structured {np.median(structured) * 1e6:.0f} us, "
+        f"dense eq. (16) {np.median(dense) * 1e6:.0f} us, ratio {np.median(dense) / np.median(structured):.1f}x "
+        f"(same command sequence to {agreement:.1e} relative)"
     )
 
 
