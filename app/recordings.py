@@ -82,6 +82,13 @@ def _storage_error(error: OSError, what: str) -> StorageError:
     return StorageError(f"cannot {what}: {reason} ({error.filename or ''})", full=full)
 
 
+def _mtime(path: Path, recording_id: str) -> int:
+    try:
+        return path.stat().st_mtime_ns
+    except FileNotFoundError:  # deleted since it was listed
+        raise NotFoundError(f"no recording {recording_id!r}") from None
+
+
 class RecordingStore:
     """The recordings folder, and optionally a read-only folder of bundled samples.
 
@@ -150,10 +157,7 @@ class RecordingStore:
     def demonstration(self, recording_id: str) -> Demonstration:
         """The demonstration of a recording (parsed once per file version)."""
         path = self._path(recording_id, folder=self._folder(recording_id))
-        try:
-            mtime = path.stat().st_mtime_ns
-        except FileNotFoundError:
-            raise NotFoundError(f"no recording {recording_id!r}") from None
+        mtime = _mtime(path, recording_id)
         with self._lock:
             cached = self._cache.get(recording_id)
             if cached and cached[0] == mtime:
@@ -175,11 +179,7 @@ class RecordingStore:
     def entry(self, recording_id: str) -> Recording:
         """The listing entry, from the metadata written at save time (parsing only when it lacks figures)."""
         folder = self._folder(recording_id)
-        path = self._path(recording_id, folder=folder)
-        try:
-            mtime = path.stat().st_mtime_ns
-        except FileNotFoundError:
-            raise NotFoundError(f"no recording {recording_id!r}") from None
+        mtime = _mtime(self._path(recording_id, folder=folder), recording_id)
         with self._lock:
             cached = self._entries.get(recording_id)
             if cached and cached[0] == mtime:

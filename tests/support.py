@@ -13,7 +13,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RECORDINGS = ROOT / "recordings"
 
-__all__ = ["RECORDINGS", "ROOT", "StudioProcess", "free_port", "multipart", "wait_for"]
+__all__ = ["CHROMIUM", "CHROMIUM_FLAGS", "RECORDINGS", "ROOT", "StudioProcess", "free_port", "multipart", "wait_for"]
+
+CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")  # Debian's; .ci/run installs it
+CHROMIUM_FLAGS = [  # headless as root on these machines, nothing reaching out to the network
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+]
 
 
 def free_port() -> int:

@@ -59,6 +59,20 @@ def _upload(client, text: str | None = None, **headers):
     return client.post("/api/recordings", files=files, headers=headers)
 
 
+def _hold_optimizations(studio: Studio, monkeypatch) -> tuple[threading.Event, threading.Event]:
+    """Make the studio's optimizations wait: (started, release) events."""
+    started, release = threading.Event(), threading.Event()
+    optimize = studio.optimizer.optimize
+
+    def held(*args, **kwargs):
+        started.set()
+        assert release.wait(30), "the test never released the optimization"
+        return optimize(*args, **kwargs)
+
+    monkeypatch.setattr(studio.optimizer, "optimize", held)
+    return started, release
+
+
 # 1. Other web pages get nothing ------------------------------------------------------------------
 
 
@@ -144,15 +158,7 @@ def test_only_listed_recordings_can_be_deleted_and_exactly_their_files(client, s
 def test_an_optimization_finishing_after_the_delete_does_not_bring_results_back(studio, monkeypatch):
     """The delete wins: the late result is dropped and the caller is told the recording is gone."""
     entry = studio.add_recording(_plain_demo())
-    started, release = threading.Event(), threading.Event()
-    optimize = studio.optimizer.optimize
-
-    def slow(*args, **kwargs):
-        started.set()
-        assert release.wait(30)
-        return optimize(*args, **kwargs)
-
-    monkeypatch.setattr(studio.optimizer, "optimize", slow)
+    started, release = _hold_optimizations(studio, monkeypatch)
     outcome = {}
 
     def run():
@@ -225,15 +231,7 @@ def test_a_full_pool_answers_503_with_retry_after(folders, monkeypatch):
     """With every slot and place in the queue taken, the next optimization is refused at once."""
     studio = Studio(recordings_module.RecordingStore(*folders), max_running=1, max_waiting=0)
     entry = studio.add_recording(_plain_demo())
-    started, release = threading.Event(), threading.Event()
-    optimize = studio.optimizer.optimize
-
-    def slow(*args, **kwargs):
-        started.set()
-        assert release.wait(30)
-        return optimize(*args, **kwargs)
-
-    monkeypatch.setattr(studio.optimizer, "optimize", slow)
+    started, release = _hold_optimizations(studio, monkeypatch)
     worker = threading.Thread(target=studio.optimize, args=(entry.id, OptimizationConfig(constraint="ball")))
     worker.start()
     try:

@@ -11,26 +11,13 @@ from __future__ import annotations
 
 import http.server
 import json
-import os
 import threading
 import urllib.request
 from pathlib import Path
 
 import pytest
 import viser
-from support import RECORDINGS, StudioProcess, free_port, multipart, wait_for
-
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+from support import CHROMIUM, CHROMIUM_FLAGS, RECORDINGS, StudioProcess, free_port, multipart, wait_for
 
 ATTACK = """<!doctype html><html><body>
 <iframe name="sink" style="display:none"></iframe>
@@ -125,7 +112,7 @@ def test_a_page_on_another_origin_changes_nothing(studio):
     httpd, url = _serve_attack_page(html)
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
             page = browser.new_page()
             page.goto(url)
             page.wait_for_function("window.done === true", timeout=60_000)
