@@ -201,6 +201,7 @@ def _fig5_001(m: dict) -> dict:
             ("pooled_force_angle_rate_p95_near_eds", "d angle(F)/dt near the EDS, 95th percentile", "rad/s"),
             ("max_phase_rate", "max |s_dot|", "m/s"),
             ("dsj_phase", "DSJ(s), paper's form", ""),
+            ("dsj_position", "DSJ(x), paper's form", ""),
             ("near_eds_fraction", "share of time near the EDS", ""),
         ):
             t.add(law.upper(), column, unit, "value", [f"p001.center_reaching.{law}.{key}"])
@@ -542,6 +543,8 @@ def build_claims(measured: dict) -> list[dict]:
         )
     )
     dsj_x = {law: tf[law]["with_tremor"]["dsj_position"] for law in ("gn", "lqt", "vm", "gc")}
+    cr_x = p1["center_reaching"]
+    center_x_ratio = cr_x["gn"]["dsj_position"] / cr_x["lqt"]["dsj_position"]
     dsj_x0 = {law: tf[law]["without_tremor"]["dsj_position"] for law in ("gn", "lqt", "vm", "gc")}
     claims.append(
         _claim(
@@ -554,10 +557,11 @@ def build_claims(measured: dict) -> list[dict]:
             + ", ".join(f"{k.upper()} {v:.3g}" for k, v in dsj_x.items())
             + "; without tremor "
             + ", ".join(f"{k.upper()} {v:.3g}" for k, v in dsj_x0.items()),
-            "In simulation the end effector's jerk comes from the user's hand through the admittance, and the "
-            "fixture's spring passes on the phase's jitter only as K times the small jump of mu(s), so DSJ(x) is the "
-            "same for every law with or without tremor; the paper's differences need effects we do not model "
-            "(sensor noise fed back through the force, the real robot's dynamics).",
+            "In simulation the end effector's jerk comes from the user's hand through the admittance, and away from "
+            "an EDS the fixture's spring passes on the phase's jitter only as K times a tiny step of mu(s), so DSJ(x) "
+            "is the same for every law with or without tremor (near the EDS, in center reaching, GN's DSJ(x) is "
+            f"{center_x_ratio:.0f} times LQT's); the paper's differences away from an EDS need effects we do not "
+            "model (sensor noise fed back through the force, the real robot's dynamics).",
         )
     )
     force = {law: tf[law]["with_tremor"]["force_off_tangent_mean"] for law in ("gn", "lqt", "vm", "gc")}
