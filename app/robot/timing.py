@@ -1,0 +1,253 @@
+"""Time laws: when the tool passes each point of the optimized path (paper 000 names the
+constant-speed and minimum-time laws besides the demonstration's own timing).
+
+A time law is the map t -> u(t) from time [s] to the spline parameter u in [0, 1], increasing.
+- ``demonstration``: u = (t - t_0) / (t_n - t_0), the demonstration's timing (eq. 20), pauses kept.
+- ``scaled``: the demonstration's timing stretched by the smallest factor c >= 1 that brings every
+  limit ratio to <= 1; stretching time by c divides velocities by c, accelerations by c^2 and
+  jerks by c^3, so c = max(1, r_v, sqrt(r_a), cbrt(r_j)) over the joint and Cartesian ratios.
+- ``time-optimal``: the minimum-time timing under the joint velocity and acceleration limits and
+  per-axis Cartesian velocity and acceleration bounds (limit / sqrt(3), so that the norm stays
+  within the limit), by TOPP-RA (Pham and Pham, IEEE T-RO 2018; the toppra package), on the
+  joint path as a function of u. TOPP-RA's path acceleration is bang-bang; it is smoothed by two
+  box filters of 20 ms in time (jerk then stays finite), and the jerk is checked: if a ratio is
+  still above 1 the timing is stretched as ``scaled`` does.
+- ``constant-speed``: the tool moves along its path at a constant speed (default 0.1 m/s),
+  starting, stopping and slowing down for sharp turns at 0.5 m/s^2 (then smoothed as the
+  time-optimal law); a rotation counts as 0.1 m per rad of path length. Computed as the
+  time-optimal law with the path length as one more coordinate, bounded by the speed.
+
+Every re-timed law starts at t = 0, at rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+import scipy.interpolate
+import scipy.ndimage
+
+from app.errors import InvalidParameterError
+
+__all__ = [
+    "DEFAULT_SPEED",
+    "TIME_LAWS",
+    "TimeLaw",
+    "TimeLawName",
+    "constant_speed_law",
+    "demonstration_law",
+    "stretch_factor",
+    "time_law_name",
+    "time_optimal_law",
+]
+
+DEFAULT_SPEED = 0.1  # [m/s], constant-speed law
+RAMP_ACCELERATION = 0.5  # [m/s^2], change of speed of the constant-speed law (start, stop, turns)
+ROTATION_LENGTH = 0.1  # [m] of path per [rad] of tool rotation, constant-speed law
+SMOOTHING_SECONDS = 0.01  # [s], width of each box filter on TOPP-RA laws (jerk ratio ~0.5, ~5 % longer)
+TABLE_STEP = 5e-4  # [s], sampling of re-timed laws before their C2 interpolation
+LIMIT_SHARE = 0.95  # share of each limit that TOPP-RA may use (room for the smoothing)
+
+
+class TimeLawName(str, Enum):
+    """The time laws of the export."""
+
+    DEMONSTRATION = "demonstration"
+    SCALED = "scaled"
+    TIME_OPTIMAL = "time-optimal"
+    CONSTANT_SPEED = "constant-speed"
+
+
+TIME_LAWS = tuple(law.value for law in TimeLawName)
+
+
+def time_law_name(value: TimeLawName | str) -> TimeLawName:
+    """The time law of a name, with a clear error listing the valid names."""
+    try:
+        return TimeLawName(value)
+    except ValueError:
+        raise InvalidParameterError(f"unknown time law {value!r}; valid: {', '.join(TIME_LAWS)}") from None
+
+
+@dataclass(frozen=True)
+class TimeLaw:
+    """t -> u(t), increasing from u(t_start) = 0 to u(t_start + duration) = 1.
+
+    Attributes:
+        name: the time law.
+        t_start: the first time [s] (the demonstration's t_0 for ``demonstration``, else 0).
+        duration: [s].
+        table: None for a linear law; else a C2 cubic spline u(t) through samples of the law.
+        stretch: the factor the law was stretched by to meet the limits (1 when not needed).
+    """
+
+    name: TimeLawName
+    t_start: float
+    duration: float
+    table: scipy.interpolate.CubicSpline | None = None
+    stretch: float = 1.0
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """u, du/dt [1/s] and d2u/dt2 [1/s^2] at times t, each of shape (k,)."""
+        t = np.asarray(t, dtype=float)
+        if self.table is None:
+            u = np.clip((t - self.t_start) / self.duration, 0.0, 1.0)
+            return u, np.full_like(u, 1.0 / self.duration), np.zeros_like(u)
+        tau = np.clip(t - self.t_start, 0.0, self.duration)
+        u = np.clip(self.table(tau), 0.0, 1.0)
+        return u, self.table(tau, 1), self.table(tau, 2)
+
+    def times(self, rate_hz: float | None = None) -> np.ndarray:
+        """Sample times from t_start to the end at a rate [Hz] (the end included)."""
+        if rate_hz is None:
+            rate_hz = 1000.0
+        count = int(np.floor(self.duration * rate_hz + 1e-9)) + 1
+        t = self.t_start + np.arange(count) / rate_hz
+        if t[-1] < self.t_start + self.duration - 1e-9:
+            t = np.append(t, self.t_start + self.duration)
+        return t
+
+    def stretched(self, factor: float) -> TimeLaw:
+        """The same path timing slowed down by factor (>= 1): u_c(t) = u(t / factor)."""
+        if factor <= 1.0:
+            return self
+        if self.table is None:
+            return TimeLaw(self.name, self.t_start, self.duration * factor, None, self.stretch * factor)
+        knots = self.table.x * factor
+        return TimeLaw(
+            self.name,
+            self.t_start,
+            self.duration * factor,
+            scipy.interpolate.CubicSpline(knots, self.table(self.table.x), bc_type=((1, 0.0), (1, 0.0))),
+            self.stretch * factor,
+        )
+
+
+def demonstration_law(t0: float, duration: float) -> TimeLaw:
+    """The demonstration's own timing, u = (t - t0) / duration (eq. 20)."""
+    return TimeLaw(TimeLawName.DEMONSTRATION, float(t0), float(duration))
+
+
+def stretch_factor(ratios: dict[str, float]) -> float:
+    """The smallest c >= 1 such that stretching time by c brings every derivative ratio to <= 1."""
+    order = {"velocity": 1, "acceleration": 2, "jerk": 3}
+    c = 1.0
+    for key, value in ratios.items():
+        if value is None or not np.isfinite(value) or key == "position":
+            continue
+        c = max(c, value ** (1.0 / order[key.replace("cartesian_", "")]))
+    return c
+
+
+def _table_law(name: TimeLawName, t: np.ndarray, u: np.ndarray) -> TimeLaw:
+    u = np.maximum.accumulate(np.clip(u, 0.0, 1.0))
+    u[0], u[-1] = 0.0, 1.0
+    spline = scipy.interpolate.CubicSpline(t, u, bc_type=((1, 0.0), (1, 0.0)))  # at rest at both ends
+    return TimeLaw(name, 0.0, float(t[-1]), spline)
+
+
+def _invert(t_nodes: np.ndarray, u_nodes: np.ndarray, x_nodes: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """u at times for a phase-plane profile x = du/dt^2, linear in u between nodes (constant d2u/dt2)."""
+    i = np.clip(np.searchsorted(t_nodes, times, side="right") - 1, 0, len(t_nodes) - 2)
+    tau = times - t_nodes[i]
+    du = np.diff(u_nodes)[i]
+    a = (x_nodes[i + 1] - x_nodes[i]) / (2.0 * np.where(du > 0, du, 1.0))
+    u = u_nodes[i] + np.sqrt(x_nodes[i]) * tau + 0.5 * a * tau**2
+    return np.minimum(u, u_nodes[i + 1])
+
+
+def _toppra_law(
+    name: TimeLawName, u_path: np.ndarray, path_values: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+) -> TimeLaw:
+    """Minimum time along u under |d/dt path_values| <= velocity and |d2/dt2 path_values| <= acceleration
+    (TOPP-RA), at rest at both ends, then smoothed by two box filters of SMOOTHING_SECONDS."""
+    import toppra
+    import toppra.algorithm
+    import toppra.constraint
+
+    path = toppra.SplineInterpolator(u_path, path_values)
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(velocity),
+        toppra.constraint.JointAccelerationConstraint(
+            acceleration, discretization_scheme=toppra.constraint.DiscretizationType.Interpolation
+        ),
+    ]
+    try:
+        algorithm = toppra.algorithm.TOPPRA(constraints, path, gridpoints=u_path, solver_wrapper="seidel")
+        algorithm.compute_parameterization(0.0, 0.0)
+    except Exception as error:  # toppra raises plain exceptions
+        raise InvalidParameterError(f"{name.value} parameterization failed: {error}") from error
+    data = algorithm.problem_data
+    if data.sd_vec is None or not np.all(np.isfinite(data.sd_vec)):
+        raise InvalidParameterError(f"{name.value} parameterization failed: {data.return_code}")
+    x = np.maximum(data.sd_vec, 0.0) ** 2
+    du = np.diff(u_path)
+    dt = 2.0 * du / (np.sqrt(x[1:]) + np.sqrt(x[:-1]))  # exact for constant d2u/dt2 per interval
+    t_nodes = np.r_[0.0, np.cumsum(dt)]
+    times = np.arange(0.0, t_nodes[-1] + TABLE_STEP, TABLE_STEP)
+    u = _invert(t_nodes, u_path, x, np.minimum(times, t_nodes[-1]))
+    width = max(1, int(round(SMOOTHING_SECONDS / TABLE_STEP)))
+    padded = np.r_[np.zeros(width), u, np.ones(2 * width)]
+    for _ in range(2):  # two box filters: path acceleration continuous, jerk bounded
+        padded = scipy.ndimage.uniform_filter1d(padded, width, mode="nearest")
+    t_all = np.arange(len(padded)) * TABLE_STEP
+    moving = np.nonzero((padded > 1e-12) & (padded < 1.0 - 1e-12))[0]
+    first, last = max(moving[0] - 1, 0), min(moving[-1] + 1, len(padded) - 1)
+    return _table_law(name, t_all[first : last + 1] - t_all[first], padded[first : last + 1])
+
+
+def _bounds(limits, n_joints: int) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity and acceleration bounds of the joints and of each Cartesian axis (limit / sqrt 3)."""
+    root3 = np.sqrt(3.0)
+    velocity = LIMIT_SHARE * np.r_[limits.dq_max[:n_joints], np.full(3, limits.translation[0] / root3)]
+    acceleration = LIMIT_SHARE * np.r_[limits.ddq_max[:n_joints], np.full(3, limits.translation[1] / root3)]
+    return velocity, acceleration
+
+
+def time_optimal_law(u_path: np.ndarray, joint_path: np.ndarray, cartesian_path: np.ndarray, limits) -> TimeLaw:
+    """Minimum-time timing along a path by TOPP-RA, smoothed for finite jerk.
+
+    Args:
+        u_path: Shape (m,), the path's grid of spline parameters, increasing from 0 to 1.
+        joint_path: Shape (m, 7), the joint path at u_path [rad]; (m, 0) without joints.
+        cartesian_path: Shape (m, 3), the tool positions at u_path [m].
+        limits: a PandaLimits.
+
+    Raises:
+        InvalidParameterError: TOPP-RA found no parameterization (the cause is attached).
+    """
+    velocity, acceleration = _bounds(limits, joint_path.shape[1])
+    return _toppra_law(TimeLawName.TIME_OPTIMAL, u_path, np.c_[joint_path, cartesian_path], velocity, acceleration)
+
+
+def constant_speed_law(
+    u_path: np.ndarray,
+    joint_path: np.ndarray,
+    cartesian_path: np.ndarray,
+    path_length: np.ndarray,
+    limits,
+    speed: float = DEFAULT_SPEED,
+) -> TimeLaw:
+    """The tool at a constant speed along its path wherever the limits allow it.
+
+    The speed along the path length (position, plus ROTATION_LENGTH per radian of rotation) is
+    capped at ``speed`` and changes at most by RAMP_ACCELERATION, so the tool starts and stops
+    smoothly and slows down only where a joint limit requires it (a sharp turn); the rest is the
+    time-optimal law's computation (TOPP-RA with the same joint and Cartesian bounds).
+
+    Args:
+        u_path, joint_path, cartesian_path: as for time_optimal_law.
+        path_length: Shape (m,), the path length from the start at u_path [m], non-decreasing.
+        speed: the cruising speed [m/s].
+    """
+    if not np.isfinite(speed) or speed <= 0:
+        raise InvalidParameterError(f"speed must be a number > 0 m/s, got {speed}")
+    if path_length[-1] <= 1e-9:
+        raise InvalidParameterError("the path has no length: a constant-speed timing needs a moving tool")
+    velocity, acceleration = _bounds(limits, joint_path.shape[1])
+    values = np.c_[joint_path, cartesian_path, path_length]
+    return _toppra_law(
+        TimeLawName.CONSTANT_SPEED, u_path, values, np.r_[velocity, speed], np.r_[acceleration, RAMP_ACCELERATION]
+    )

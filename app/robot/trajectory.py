@@ -1,0 +1,359 @@
+"""The robot-ready trajectory: optimized path -> placement -> time law -> samples -> IK -> limits.
+
+One function, :func:`robot_trajectory`, composes every export (CSV, MCAP, the report's
+``time_law``, ``duration_s`` and ``limit_ratios``) from an optimization result:
+
+1. the optimized Cartesian path s(u), u in [0, 1], and its orientation when taught (else the tool
+   keeps the ready pose's orientation, pointing down);
+2. placement in the robot's base frame (rotation about z, translation);
+3. the joint path q(u): minimum-norm IK (app.robot.ik) on a grid of u (the demonstration's
+   samples, at least 2,001 points), interpolated by a C2 cubic spline in u;
+4. the time law u(t) (app.robot.timing), stretched when a limit would be exceeded;
+5. samples at the export rate, with derivatives by the chain rule
+   (v = s' u_dot, a = s'' u_dot^2 + s' u_ddot, the same for q);
+6. limit ratios by finite differences at 1 kHz (or the export rate, if higher) of the timing.
+
+When a pose of the path is out of the Panda's reach (after placement), the Cartesian trajectory
+is still exported, without joints; ``first_unreachable`` names the first sample out of reach.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.interpolate
+
+from app.errors import InvalidParameterError
+from app.robot.ik import IkError, follow_path
+from app.robot.limits import PANDA_LIMITS, LimitRatios, limit_ratios
+from app.robot.model import PANDA_HOME, PandaModel
+from app.robot.placement import Placement
+from app.robot.timing import (
+    DEFAULT_SPEED,
+    ROTATION_LENGTH,
+    TimeLaw,
+    TimeLawName,
+    constant_speed_law,
+    demonstration_law,
+    stretch_factor,
+    time_law_name,
+    time_optimal_law,
+)
+
+__all__ = [
+    "MAX_RATE_HZ",
+    "RobotTrajectory",
+    "TrajectoryOptions",
+    "Unreachable",
+    "joint_columns",
+    "robot_trajectory",
+    "shared_model",
+]
+
+MAX_RATE_HZ = 2000.0  # the largest export rate
+CHECK_RATE_HZ = 1000.0  # the rate of the limit check (the Panda's control rate)
+_MIN_PATH_POINTS = 2001
+_MODEL_LOCK = threading.RLock()
+_MODEL: PandaModel | None = None
+
+
+def shared_model() -> tuple[PandaModel, threading.RLock]:
+    """One PandaModel for the process, with the lock that guards its (non thread-safe) buffers."""
+    global _MODEL
+    with _MODEL_LOCK:
+        if _MODEL is None:
+            _MODEL = PandaModel()
+    return _MODEL, _MODEL_LOCK
+
+
+@dataclass(frozen=True)
+class TrajectoryOptions:
+    """How to export an optimized path.
+
+    Attributes:
+        time_law: demonstration | scaled | time-optimal | constant-speed.
+        speed: tool speed of the constant-speed law [m/s].
+        rate_hz: sample rate of the export [Hz]; None: the demonstration's own samples under the
+            demonstration law, the demonstration's mean rate under the others.
+        placement: where the demonstration goes in the robot's frame.
+        joints: compute the joint trajectory (False: Cartesian only, joint ratios unknown).
+    """
+
+    time_law: TimeLawName | str = TimeLawName.DEMONSTRATION
+    speed: float = DEFAULT_SPEED
+    rate_hz: float | None = None
+    placement: Placement = field(default_factory=Placement)
+    joints: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "time_law", time_law_name(self.time_law))
+        object.__setattr__(self, "placement", Placement.from_value(self.placement))
+        if self.speed is None:
+            object.__setattr__(self, "speed", DEFAULT_SPEED)
+        if not np.isfinite(self.speed) or not 0 < self.speed <= PANDA_LIMITS.translation[0]:
+            raise InvalidParameterError(
+                f"speed must be in (0, {PANDA_LIMITS.translation[0]}] m/s (the Panda's limit), got {self.speed}"
+            )
+        if self.rate_hz is not None and (not np.isfinite(self.rate_hz) or not 0 < self.rate_hz <= MAX_RATE_HZ):
+            raise InvalidParameterError(f"rate must be in (0, {MAX_RATE_HZ:g}] Hz, got {self.rate_hz}")
+
+
+@dataclass(frozen=True)
+class Unreachable:
+    """The first exported sample whose pose the Panda cannot reach.
+
+    Attributes:
+        index: the row of the exported trajectory.
+        t: its time [s].
+        position: its placed tool position [m].
+    """
+
+    index: int
+    t: float
+    position: tuple[float, float, float]
+
+    def as_dict(self) -> dict:
+        return {"index": self.index, "t": self.t, "position": list(self.position)}
+
+    def describe(self) -> str:
+        x, y, z = self.position
+        return f"sample {self.index} (t = {self.t:.3f} s) at ({x:.3f}, {y:.3f}, {z:.3f}) m is out of the Panda's reach"
+
+
+@dataclass(frozen=True)
+class RobotTrajectory:
+    """A trajectory ready for the robot.
+
+    Attributes:
+        columns: the trajectory CSV columns, each shape (k,): t, x..az, (qw..wz), and q1..q7
+            when every sample is reachable and joints were asked for.
+        joint_velocities: Shape (k, 7) [rad/s], or None without joints.
+        joint_accelerations: Shape (k, 7) [rad/s^2], or None without joints.
+        time_law: the timing used (with its stretch factor).
+        ratios: peak |value| / limit of every quantity (finite differences at >= 1 kHz).
+        placement: the placement applied.
+        first_unreachable: the first sample out of reach, or None.
+        self_motion_path: the joint path on the IK grid, shape (m, 7) [rad], or None.
+    """
+
+    columns: dict[str, np.ndarray]
+    joint_velocities: np.ndarray | None
+    joint_accelerations: np.ndarray | None
+    time_law: TimeLaw
+    ratios: LimitRatios
+    placement: Placement
+    first_unreachable: Unreachable | None
+    joint_path: np.ndarray | None = None
+
+    @property
+    def duration(self) -> float:
+        return self.time_law.duration
+
+    @property
+    def has_joints(self) -> bool:
+        return "q1" in self.columns
+
+    def report(self) -> dict:
+        """The export's part of the optimization report: time_law, duration_s, limit_ratios, ..."""
+        return {
+            "time_law": self.time_law.name.value,
+            "duration_s": float(self.time_law.duration),
+            "time_stretch": float(self.time_law.stretch),
+            "limit_ratios": self.ratios.as_dict(),
+            "limits_exceeded": self.ratios.exceeded,
+            "placement": self.placement.to_dict(),
+            "first_unreachable": None if self.first_unreachable is None else self.first_unreachable.as_dict(),
+            "n_trajectory_samples": int(len(self.columns["t"])),
+        }
+
+
+class _Path:
+    """The placed Cartesian path and the joint path as functions of u."""
+
+    def __init__(self, result, placement: Placement, model: PandaModel, joints: bool) -> None:
+        self.position = result.position.spline
+        self.orientation = None if result.orientation is None else result.orientation
+        self.placement = placement
+        demo = result.demonstration
+        u = demo.u
+        if len(u) < _MIN_PATH_POINTS:
+            u = np.union1d(u, np.linspace(0.0, 1.0, _MIN_PATH_POINTS))
+        self.u = u
+        self.home_rotation = model.tool_pose(PANDA_HOME)[1]
+        self.q_spline = None
+        self.unreachable_u: float | None = None
+        self.ik = None
+        if joints:
+            ik = follow_path(model, self.points(u), self.rotations(u))
+            self.ik = ik
+            if ik.complete:
+                self.q_spline = scipy.interpolate.CubicSpline(u, ik.q, axis=0)
+            else:
+                self.unreachable_u = float(u[ik.first_unreachable])
+
+    def points(self, u: np.ndarray, derivative: int = 0) -> np.ndarray:
+        values = self.position.evaluate(u, derivative)
+        return self.placement.points(values) if derivative == 0 else self.placement.vectors(values)
+
+    def rotations(self, u: np.ndarray) -> np.ndarray:
+        if self.orientation is None:
+            return np.broadcast_to(self.home_rotation, (len(u), 3, 3))
+        from app.splines.orientation import quaternions_from_rotation_vectors, rotation_matrices
+
+        quat = quaternions_from_rotation_vectors(self.orientation.result.spline.evaluate(u), self.orientation.reference)
+        return self.placement.rotations(rotation_matrices(quat))
+
+    def length(self) -> np.ndarray:
+        """Shape (m,): path length from the start at self.u [m], a rotation counting ROTATION_LENGTH per rad
+        (Simpson's rule on each interval)."""
+        u = self.u
+        middle = 0.5 * (u[1:] + u[:-1])
+
+        def rate(v: np.ndarray) -> np.ndarray:
+            linear = np.linalg.norm(self.points(v, 1), axis=1)
+            return linear + ROTATION_LENGTH * np.linalg.norm(self.angular_rate(v), axis=1)
+
+        ends = rate(u)
+        steps = np.diff(u) / 6.0 * (ends[1:] + 4.0 * rate(middle) + ends[:-1])
+        return np.r_[0.0, np.cumsum(steps)]
+
+    def angular_rate(self, u: np.ndarray) -> np.ndarray:
+        """Shape (k, 3): d(angle)/du of the tool in the world frame [rad] (zero without orientation)."""
+        if self.orientation is None:
+            return np.zeros((len(u), 3))
+        from app.splines.orientation import angular_velocity
+
+        spline = self.orientation.result.spline
+        omega = angular_velocity(spline.evaluate(u), spline.evaluate(u, 1), self.orientation.reference)
+        return self.placement.vectors(omega)
+
+
+def _time_law(path: _Path, options: TrajectoryOptions, demo) -> TimeLaw:
+    name = options.time_law
+    if name is TimeLawName.DEMONSTRATION:
+        return demonstration_law(demo.t[0], demo.duration)
+    if name is TimeLawName.SCALED:
+        return TimeLaw(TimeLawName.SCALED, 0.0, demo.duration)
+    joint_path = path.q_spline(path.u) if path.q_spline is not None else np.zeros((len(path.u), 0))
+    if name is TimeLawName.CONSTANT_SPEED:
+        return constant_speed_law(path.u, joint_path, path.points(path.u), path.length(), PANDA_LIMITS, options.speed)
+    return time_optimal_law(path.u, joint_path, path.points(path.u), PANDA_LIMITS)
+
+
+def _check(path: _Path, law: TimeLaw, rate_hz: float) -> LimitRatios:
+    t = law.times(rate_hz)
+    u, _, _ = law.evaluate(t)
+    q = path.q_spline(u) if path.q_spline is not None else None
+    rotations = path.rotations(u) if path.orientation is not None else None
+    return limit_ratios(t, path.points(u), q, rotations)
+
+
+def robot_trajectory(result, options: TrajectoryOptions | None = None, model: PandaModel | None = None) -> RobotTrajectory:
+    """The export of an optimization result under a time law and a placement.
+
+    Args:
+        result: an app.splines OptimizationResult (its splines and demonstration are used).
+        options: the time law, speed, rate, placement and whether to compute joints.
+        model: the Panda; default: the process's shared model (used under its lock).
+
+    Returns:
+        The sampled trajectory with its limit ratios; without joints when out of reach.
+    """
+    options = options or TrajectoryOptions()
+    if model is None:
+        model, lock = shared_model()
+    else:
+        lock = threading.RLock()
+    demo = result.demonstration
+    with lock:
+        path = _Path(result, options.placement, model, options.joints)
+    law = _time_law(path, options, demo)
+    check_rate = max(CHECK_RATE_HZ, options.rate_hz or 0.0)
+    ratios = _check(path, law, check_rate)
+    if law.name is not TimeLawName.DEMONSTRATION:
+        for _ in range(6):  # FD ratios scale almost exactly with the stretch: one or two rounds
+            factor = stretch_factor(ratios.values)
+            if factor <= 1.0:
+                break
+            law = law.stretched(factor * 1.0005)
+            ratios = _check(path, law, check_rate)
+    if options.rate_hz is None and law.name is TimeLawName.DEMONSTRATION:
+        times = demo.t
+    else:
+        rate = options.rate_hz or (demo.n_samples - 1) / demo.duration
+        times = law.times(rate)
+    columns, dq, ddq = _sample(path, law, times)
+    unreachable = None
+    if path.unreachable_u is not None:
+        u, _, _ = law.evaluate(times)
+        index = int(np.searchsorted(u, path.unreachable_u - 1e-12))
+        index = min(index, len(times) - 1)
+        position = (float(columns["x"][index]), float(columns["y"][index]), float(columns["z"][index]))
+        unreachable = Unreachable(index, float(times[index]), position)
+    return RobotTrajectory(
+        columns, dq, ddq, law, ratios, options.placement, unreachable, None if path.ik is None else path.ik.q
+    )
+
+
+def _sample(path: _Path, law: TimeLaw, times: np.ndarray):
+    u, du, ddu = law.evaluate(times)
+    d1, d2 = path.points(u, 1), path.points(u, 2)
+    columns = {"t": np.asarray(times, dtype=float)}
+    position, velocity = path.points(u), d1 * du[:, None]
+    acceleration = d2 * du[:, None] ** 2 + d1 * ddu[:, None]
+    for prefix, values in (("", position), ("v", velocity), ("a", acceleration)):
+        for axis, label in enumerate("xyz"):
+            columns[prefix + label] = values[:, axis]
+    if path.orientation is not None:
+        from app.splines.orientation import quaternions_from_rotation_vectors
+
+        reference = path.orientation.reference
+        quat = path.placement.quaternions(
+            quaternions_from_rotation_vectors(path.orientation.result.spline.evaluate(u), reference)
+        )
+        omega = path.angular_rate(u) * du[:, None]
+        for axis, label in enumerate(("qw", "qx", "qy", "qz")):
+            columns[label] = quat[:, axis]
+        for axis, label in enumerate(("wx", "wy", "wz")):
+            columns[label] = omega[:, axis]
+    dq = ddq = None
+    if path.q_spline is not None:
+        q, q1, q2 = path.q_spline(u), path.q_spline(u, 1), path.q_spline(u, 2)
+        dq = q1 * du[:, None]
+        ddq = q2 * du[:, None] ** 2 + q1 * ddu[:, None]
+        for k in range(7):
+            columns[f"q{k + 1}"] = q[:, k]
+    return columns, dq, ddq
+
+
+def joint_columns(columns: dict, model: PandaModel | None = None) -> dict:
+    """q1..q7 of the simulated Panda following trajectory columns (minimum-norm IK).
+
+    Args:
+        columns: trajectory columns with x, y, z and optionally qw, qx, qy, qz.
+
+    Raises:
+        IkError: a sample is out of reach; the message names it.
+    """
+    from app.splines.orientation import rotation_matrices
+
+    if model is None:
+        model, lock = shared_model()
+    else:
+        lock = threading.RLock()
+    positions = np.c_[columns["x"], columns["y"], columns["z"]]
+    with lock:
+        if "qw" in columns:
+            rotations = rotation_matrices(np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]])
+        else:
+            rotations = np.broadcast_to(model.tool_pose(PANDA_HOME)[1], (len(positions), 3, 3))
+        ik = follow_path(model, positions, rotations)
+    if not ik.complete:
+        k = ik.first_unreachable
+        raise IkError(
+            f"sample {k} at {np.round(positions[k], 3).tolist()} m is out of the Panda's reach; "
+            "place the demonstration closer to the robot (--place) or export without joints"
+        )
+    return {f"q{k + 1}": ik.q[:, k] for k in range(7)}
