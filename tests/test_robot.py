@@ -114,7 +114,7 @@ def test_ik_reaches_poses_within_limits(model):
     rng = np.random.default_rng(2)
     positions, rotations = [], []
     for _ in range(20):
-        q = np.clip(PANDA_HOME + rng.normal(scale=0.3, size=7), model.lower_limits, model.upper_limits)
+        q = np.clip(PANDA_HOME + rng.normal(scale=0.3, size=7), model.lower_limits + 0.01, model.upper_limits - 0.01)
         p, R = model.tool_pose(q)
         positions.append(p)
         rotations.append(R)

@@ -130,7 +130,7 @@ def _limits(model: PandaModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 def start_configuration(
-    model: PandaModel, position: np.ndarray, rotation: np.ndarray, max_iterations: int = 500
+    model: PandaModel, position: np.ndarray, rotation: np.ndarray, max_iterations: int = 400
 ) -> tuple[np.ndarray, float]:
     """The configuration nearest PANDA_HOME that reaches a pose (the start policy of every export).
 
@@ -144,14 +144,17 @@ def start_configuration(
     lower, upper = _limits(model)
     q = PANDA_HOME.copy()
     error_norm = np.inf
-    for _ in range(max_iterations):
+    for iteration in range(max_iterations):
+        # The pull towards PANDA_HOME acts in the null space; when it would push a joint past its
+        # limit (the nearest solution lies on a limit), the last iterations are plain Newton steps.
+        pulling = iteration < max_iterations - 100
         error, J = _pose_error(model, q, position, rotation)
         error_norm = float(np.max(np.abs(error)))
         step, range_projector = _min_norm_step(J, error, 1e-6)
-        pull = (np.eye(7) - range_projector) @ (PANDA_HOME - q)
-        step += 0.5 * pull
+        pull = (np.eye(7) - range_projector) @ (PANDA_HOME - q) if pulling else np.zeros(7)
         if error_norm < _CONVERGED and np.max(np.abs(pull)) < 1e-7:
             break
+        step += 0.5 * pull
         largest = np.max(np.abs(step))
         if largest > 0.2:
             step *= 0.2 / largest

@@ -1,17 +1,16 @@
-"""Inverse kinematics of the Panda tool for whole trajectories (Pinocchio)."""
+"""Inverse kinematics of the Panda tool: single poses (solve_ik) and whole trajectories (trajectory_ik).
+
+Whole trajectories use the minimum-norm path IK of app.robot.ik (no self-motion, one start policy).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from app.errors import TeachingError
+from app.robot.ik import IkError, follow_path
 from app.robot.model import PANDA_HOME, PandaModel
 
 __all__ = ["IkError", "orientation_error", "solve_ik", "trajectory_ik"]
-
-
-class IkError(TeachingError):
-    """A pose of the trajectory is out of the robot's reach."""
 
 
 def orientation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
@@ -75,12 +74,14 @@ def trajectory_ik(
     q_start: np.ndarray | None = None,
     tolerance: float = 1e-6,
 ) -> np.ndarray:
-    """Joint trajectory following a tool trajectory, each sample warm-started from the previous.
+    """Joint trajectory following a tool trajectory with the least joint motion (app.robot.ik).
 
     Args:
         positions: Shape (n, 3) [m].
-        rotations: Shape (n, 3, 3), or None to keep the orientation of the first IK solution.
-        q_start: initial guess for the first sample (default: the Panda's ready pose).
+        rotations: Shape (n, 3, 3), or None to keep the ready pose's orientation (tool down).
+        q_start: the configuration at the first sample (default: the start policy of
+            app.robot.ik.start_configuration, nearest the ready pose).
+        tolerance: pose error [m, rad] at which a sample is reached.
 
     Returns:
         Shape (n, 7) [rad].
@@ -88,21 +89,15 @@ def trajectory_ik(
     Raises:
         IkError: a sample cannot be reached to 0.1 mm.
     """
-    q = PANDA_HOME.copy() if q_start is None else np.asarray(q_start, dtype=float)
+    positions = np.atleast_2d(np.asarray(positions, dtype=float))
     if rotations is None:
         _, home_rotation = model.tool_pose(PANDA_HOME)
         rotations = np.broadcast_to(home_rotation, (len(positions), 3, 3))
-    out = np.empty((len(positions), 7))
-    previous = q
-    for k, (position, rotation) in enumerate(zip(positions, rotations, strict=True)):
-        guess = q + (q - previous) if k > 1 else q  # constant-velocity prediction
-        previous = q
-        # The first sample may be far from the initial guess: give it more iterations.
-        q, error = solve_ik(model, position, rotation, guess, tolerance, max_iterations=100 if k else 2000)
-        if error > 1e-4:
-            raise IkError(
-                f"sample {k} at {np.round(position, 3).tolist()} m is out of reach (IK error {error * 1e3:.2f} mm); "
-                "keep the path inside the Panda's workspace"
-            )
-        out[k] = q
-    return out
+    path = follow_path(model, positions, rotations, q_start, tolerance=tolerance)
+    if not path.complete:
+        k = path.first_unreachable
+        raise IkError(
+            f"sample {k} at {np.round(positions[k], 3).tolist()} m is out of reach; "
+            "keep the path inside the Panda's workspace (or place it closer to the robot)"
+        )
+    return path.q

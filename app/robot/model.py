@@ -26,6 +26,11 @@ __all__ = ["PANDA_HOME", "LinkMesh", "PandaModel", "panda_description_dir"]
 # The Panda's "ready" configuration [rad]: tool pointing down in front of the robot.
 PANDA_HOME = np.array([0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398])
 TOOL_FRAME = "panda_hand_tcp"
+# Reflected rotor inertia [kg m^2] and viscous damping [N m s/rad] of every arm joint, as in public
+# MuJoCo Panda models (mujoco_menagerie franka_emika_panda: armature="0.1" damping="1"). The URDF has
+# neither; without the armature, the light wrist makes Franka's joint impedance gains unstable at 1 kHz.
+JOINT_ARMATURE = 0.1
+JOINT_DAMPING = 1.0
 JOINTS = tuple(f"panda_joint{k}" for k in range(1, 8))
 _PACKAGE_PREFIX = "package://example-robot-data/robots/panda_description/"
 
@@ -75,6 +80,9 @@ def _adapted_urdf(directory: Path) -> tuple[str, list[LinkMesh]]:
             for tag in ("axis", "limit", "dynamics", "mimic"):
                 for child in joint.findall(tag):
                     joint.remove(child)
+        elif joint.get("name", "") in JOINTS:
+            for dynamics in joint.findall("dynamics"):
+                dynamics.set("damping", str(JOINT_DAMPING))
     for link in root.iter("link"):
         for kind in ("visual", "collision"):
             for element in link.findall(kind):
@@ -113,6 +121,7 @@ class PandaModel:
             self.pin_model = pin.buildModelFromXML(self.urdf)
         except Exception as error:  # pinocchio raises plain exceptions
             raise RobotModelError(f"Pinocchio could not read the Panda URDF: {error}") from error
+        self.pin_model.armature[:] = JOINT_ARMATURE  # M(q) of Pinocchio then equals MuJoCo's
         self.pin_data = self.pin_model.createData()
         self.tool_frame = self.pin_model.getFrameId(TOOL_FRAME)
         self.mj_model = self._build_mujoco()
@@ -127,6 +136,9 @@ class PandaModel:
             raise RobotModelError(f"MuJoCo could not read the Panda URDF: {error}") from error
         spec.option.timestep = self.timestep
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        for joint in spec.joints:
+            if joint.name in JOINTS:
+                joint.armature = JOINT_ARMATURE
         for geom in spec.geoms:
             geom.contype = 0  # no contacts: the arm moves in free space, teaching is contact-free
             geom.conaffinity = 0
