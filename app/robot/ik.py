@@ -189,7 +189,9 @@ def follow_path(
     rotations = np.asarray(rotations, dtype=float)
     n = len(positions)
     if positions.shape != (n, 3) or rotations.shape != (n, 3, 3) or n == 0:
-        raise ValueError(f"positions (n, 3) and rotations (n, 3, 3) must match, got {positions.shape}, {rotations.shape}")
+        raise ValueError(
+            f"positions (n, 3) and rotations (n, 3, 3) must match, got {positions.shape}, {rotations.shape}"
+        )
     lower, upper = _limits(model)
     if q_start is None:
         q, error = start_configuration(model, positions[0], rotations[0])

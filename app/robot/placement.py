@@ -32,7 +32,8 @@ class Placement:
         values = tuple(float(v) for v in self.translation)
         if len(values) != 3 or not all(np.isfinite(values)) or not np.isfinite(self.yaw_deg):
             raise InvalidParameterError(
-                f"a placement is 3 finite coordinates [m] and a finite yaw [deg], got {self.translation}, {self.yaw_deg}"
+                "a placement is 3 finite coordinates [m] and a finite yaw [deg], "
+                f"got {self.translation}, {self.yaw_deg}"
             )
         if max(abs(v) for v in values) > 10.0:
             raise InvalidParameterError(f"a placement translation must be within 10 m of the base, got {values}")
@@ -50,7 +51,9 @@ class Placement:
         except ValueError:
             raise InvalidParameterError(f"--place must be X,Y,Z[,YAW_DEG] numbers, got {text!r}") from None
         if len(values) not in (3, 4):
-            raise InvalidParameterError(f"--place must be X,Y,Z[,YAW_DEG] (3 or 4 numbers), got {len(values)}: {text!r}")
+            raise InvalidParameterError(
+                f"--place must be X,Y,Z[,YAW_DEG] (3 or 4 numbers), got {len(values)}: {text!r}"
+            )
         return cls(tuple(values[:3]), values[3] if len(values) == 4 else 0.0)
 
     @classmethod

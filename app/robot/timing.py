@@ -23,7 +23,7 @@ Every re-timed law starts at t = 0, at rest.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 import scipy.interpolate
@@ -51,7 +51,7 @@ TABLE_STEP = 5e-4  # [s], sampling of re-timed laws before their C2 interpolatio
 LIMIT_SHARE = 0.95  # share of each limit that TOPP-RA may use (room for the smoothing)
 
 
-class TimeLawName(str, Enum):
+class TimeLawName(StrEnum):
     """The time laws of the export."""
 
     DEMONSTRATION = "demonstration"

@@ -250,7 +250,9 @@ def _check(path: _Path, law: TimeLaw, rate_hz: float) -> LimitRatios:
     return limit_ratios(t, path.points(u), q, rotations)
 
 
-def robot_trajectory(result, options: TrajectoryOptions | None = None, model: PandaModel | None = None) -> RobotTrajectory:
+def robot_trajectory(
+    result, options: TrajectoryOptions | None = None, model: PandaModel | None = None
+) -> RobotTrajectory:
     """The export of an optimization result under a time law and a placement.
 
     Args:
@@ -283,6 +285,12 @@ def robot_trajectory(result, options: TrajectoryOptions | None = None, model: Pa
         times = demo.t
     else:
         rate = options.rate_hz or (demo.n_samples - 1) / demo.duration
+        if law.name is not TimeLawName.DEMONSTRATION:
+            # A whole number of sample periods: the last sample is the end, at rest, one period after
+            # the one before it (stretching by less than a period only lowers the ratios).
+            periods = np.ceil(law.duration * rate - 1e-9)
+            law = law.stretched(periods / (rate * law.duration))
+            ratios = _check(path, law, check_rate)
         times = law.times(rate)
     columns, dq, ddq = _sample(path, law, times)
     unreachable = None
