@@ -147,6 +147,8 @@ def trajectory_mcap(
 
 def read_trajectory_mcap(data: bytes) -> dict[str, object]:
     """The messages of a trajectory MCAP by topic (decoded with mcap-ros2-support)."""
-    from mcap_ros2.reader import read_ros2_messages
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
 
-    return {message.channel.topic: message.ros_msg for message in read_ros2_messages(io.BytesIO(data))}
+    reader = make_reader(io.BytesIO(data), decoder_factories=[DecoderFactory()])
+    return {channel.topic: message for _, channel, _, message in reader.iter_decoded_messages()}
