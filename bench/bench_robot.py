@@ -34,7 +34,7 @@ from app.robot import (
 from app.robot.timing import time_optimal_law
 from app.splines import optimize_demonstration
 from app.splines.orientation import rotation_matrices
-from app.store import read_demonstration
+from app.io import read_demonstration
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ("obstacle_course_synthetic", "tilted_welding_synthetic")

@@ -8,7 +8,7 @@ import pytest
 from app.io.mcap import JOINT_TRAJECTORY_TOPIC, PATH_TOPIC, read_trajectory_mcap, trajectory_mcap
 from app.robot import Placement, TrajectoryOptions, robot_trajectory
 from app.splines import optimize_demonstration
-from app.store import read_demonstration
+from app.io import read_demonstration
 from tests.test_semg import RECORDINGS
 
 

@@ -22,7 +22,7 @@ from app.robot import (
     start_configuration,
 )
 from app.splines import optimize_demonstration
-from app.store import read_demonstration, trajectory_csv
+from app.io import read_demonstration, trajectory_csv
 from tests.test_semg import RECORDINGS
 
 SAMPLES = ["obstacle_course_synthetic", "tilted_welding_synthetic"]
