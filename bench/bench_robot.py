@@ -18,13 +18,14 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from app.io import read_demonstration
 from app.robot import (
     PANDA_HOME,
     PANDA_LIMITS,
     TIME_LAWS,
+    ExportConfig,
     PandaModel,
     TeachingSimulation,
-    TrajectoryOptions,
     damped_least_squares_path,
     execute_tool_trajectory,
     follow_path,
@@ -34,7 +35,6 @@ from app.robot import (
 from app.robot.timing import time_optimal_law
 from app.splines import optimize_demonstration
 from app.splines.orientation import rotation_matrices
-from app.io import read_demonstration
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ("obstacle_course_synthetic", "tilted_welding_synthetic")
@@ -121,7 +121,7 @@ def main() -> None:
     q = follow_path(model, positions, rotations).q
     seconds, law = best_of(3, lambda: time_optimal_law(result.demonstration.u, q, positions, PANDA_LIMITS))
     print(f"  {len(q)} samples: {seconds:.3f} s (goal <= 1 s); duration {law.duration:.2f} s")
-    seconds, _ = best_of(1, lambda: robot_trajectory(result, TrajectoryOptions(time_law="time-optimal"), model))
+    seconds, _ = best_of(1, lambda: robot_trajectory(result, ExportConfig(time_law="time-optimal"), model))
     print(f"  whole export (IK + law + limit check at 1 kHz + sampling): {seconds:.3f} s")
 
     print(
@@ -140,7 +140,7 @@ def main() -> None:
     for name, result in results.items():
         for law in TIME_LAWS:
             start = time.perf_counter()
-            trajectory = robot_trajectory(result, TrajectoryOptions(time_law=law), model)
+            trajectory = robot_trajectory(result, ExportConfig(time_law=law), model)
             seconds = time.perf_counter() - start
             ratios = trajectory.ratios.values
             flag = "" if law == "demonstration" or trajectory.ratios.within_limits else "  EXCEEDED"

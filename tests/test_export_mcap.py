@@ -5,17 +5,17 @@ import io
 import numpy as np
 import pytest
 
-from app.io.mcap import JOINT_TRAJECTORY_TOPIC, PATH_TOPIC, read_trajectory_mcap, trajectory_mcap
-from app.robot import Placement, TrajectoryOptions, robot_trajectory
-from app.splines import optimize_demonstration
 from app.io import read_demonstration
+from app.io.mcap import JOINT_TRAJECTORY_TOPIC, PATH_TOPIC, read_trajectory_mcap, trajectory_mcap
+from app.robot import ExportConfig, Placement, robot_trajectory
+from app.splines import optimize_demonstration
 from tests.test_semg import RECORDINGS
 
 
 @pytest.fixture(scope="module")
 def welding():
     result = optimize_demonstration(read_demonstration(RECORDINGS / "tilted_welding_synthetic.csv"))
-    return robot_trajectory(result, TrajectoryOptions(time_law="time-optimal", rate_hz=200.0))
+    return robot_trajectory(result, ExportConfig(time_law="time-optimal", rate_hz=200.0))
 
 
 def test_mcap_round_trip_holds_the_joint_trajectory_and_the_path(welding):
@@ -62,7 +62,7 @@ def test_mcap_is_a_ros2_profile_file_with_standard_schemas(welding):
 def test_mcap_of_an_unreachable_path_has_the_path_only():
     """Out of reach: the file still holds the Cartesian path, and no joint trajectory."""
     result = optimize_demonstration(read_demonstration(RECORDINGS / "obstacle_course_synthetic.csv"))
-    trajectory = robot_trajectory(result, TrajectoryOptions(placement=Placement((2.0, 0.0, 0.0))))
+    trajectory = robot_trajectory(result, ExportConfig(placement=Placement((2.0, 0.0, 0.0))))
     messages = read_trajectory_mcap(trajectory_mcap(trajectory.columns))
     assert set(messages) == {PATH_TOPIC}
     assert len(messages[PATH_TOPIC].poses) == len(trajectory.columns["t"])

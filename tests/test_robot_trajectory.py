@@ -7,13 +7,14 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from app.errors import InvalidParameterError
+from app.io import read_demonstration, trajectory_csv
 from app.robot import (
     LIMIT_KEYS,
     PANDA_HOME,
     PANDA_LIMITS,
+    ExportConfig,
     PandaModel,
     Placement,
-    TrajectoryOptions,
     damped_least_squares_path,
     follow_path,
     limit_ratios,
@@ -22,7 +23,6 @@ from app.robot import (
     start_configuration,
 )
 from app.splines import optimize_demonstration
-from app.io import read_demonstration, trajectory_csv
 from tests.test_semg import RECORDINGS
 
 SAMPLES = ["obstacle_course_synthetic", "tilted_welding_synthetic"]
@@ -151,7 +151,7 @@ def test_start_configuration_is_the_one_nearest_the_ready_pose(model):
 @pytest.mark.parametrize("law", RETIMED)
 def test_every_time_law_is_within_the_limits_at_1_khz(model, results, name, law):
     """Finite differences of the exported CSV at 1 kHz stay within every limit of the Panda."""
-    trajectory = robot_trajectory(results[name], TrajectoryOptions(time_law=law, rate_hz=1000.0), model)
+    trajectory = robot_trajectory(results[name], ExportConfig(time_law=law, rate_hz=1000.0), model)
     columns = _read_csv(trajectory_csv(trajectory.columns))
     t = columns["t"]
     assert t[0] == 0.0 and np.allclose(np.diff(t), 1e-3, atol=1e-9)
@@ -180,7 +180,7 @@ def test_time_optimal_uses_a_limit_and_is_the_fastest(model, results):
     result = results["obstacle_course_synthetic"]
     durations = {}
     for law in RETIMED:
-        trajectory = robot_trajectory(result, TrajectoryOptions(time_law=law), model)
+        trajectory = robot_trajectory(result, ExportConfig(time_law=law), model)
         durations[law] = trajectory.duration
         if law == "time-optimal":
             ratios = trajectory.ratios.values
@@ -193,8 +193,8 @@ def test_scaled_law_keeps_a_timing_within_limits_and_stretches_one_outside(model
     """Scaled: no stretch when the demonstration is within the limits; else the smallest one (max ratio ~1)."""
     for name in SAMPLES:
         result = results[name]
-        plain = robot_trajectory(result, TrajectoryOptions(), model)
-        scaled = robot_trajectory(result, TrajectoryOptions(time_law="scaled"), model)
+        plain = robot_trajectory(result, ExportConfig(), model)
+        scaled = robot_trajectory(result, ExportConfig(time_law="scaled"), model)
         worst = max(v for k, v in plain.ratios.values.items() if k != "position")
         if worst <= 1:
             assert scaled.duration == pytest.approx(result.demonstration.duration)
@@ -207,7 +207,7 @@ def test_constant_speed_holds_the_requested_speed(model, results):
     """Constant speed: the tool moves at the requested speed (within 2 %) most of the time."""
     for speed in (0.05, 0.1):
         trajectory = robot_trajectory(
-            results["obstacle_course_synthetic"], TrajectoryOptions(time_law="constant-speed", speed=speed), model
+            results["obstacle_course_synthetic"], ExportConfig(time_law="constant-speed", speed=speed), model
         )
         c = trajectory.columns
         tool_speed = np.linalg.norm(np.c_[c["vx"], c["vy"], c["vz"]], axis=1)
@@ -218,7 +218,7 @@ def test_constant_speed_holds_the_requested_speed(model, results):
 def test_demonstration_law_reproduces_the_optimized_samples(model, results):
     """The default export equals the optimization's own sampling of its splines, plus joints."""
     result = results["tilted_welding_synthetic"]
-    trajectory = robot_trajectory(result, TrajectoryOptions(), model)
+    trajectory = robot_trajectory(result, ExportConfig(), model)
     expected = result.sample()
     for key, values in expected.items():
         np.testing.assert_allclose(trajectory.columns[key], values, atol=1e-12, err_msg=key)
@@ -228,7 +228,7 @@ def test_demonstration_law_reproduces_the_optimized_samples(model, results):
 def test_derivative_columns_match_finite_differences(model, results):
     """The chain rule's velocities (tool and joints) agree with central differences of the positions."""
     trajectory = robot_trajectory(
-        results["tilted_welding_synthetic"], TrajectoryOptions(time_law="time-optimal", rate_hz=2000.0), model
+        results["tilted_welding_synthetic"], ExportConfig(time_law="time-optimal", rate_hz=2000.0), model
     )
     c, dt = trajectory.columns, 1 / 2000.0
     p = np.c_[c["x"], c["y"], c["z"]]
@@ -243,11 +243,11 @@ def test_derivative_columns_match_finite_differences(model, results):
 def test_bad_time_law_options_are_refused_clearly():
     """Unknown law names, speeds and rates are refused with the valid values in the message."""
     with pytest.raises(InvalidParameterError, match="constant-speed"):
-        TrajectoryOptions(time_law="fastest")
+        ExportConfig(time_law="fastest")
     with pytest.raises(InvalidParameterError, match="speed"):
-        TrajectoryOptions(time_law="constant-speed", speed=5.0)
+        ExportConfig(time_law="constant-speed", speed=5.0)
     with pytest.raises(InvalidParameterError, match="rate"):
-        TrajectoryOptions(rate_hz=0.0)
+        ExportConfig(rate_hz=0.0)
 
 
 # Placement and reach ------------------------------------------------------------------------------
@@ -257,8 +257,8 @@ def test_placement_moves_and_turns_the_whole_trajectory(model, results):
     """Placed columns are R_z p + t, rotated velocities and orientations; the joints reach the placed poses."""
     result = results["tilted_welding_synthetic"]
     placement = Placement.parse("0.05,-0.1,0.02,20")
-    base = robot_trajectory(result, TrajectoryOptions(), model).columns
-    placed = robot_trajectory(result, TrajectoryOptions(placement=placement), model).columns
+    base = robot_trajectory(result, ExportConfig(), model).columns
+    placed = robot_trajectory(result, ExportConfig(placement=placement), model).columns
     Rz = Rotation.from_euler("z", 20, degrees=True)
     p = Rz.apply(np.c_[base["x"], base["y"], base["z"]]) + [0.05, -0.1, 0.02]
     np.testing.assert_allclose(np.c_[placed["x"], placed["y"], placed["z"]], p, atol=1e-12)
@@ -295,7 +295,7 @@ def _reachable_by_bounded_least_squares(model, position, rotation, starts=12) ->
 def test_out_of_reach_exports_cartesian_only_and_names_the_first_sample(model, results):
     """A path moved partly out of reach: no q columns; a second solver cannot reach the named sample."""
     result = results["obstacle_course_synthetic"]
-    trajectory = robot_trajectory(result, TrajectoryOptions(placement=Placement((0.2, 0.0, 0.0))), model)
+    trajectory = robot_trajectory(result, ExportConfig(placement=Placement((0.2, 0.0, 0.0))), model)
     assert not trajectory.has_joints and "x" in trajectory.columns
     bad = trajectory.first_unreachable
     assert bad is not None and bad.index > 0
@@ -309,7 +309,7 @@ def test_out_of_reach_exports_cartesian_only_and_names_the_first_sample(model, r
     report = trajectory.report()
     assert report["first_unreachable"]["index"] == bad.index
     assert report["limit_ratios"]["velocity"] is None and report["limit_ratios"]["cartesian_velocity"] >= 0
-    far = robot_trajectory(result, TrajectoryOptions(placement=Placement((2.0, 0.0, 0.0))), model)
+    far = robot_trajectory(result, ExportConfig(placement=Placement((2.0, 0.0, 0.0))), model)
     assert far.first_unreachable.index == 0 and not far.has_joints
 
 

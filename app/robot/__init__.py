@@ -1,6 +1,7 @@
 """The simulated Franka Panda: one description for MuJoCo and Pinocchio, teaching, robot-ready
 trajectories (inverse kinematics, limits, time laws, placement) and execution."""
 
+from app.robot.config import ExportConfig
 from app.robot.execution import (
     FRANKA_DAMPING,
     FRANKA_STIFFNESS,
@@ -19,9 +20,7 @@ from app.robot.scripted import Recorder, TeachingRun, scripted_teaching
 from app.robot.teaching import SimulatedHuman, TeachingConfig, TeachingSimulation, VirtualHand
 from app.robot.timing import DEFAULT_SPEED, TIME_LAWS, TimeLaw, TimeLawName, time_law_name
 from app.robot.trajectory import (
-    MAX_RATE_HZ,
     RobotTrajectory,
-    TrajectoryOptions,
     Unreachable,
     joint_columns,
     robot_trajectory,
@@ -33,11 +32,11 @@ __all__ = [
     "FRANKA_DAMPING",
     "FRANKA_STIFFNESS",
     "LIMIT_KEYS",
-    "MAX_RATE_HZ",
     "PANDA_HOME",
     "PANDA_LIMITS",
     "TIME_LAWS",
     "ExecutionLog",
+    "ExportConfig",
     "IkError",
     "JointController",
     "JointImpedanceController",
@@ -55,7 +54,6 @@ __all__ = [
     "TeachingSimulation",
     "TimeLaw",
     "TimeLawName",
-    "TrajectoryOptions",
     "Unreachable",
     "VirtualHand",
     "damped_least_squares_path",

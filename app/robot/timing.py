@@ -99,15 +99,11 @@ class TimeLaw:
         u = np.clip(self.table(tau), 0.0, 1.0)
         return u, self.table(tau, 1), self.table(tau, 2)
 
-    def times(self, rate_hz: float | None = None) -> np.ndarray:
-        """Sample times from t_start to the end at a rate [Hz] (the end included)."""
-        if rate_hz is None:
-            rate_hz = 1000.0
-        count = int(np.floor(self.duration * rate_hz + 1e-9)) + 1
-        t = self.t_start + np.arange(count) / rate_hz
-        if t[-1] < self.t_start + self.duration - 1e-9:
-            t = np.append(t, self.t_start + self.duration)
-        return t
+    def times(self, rate_hz: float) -> np.ndarray:
+        """Sample times t_start, t_start + 1/rate, ... up to the end (app.splines.sample_times)."""
+        from app.splines import sample_times
+
+        return sample_times(self.t_start, self.duration, rate_hz)
 
     def stretched(self, factor: float) -> TimeLaw:
         """The same path timing slowed down by factor (>= 1): u_c(t) = u(t / factor)."""

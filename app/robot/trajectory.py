@@ -20,41 +20,37 @@ is still exported, without joints; ``first_unreachable`` names the first sample 
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.interpolate
 
-from app.errors import InvalidParameterError
+from app.robot.config import ExportConfig
 from app.robot.ik import IkError, follow_path
 from app.robot.limits import PANDA_LIMITS, LimitRatios, limit_ratios
 from app.robot.model import PANDA_HOME, PandaModel
 from app.robot.placement import Placement
 from app.robot.timing import (
-    DEFAULT_SPEED,
     ROTATION_LENGTH,
     TimeLaw,
     TimeLawName,
     constant_speed_law,
     demonstration_law,
     stretch_factor,
-    time_law_name,
     time_optimal_law,
 )
 
 __all__ = [
-    "MAX_RATE_HZ",
     "RobotTrajectory",
-    "TrajectoryOptions",
     "Unreachable",
     "joint_columns",
     "robot_trajectory",
     "shared_model",
 ]
 
-MAX_RATE_HZ = 2000.0  # the largest export rate
 CHECK_RATE_HZ = 1000.0  # the rate of the limit check (the Panda's control rate)
 _MIN_PATH_POINTS = 2001
+_MAX_CHECK_ROWS = 2_000_000  # a longer trajectory is checked at a lower rate
 _MODEL_LOCK = threading.RLock()
 _MODEL: PandaModel | None = None
 
@@ -66,38 +62,6 @@ def shared_model() -> tuple[PandaModel, threading.RLock]:
         if _MODEL is None:
             _MODEL = PandaModel()
     return _MODEL, _MODEL_LOCK
-
-
-@dataclass(frozen=True)
-class TrajectoryOptions:
-    """How to export an optimized path.
-
-    Attributes:
-        time_law: demonstration | scaled | time-optimal | constant-speed.
-        speed: tool speed of the constant-speed law [m/s].
-        rate_hz: sample rate of the export [Hz]; None: the demonstration's own samples under the
-            demonstration law, the demonstration's mean rate under the others.
-        placement: where the demonstration goes in the robot's frame.
-        joints: compute the joint trajectory (False: Cartesian only, joint ratios unknown).
-    """
-
-    time_law: TimeLawName | str = TimeLawName.DEMONSTRATION
-    speed: float = DEFAULT_SPEED
-    rate_hz: float | None = None
-    placement: Placement = field(default_factory=Placement)
-    joints: bool = True
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "time_law", time_law_name(self.time_law))
-        object.__setattr__(self, "placement", Placement.from_value(self.placement))
-        if self.speed is None:
-            object.__setattr__(self, "speed", DEFAULT_SPEED)
-        if not np.isfinite(self.speed) or not 0 < self.speed <= PANDA_LIMITS.translation[0]:
-            raise InvalidParameterError(
-                f"speed must be in (0, {PANDA_LIMITS.translation[0]}] m/s (the Panda's limit), got {self.speed}"
-            )
-        if self.rate_hz is not None and (not np.isfinite(self.rate_hz) or not 0 < self.rate_hz <= MAX_RATE_HZ):
-            raise InvalidParameterError(f"rate must be in (0, {MAX_RATE_HZ:g}] Hz, got {self.rate_hz}")
 
 
 @dataclass(frozen=True)
@@ -230,7 +194,7 @@ class _Path:
         return self.placement.vectors(omega)
 
 
-def _time_law(path: _Path, options: TrajectoryOptions, demo) -> TimeLaw:
+def _time_law(path: _Path, options: ExportConfig, demo) -> TimeLaw:
     name = options.time_law
     if name is TimeLawName.DEMONSTRATION:
         return demonstration_law(demo.t[0], demo.duration)
@@ -243,16 +207,17 @@ def _time_law(path: _Path, options: TrajectoryOptions, demo) -> TimeLaw:
 
 
 def _check(path: _Path, law: TimeLaw, rate_hz: float) -> LimitRatios:
-    t = law.times(rate_hz)
+    rate_hz = min(rate_hz, _MAX_CHECK_ROWS / max(law.duration, 1e-9))
+    t = law.t_start + np.arange(int(np.floor(law.duration * rate_hz + 1e-9)) + 1) / rate_hz
+    if law.t_start + law.duration - t[-1] > 1e-9:
+        t = np.append(t, law.t_start + law.duration)
     u, _, _ = law.evaluate(t)
     q = path.q_spline(u) if path.q_spline is not None else None
     rotations = path.rotations(u) if path.orientation is not None else None
     return limit_ratios(t, path.points(u), q, rotations)
 
 
-def robot_trajectory(
-    result, options: TrajectoryOptions | None = None, model: PandaModel | None = None
-) -> RobotTrajectory:
+def robot_trajectory(result, options: ExportConfig | None = None, model: PandaModel | None = None) -> RobotTrajectory:
     """The export of an optimization result under a time law and a placement.
 
     Args:
@@ -263,7 +228,7 @@ def robot_trajectory(
     Returns:
         The sampled trajectory with its limit ratios; without joints when out of reach.
     """
-    options = options or TrajectoryOptions()
+    options = options or ExportConfig()
     if model is None:
         model, lock = shared_model()
     else:
