@@ -27,13 +27,12 @@ from dataclasses import dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
 
-import numpy as np
-
 from app.errors import BudgetExceededError, BusyError, SignalError, StorageError, TeachingError
 from app.io import parse_demonstration_csv, parse_semg_csv, trajectory_csv, write_json
 from app.recordings import NotFoundError, Recording, RecordingStore
+from app.robot import ExportConfig, Placement, RobotTrajectory, robot_trajectory
 from app.semg import Calibration, CalibrationResult, calibrate, semg_stiffness_for_demonstration
-from app.splines import Demonstration, OptimizationConfig, OptimizationResult, TrajectoryOptimizer, sample_times
+from app.splines import Demonstration, OptimizationConfig, OptimizationResult, TrajectoryOptimizer
 
 __all__ = ["CALIBRATION_FILE", "StoredResult", "Studio"]
 
@@ -41,6 +40,7 @@ log = logging.getLogger(__name__)
 
 CALIBRATION_FILE = "calibration.json"  # the current calibration, in the user's recordings folder
 HISTORY_LENGTH = 20  # optimizations kept per recording
+EXPORTS_KEPT = 16  # robot trajectories (and their CSV / MCAP files) kept in memory
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,8 @@ class StoredResult:
         result: the optimized trajectory.
         created: ISO 8601 time it finished.
         seconds: how long it took, waiting included [s].
+        export: the time law and speed asked with it (its exports use them; the placement is the
+            recording's current one).
     """
 
     result_id: str
@@ -60,6 +62,7 @@ class StoredResult:
     result: OptimizationResult
     created: str
     seconds: float
+    export: ExportConfig = ExportConfig()
 
     def report(self) -> dict:
         """The report JSON (docs/formats.md) with this result's identity."""
@@ -99,7 +102,8 @@ class Studio:
         self._calibration: CalibrationResult | Calibration | None = None
         self._saved_body: dict | None = None  # the JSON of a calibration loaded from disk
         self._history: dict[str, list[StoredResult]] = {}
-        self._exports: dict[tuple, str] = {}
+        self._exports: dict[tuple, object] = {}  # (recording, result, export, kind) -> trajectory, CSV or MCAP
+        self._placements: dict[str, Placement] = {}  # placements of read-only samples (not saved)
         self._generation: dict[str, int] = {}  # bumped on delete: late results of a deleted recording are dropped
         self._slots = threading.BoundedSemaphore(max_running)
         self._admitted = threading.BoundedSemaphore(max_running + max_waiting)
@@ -233,8 +237,18 @@ class Studio:
 
     # Optimizations ---------------------------------------------------------------------------
 
-    def optimize(self, recording_id: str, config: OptimizationConfig) -> StoredResult:
+    def optimize(
+        self,
+        recording_id: str,
+        config: OptimizationConfig,
+        export: ExportConfig | None = None,
+        place: Placement | None = None,
+    ) -> StoredResult:
         """Optimize a recording on the bounded pool; the result becomes its latest.
+
+        Args:
+            export: the time law and speed of this result's exports (default: the demonstration's timing).
+            place: a new placement of the recording, saved with it before the optimization (None: unchanged).
 
         Raises:
             BusyError: max_running optimizations run and max_waiting wait already.
@@ -244,6 +258,8 @@ class Studio:
         with self._lock:
             generation = self._generation.get(recording_id, 0)
         demo = self.demonstration(recording_id)
+        if place is not None:
+            self.set_placement(recording_id, place)
         if not self._admitted.acquire(blocking=False):
             raise BusyError("the studio is busy with other optimizations; try again in a moment", 2.0)
         try:
@@ -265,6 +281,7 @@ class Studio:
             result=result,
             created=datetime.now(UTC).isoformat(timespec="milliseconds"),
             seconds=time.perf_counter() - start,
+            export=export or ExportConfig(),
         )
         with self._lock:
             if self._generation.get(recording_id, 0) != generation:
@@ -299,44 +316,103 @@ class Studio:
         """The latest optimization's trajectory."""
         return self.result(recording_id).result
 
-    def trajectory_csv(
-        self, recording_id: str, rate_hz: float | None = None, joints: bool = True, result_id: str | None = None
-    ) -> str:
-        """The trajectory CSV of an optimization (default the latest), at the demonstration's times or a rate."""
-        stored = self.result(recording_id, result_id)
-        key = (recording_id, stored.result_id, rate_hz, joints)
+    # Placement and robot-ready exports ---------------------------------------------------------
+
+    def placement(self, recording_id: str) -> Placement:
+        """Where the recording is placed in the robot's frame (saved with it; identity by default)."""
+        with self._lock:
+            if recording_id in self._placements:
+                return self._placements[recording_id]
+        saved = self.store.metadata(recording_id).get("placement")
+        return Placement.from_value(saved) if saved is not None else Placement()
+
+    def set_placement(self, recording_id: str, placement: Placement) -> Placement:
+        """Place a recording; saved in its metadata (kept in memory for a read-only sample)."""
+        placement = Placement.from_value(placement)
+        if self.store.is_sample(recording_id):
+            self.store.entry(recording_id)
+            with self._lock:
+                self._placements[recording_id] = placement
+        else:
+            self.store.update_metadata(recording_id, placement=placement.to_dict())
+        self._notify("placement", recording_id)
+        return placement
+
+    def _export_config(self, stored: StoredResult, export: ExportConfig | None, **overrides) -> ExportConfig:
+        base = export or stored.export.with_placement(self.placement(stored.recording_id))
+        values = {"rate_hz": base.rate_hz, "joints": base.joints} | overrides
+        return ExportConfig(base.time_law, base.speed, base.placement, values["rate_hz"], values["joints"])
+
+    def _cached(self, stored: StoredResult, key: tuple, build):
+        key = (stored.recording_id, stored.result_id, *key)
         with self._lock:
             cached = self._exports.get(key)
         if cached is not None:
             return cached
-        demo = stored.result.demonstration
-        times = sample_times(demo.t[0], demo.duration, rate_hz) if rate_hz is not None else None
-        columns = stored.result.sample(times)
-        if joints:
-            columns |= joint_columns(columns)
-        text = trajectory_csv(columns)
+        value = build()
         with self._lock:
-            if len(self._exports) > 64:
+            if len(self._exports) > 3 * EXPORTS_KEPT:
                 self._exports.clear()
-            if stored in self._history.get(recording_id, ()):  # not deleted meanwhile
-                self._exports[key] = text
-        return text
+            if stored in self._history.get(stored.recording_id, ()):  # not deleted meanwhile
+                self._exports[key] = value
+        return value
 
+    def trajectory(
+        self, recording_id: str, result_id: str | None = None, export: ExportConfig | None = None
+    ) -> RobotTrajectory:
+        """The robot-ready trajectory of an optimization (default the latest): placement, time law,
+        joints and limit ratios (app.robot.robot_trajectory).
 
-_MODELS = threading.local()  # one Panda model per thread: exports never queue behind each other
+        Args:
+            export: how to export; default: the time law and speed of the optimization, at the
+                recording's current placement.
+        """
+        stored = self.result(recording_id, result_id)
+        config = self._export_config(stored, export)
+        return self._cached(stored, (config, "trajectory"), lambda: robot_trajectory(stored.result, config))
 
+    def report(self, recording_id: str, result_id: str | None = None, export: ExportConfig | None = None) -> dict:
+        """The optimization report with the export's keys (time_law, duration_s, limit_ratios, ...)."""
+        stored = self.result(recording_id, result_id)
+        return stored.report() | self.trajectory(recording_id, stored.result_id, export).report()
 
-def joint_columns(columns: dict) -> dict:
-    """q1..q7 of the simulated Panda following trajectory columns (inverse kinematics)."""
-    from app.robot import PandaModel, trajectory_ik
-    from app.splines.orientation import rotation_matrices
+    def trajectory_csv(
+        self,
+        recording_id: str,
+        rate_hz: float | None = None,
+        joints: bool = True,
+        result_id: str | None = None,
+        export: ExportConfig | None = None,
+    ) -> str:
+        """The trajectory CSV of an optimization (default the latest), at the timing's samples or a rate."""
+        stored = self.result(recording_id, result_id)
+        config = self._export_config(stored, export, rate_hz=rate_hz, joints=joints)
+        return self._cached(
+            stored,
+            (config, "csv"),
+            lambda: trajectory_csv(self.trajectory(recording_id, stored.result_id, config).columns),
+        )
 
-    model = getattr(_MODELS, "model", None)
-    if model is None:
-        model = _MODELS.model = PandaModel()
-    positions = np.c_[columns["x"], columns["y"], columns["z"]]
-    rotations = None
-    if "qw" in columns:
-        rotations = rotation_matrices(np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]])
-    q = trajectory_ik(model, positions, rotations)
-    return {f"q{k + 1}": q[:, k] for k in range(7)}
+    def trajectory_mcap(
+        self,
+        recording_id: str,
+        rate_hz: float | None = None,
+        result_id: str | None = None,
+        export: ExportConfig | None = None,
+    ) -> bytes:
+        """The trajectory as ROS 2 MCAP (JointTrajectory and Path) of an optimization (default the latest)."""
+        from app.io.mcap import trajectory_mcap
+
+        stored = self.result(recording_id, result_id)
+        config = self._export_config(stored, export, rate_hz=rate_hz)
+
+        def build() -> bytes:
+            trajectory = self.trajectory(recording_id, stored.result_id, config)
+            metadata = {"recording_id": recording_id, "result_id": stored.result_id} | {
+                k: json.dumps(v) for k, v in trajectory.report().items()
+            }
+            return trajectory_mcap(
+                trajectory.columns, trajectory.joint_velocities, trajectory.joint_accelerations, metadata
+            )
+
+        return self._cached(stored, (config, "mcap"), build)

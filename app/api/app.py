@@ -18,12 +18,13 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
-from app.api import calibration, recordings
+from app.api import calibration, recordings, trajectories
 from app.api.guard import BodyLimit, HostOriginGuard
 from app.api.uploads import MAX_UPLOAD_BYTES, UploadTooLargeError
 from app.errors import BusyError, StorageError, TeachingError
 from app.parameters import describe
 from app.recordings import NotFoundError, ReadOnlyError
+from app.robot import TIME_LAWS, ExportConfig
 from app.security import OriginPolicy
 from app.splines import MAX_RATE_HZ, OptimizationConfig
 from app.studio import Studio
@@ -31,7 +32,7 @@ from app.studio import Studio
 __all__ = ["ROUTERS", "create_app"]
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
-ROUTERS = (recordings.router, calibration.router)
+ROUTERS = (recordings.router, trajectories.router, calibration.router)
 
 
 def _validation_message(error: RequestValidationError) -> str:
@@ -95,6 +96,8 @@ def create_app(studio: Studio, viser_url: str = "", scene_state=None, policy: Or
             "max_upload_bytes": MAX_UPLOAD_BYTES,
             "max_rate_hz": MAX_RATE_HZ,
             "parameters": describe(OptimizationConfig),
+            "export_parameters": describe(ExportConfig),
+            "time_laws": list(TIME_LAWS),
         }
 
     @app.get("/api/scene")

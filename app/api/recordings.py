@@ -9,9 +9,11 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
 
 from app.api.schema import HTTP_DEFAULT_BUDGET_S, MAX_HTTP_BUDGET_S, OptimizeRequest
+from app.api.trajectories import export_headers
 from app.api.uploads import read_upload
 from app.errors import InvalidParameterError
-from app.splines import MAX_RATE_HZ, OptimizationConfig
+from app.robot import ExportConfig, Placement
+from app.splines import OptimizationConfig
 
 __all__ = ["router"]
 
@@ -62,8 +64,13 @@ async def delete_recording(request: Request, recording_id: str) -> dict:
 
 
 @router.post("/{recording_id}/optimize")
-async def optimize(request: Request, recording_id: str, body: OptimizeRequest | None = None) -> dict:
-    """Optimize on the bounded pool; the report carries the result's identity (``result_id``)."""
+async def optimize(
+    request: Request, response: Response, recording_id: str, body: OptimizeRequest | None = None
+) -> dict:
+    """Optimize on the bounded pool; the report carries the result's identity (``result_id``) and the
+    export's time law, duration and limit ratios. ``place`` places (and saves) the recording first.
+    Headers: ``X-Limits-Exceeded`` when a limit ratio is above 1, ``X-First-Unreachable`` when a sample
+    is out of the Panda's reach."""
     studio = _studio(request)
     values = body.config_values() if body is not None else {}
     if values.get("time_budget_s") is None:
@@ -73,8 +80,12 @@ async def optimize(request: Request, recording_id: str, body: OptimizeRequest | 
             f"time_budget_s must be in (0, {MAX_HTTP_BUDGET_S:g}] s over HTTP, got {values['time_budget_s']}"
         )
     config = OptimizationConfig.from_mapping(values)
-    stored = await run_in_threadpool(studio.optimize, recording_id, config)
-    return stored.report()
+    export = ExportConfig.from_mapping({k: v for k, v in values.items() if k != "place"})
+    place = Placement.from_value(values["place"]) if values.get("place") is not None else None
+    stored = await run_in_threadpool(studio.optimize, recording_id, config, export, place)
+    report = await run_in_threadpool(studio.report, recording_id, stored.result_id)
+    response.headers.update(export_headers(report) | {"X-Result-Id": stored.result_id})
+    return report
 
 
 @router.get("/{recording_id}/history")
@@ -87,23 +98,4 @@ async def history(request: Request, recording_id: str) -> list[dict]:
 @router.get("/{recording_id}/report.json")
 async def report(request: Request, recording_id: str, result: ResultQuery = None) -> dict:
     """The report of an optimization: ``?result=ID``, or the latest (the last one to finish)."""
-    stored = await run_in_threadpool(_studio(request).result, recording_id, result)
-    return stored.report()
-
-
-@router.get("/{recording_id}/trajectory.csv")
-async def trajectory(
-    request: Request,
-    recording_id: str,
-    rate: Annotated[float | None, Query(gt=0, le=MAX_RATE_HZ, description="sample rate [Hz]")] = None,
-    result: ResultQuery = None,
-) -> Response:
-    """The trajectory CSV of an optimization (``?result=ID`` or the latest), computed off the event loop."""
-    studio = _studio(request)
-    stored = await run_in_threadpool(studio.result, recording_id, result)
-    text = await run_in_threadpool(studio.trajectory_csv, recording_id, rate, True, stored.result_id)
-    headers = {
-        "Content-Disposition": f'attachment; filename="{recording_id}_{stored.result_id}_trajectory.csv"',
-        "X-Result-Id": stored.result_id,
-    }
-    return Response(text, media_type="text/csv", headers=headers)
+    return await run_in_threadpool(_studio(request).report, recording_id, result)

@@ -5,9 +5,10 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field, create_model
 
 from app.parameters import specs
+from app.robot import ExportConfig
 from app.splines import OptimizationConfig
 
-__all__ = ["MAX_HTTP_BUDGET_S", "OptimizeRequest", "request_model"]
+__all__ = ["MAX_HTTP_BUDGET_S", "PLACE_DESCRIPTION", "OptimizeRequest", "request_model"]
 
 MAX_HTTP_BUDGET_S = 60.0  # an HTTP caller waits at most this long
 HTTP_DEFAULT_BUDGET_S = 30.0
@@ -44,6 +45,15 @@ def request_model(name: str, *configs: type, overrides: dict | None = None) -> t
     return create_model(name, __base__=_Body, **fields)
 
 
-OptimizeRequest = request_model(
-    "OptimizeRequest", OptimizationConfig, overrides={"time_budget_s": HTTP_DEFAULT_BUDGET_S}
+PLACE_DESCRIPTION = (
+    "placement of the demonstration in the robot's frame, saved with the recording: [x, y, z] or "
+    '[x, y, z, yaw_deg] [m, m, m, deg], {"translation": [x, y, z], "yaw_deg": yaw}, or "x,y,z[,yaw_deg]"'
+)
+
+OptimizeRequest = create_model(
+    "OptimizeRequest",
+    __base__=request_model(
+        "OptimizeBody", OptimizationConfig, ExportConfig, overrides={"time_budget_s": HTTP_DEFAULT_BUDGET_S}
+    ),
+    place=(list[float] | dict[str, float | list[float]] | str | None, Field(None, description=PLACE_DESCRIPTION)),
 )

@@ -20,24 +20,35 @@ def register(sub) -> None:
     exe.add_argument("demo", metavar="DEMO.csv", help="demonstration CSV")
     exe.add_argument("--report", metavar="REPORT.json", help="optimization report whose trajectory is also executed")
     exe.add_argument("--out", required=True, metavar="R.json", help="write the execution figures here")
+    exe.add_argument(
+        "--place",
+        metavar="X,Y,Z[,YAW_DEG]",
+        help="place the demonstration in the robot's frame first (rotation about z, then translation [m])",
+    )
     exe.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> None:
     """Execute and write the Table I figures."""
     from app.io import read_demonstration, report_trajectory, write_json
-    from app.robot import PandaModel, execute_tool_trajectory
+    from app.robot import PandaModel, Placement, execute_tool_trajectory
 
+    placement = Placement.parse(args.place)
     demo = read_demonstration(args.demo)
     model = PandaModel()
-    raw, _ = execute_tool_trajectory(model, demo.t, demo.position, demo.quaternion)
-    out = {"raw": raw.pav()}
+
+    def placed(positions, quaternions):
+        if quaternions is None:
+            return placement.points(positions), None
+        return placement.points(positions), placement.quaternions(quaternions)
+
+    raw, _ = execute_tool_trajectory(model, demo.t, *placed(demo.position, demo.quaternion))
+    out = {"raw": raw.pav(), "placement": placement.to_dict()}
     if args.report:
         columns = report_trajectory(args.report, demo)
         quaternions = np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]] if "qw" in columns else None
-        optimized, _ = execute_tool_trajectory(
-            model, demo.t, np.c_[columns["x"], columns["y"], columns["z"]], quaternions
-        )
+        positions = np.c_[columns["x"], columns["y"], columns["z"]]
+        optimized, _ = execute_tool_trajectory(model, demo.t, *placed(positions, quaternions))
         out["optimized"] = optimized.pav()
         out["change_percent"] = {
             key: [

@@ -11,6 +11,7 @@ __all__ = ["register"]
 
 def register(sub) -> None:
     """Add the optimize subcommand."""
+    from app.robot import ExportConfig
     from app.splines import OptimizationConfig
 
     opt = sub.add_parser(
@@ -24,38 +25,61 @@ def register(sub) -> None:
     opt.add_argument("--calibration", metavar="CAL.json", help="MVC calibration JSON for --semg")
     opt.add_argument("--semg-rate", type=positive_float, metavar="HZ", help="rate of an sEMG file without a t column")
     add_config_options(opt, OptimizationConfig)
-    opt.add_argument("--out", metavar="TRAJ.csv", help="write the optimized trajectory CSV here")
+    opt.add_argument(
+        "--out",
+        metavar="TRAJ.csv|TRAJ.mcap",
+        help="write the robot-ready trajectory here: CSV, or ROS 2 MCAP (JointTrajectory + Path) for a .mcap name",
+    )
     opt.add_argument(
         "--rate",
         type=positive_float,
         metavar="HZ",
-        help="sample the trajectory at this rate (default: the demonstration's times)",
+        help="sample the trajectory at this rate (default: the demonstration's times, or its mean rate "
+        "under another time law)",
     )
     opt.add_argument("--report", metavar="REPORT.json", help="write the optimization report JSON here")
     opt.add_argument("--no-joints", action="store_true", help="leave out the q1..q7 columns (skips inverse kinematics)")
+    add_config_options(opt, ExportConfig)
+    opt.add_argument(
+        "--place",
+        metavar="X,Y,Z[,YAW_DEG]",
+        help="place the demonstration in the robot's frame: rotate it by YAW_DEG about z, then move it by X,Y,Z [m]",
+    )
     opt.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> None:
-    """Optimize, then write the trajectory and the report."""
+    """Optimize, then write the robot-ready trajectory and the report."""
+    import sys
+    from pathlib import Path
+
     from app.cli.semg_input import with_semg_stiffness
-    from app.io import atomic_write_text, read_demonstration, trajectory_csv, write_json
-    from app.splines import OptimizationConfig, optimize_demonstration, sample_times
+    from app.io import atomic_write_bytes, atomic_write_text, read_demonstration, trajectory_csv, write_json
+    from app.robot import ExportConfig, robot_trajectory
+    from app.splines import OptimizationConfig, optimize_demonstration
 
     config = OptimizationConfig.from_mapping(vars(args))
+    export = ExportConfig.from_mapping(vars(args), rate_hz=args.rate, joints=not args.no_joints)
     demo = read_demonstration(args.demo)
     if args.semg or args.calibration:
         demo = with_semg_stiffness(demo, args)
     result = optimize_demonstration(demo, config)
-    if args.out:
-        times = sample_times(demo.t[0], demo.duration, args.rate) if args.rate else None
-        columns = result.sample(times)
-        if not args.no_joints:
-            from app.studio import joint_columns  # moves to app.robot with the robot-ready export
-
-            columns |= joint_columns(columns)
-        atomic_write_text(args.out, trajectory_csv(columns))
     report = result.report()
+    trajectory = None
+    if args.out or args.report:
+        trajectory = robot_trajectory(result, export)
+        report |= trajectory.report()
+    if args.out:
+        if Path(args.out).suffix.lower() == ".mcap":
+            from app.io import trajectory_mcap
+
+            metadata = {k: str(v) for k, v in trajectory.report().items()}
+            data = trajectory_mcap(
+                trajectory.columns, trajectory.joint_velocities, trajectory.joint_accelerations, metadata
+            )
+            atomic_write_bytes(args.out, data)
+        else:
+            atomic_write_text(args.out, trajectory_csv(trajectory.columns))
     if args.report:
         write_json(args.report, report)
     pos = result.position
@@ -64,3 +88,19 @@ def run(args: argparse.Namespace) -> None:
         f"J1 = {pos.J1:.4g}, J2 = {pos.J2:.4g}, max deviation/rho = {pos.max_violation_ratio:.6f}, "
         f"search {pos.search_seconds * 1e3:.0f} ms, solve {pos.solve_seconds * 1e3:.0f} ms"
     )
+    if trajectory is not None:
+        ratios = trajectory.ratios.as_dict()
+        shown = ", ".join(f"{k} {v:.2f}" for k, v in ratios.items() if v is not None)
+        print(f"time law {trajectory.time_law.name.value}: {trajectory.duration:.2f} s; limit ratios {shown}")
+        if trajectory.ratios.exceeded:
+            print(
+                f"warning: the Panda's limits are exceeded ({', '.join(trajectory.ratios.exceeded)}); "
+                "use --time-law scaled, time-optimal or constant-speed",
+                file=sys.stderr,
+            )
+        if trajectory.first_unreachable is not None:
+            print(
+                f"warning: {trajectory.first_unreachable.describe()}; the trajectory has no joint columns "
+                "(move it with --place)",
+                file=sys.stderr,
+            )

@@ -4,8 +4,9 @@ Readers take text (what an upload or a file holds) and return the core's datacla
 never leave a half-written file.
 """
 
-from app.io.atomic import PRIVATE, atomic_write_text, remove_stale_parts, write_json
+from app.io.atomic import PRIVATE, atomic_write_bytes, atomic_write_text, remove_stale_parts, write_json
 from app.io.demonstration import demonstration_csv, parse_demonstration_csv, read_demonstration
+from app.io.mcap import read_trajectory_mcap, trajectory_mcap
 from app.io.report import read_report_spline, read_report_splines, report_trajectory, trajectory_csv
 from app.io.semg import parse_calibration_json, parse_semg_csv, read_calibration, read_semg, semg_csv
 from app.io.table import MAX_ROWS, csv_text, numeric_table, read_text
@@ -13,6 +14,7 @@ from app.io.table import MAX_ROWS, csv_text, numeric_table, read_text
 __all__ = [
     "MAX_ROWS",
     "PRIVATE",
+    "atomic_write_bytes",
     "atomic_write_text",
     "csv_text",
     "demonstration_csv",
@@ -22,6 +24,7 @@ __all__ = [
     "parse_semg_csv",
     "read_calibration",
     "read_demonstration",
+    "read_trajectory_mcap",
     "read_report_spline",
     "read_report_splines",
     "read_semg",
@@ -30,5 +33,6 @@ __all__ = [
     "report_trajectory",
     "semg_csv",
     "trajectory_csv",
+    "trajectory_mcap",
     "write_json",
 ]

@@ -12,7 +12,7 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["PRIVATE", "atomic_write_text", "remove_stale_parts", "write_json"]
+__all__ = ["PRIVATE", "atomic_write_bytes", "atomic_write_text", "remove_stale_parts", "write_json"]
 
 PRIVATE = 0o600  # readable by the owner only: sEMG and demonstrations are biometric data
 
@@ -40,12 +40,21 @@ def atomic_write_text(path: str | os.PathLike, text: str, mode: int | None = Non
         mode: permission bits; None gives what the user's umask allows (0o666 & ~umask),
             PRIVATE gives the owner alone.
     """
+    _atomic_write(path, mode, lambda handle: _write(handle, text), {"mode": "w", "encoding": "utf-8", "newline": ""})
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, mode: int | None = None) -> None:
+    """Write bytes (an MCAP file) to path atomically, as atomic_write_text does for text."""
+    _atomic_write(path, mode, lambda handle: handle.write(data), {"mode": "wb"})
+
+
+def _atomic_write(path: str | os.PathLike, mode: int | None, write, open_args: dict) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-            _write(handle, text)
+        with os.fdopen(fd, **open_args) as handle:
+            write(handle)
             handle.flush()
             os.fsync(handle.fileno())
         if mode is None:

@@ -51,17 +51,15 @@ __all__ = [
 CHECK_RATE_HZ = 1000.0  # the rate of the limit check (the Panda's control rate)
 _MIN_PATH_POINTS = 2001
 _MAX_CHECK_ROWS = 2_000_000  # a longer trajectory is checked at a lower rate
-_MODEL_LOCK = threading.RLock()
-_MODEL: PandaModel | None = None
+_MODELS = threading.local()  # one Panda model per thread: exports never queue behind each other
 
 
-def shared_model() -> tuple[PandaModel, threading.RLock]:
-    """One PandaModel for the process, with the lock that guards its (non thread-safe) buffers."""
-    global _MODEL
-    with _MODEL_LOCK:
-        if _MODEL is None:
-            _MODEL = PandaModel()
-    return _MODEL, _MODEL_LOCK
+def shared_model() -> PandaModel:
+    """This thread's PandaModel (its Pinocchio and MuJoCo buffers are not safe to share between threads)."""
+    model = getattr(_MODELS, "model", None)
+    if model is None:
+        model = _MODELS.model = PandaModel()
+    return model
 
 
 @dataclass(frozen=True)
@@ -223,19 +221,15 @@ def robot_trajectory(result, options: ExportConfig | None = None, model: PandaMo
     Args:
         result: an app.splines OptimizationResult (its splines and demonstration are used).
         options: the time law, speed, rate, placement and whether to compute joints.
-        model: the Panda; default: the process's shared model (used under its lock).
+        model: the Panda; default: this thread's model (shared_model).
 
     Returns:
         The sampled trajectory with its limit ratios; without joints when out of reach.
     """
     options = options or ExportConfig()
-    if model is None:
-        model, lock = shared_model()
-    else:
-        lock = threading.RLock()
+    model = model or shared_model()
     demo = result.demonstration
-    with lock:
-        path = _Path(result, options.placement, model, options.joints)
+    path = _Path(result, options.placement, model, options.joints)
     law = _time_law(path, options, demo)
     check_rate = max(CHECK_RATE_HZ, options.rate_hz or 0.0)
     ratios = _check(path, law, check_rate)
@@ -312,17 +306,13 @@ def joint_columns(columns: dict, model: PandaModel | None = None) -> dict:
     """
     from app.splines.orientation import rotation_matrices
 
-    if model is None:
-        model, lock = shared_model()
-    else:
-        lock = threading.RLock()
+    model = model or shared_model()
     positions = np.c_[columns["x"], columns["y"], columns["z"]]
-    with lock:
-        if "qw" in columns:
-            rotations = rotation_matrices(np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]])
-        else:
-            rotations = np.broadcast_to(model.tool_pose(PANDA_HOME)[1], (len(positions), 3, 3))
-        ik = follow_path(model, positions, rotations)
+    if "qw" in columns:
+        rotations = rotation_matrices(np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]])
+    else:
+        rotations = np.broadcast_to(model.tool_pose(PANDA_HOME)[1], (len(positions), 3, 3))
+    ik = follow_path(model, positions, rotations)
     if not ik.complete:
         k = ik.first_unreachable
         raise IkError(
