@@ -29,8 +29,14 @@ class Placement:
     yaw_deg: float = 0.0
 
     def __post_init__(self) -> None:
-        values = tuple(float(v) for v in self.translation)
-        if len(values) != 3 or not all(np.isfinite(values)) or not np.isfinite(self.yaw_deg):
+        try:
+            values = tuple(float(v) for v in self.translation)
+            yaw = float(self.yaw_deg)
+        except (TypeError, ValueError):
+            raise InvalidParameterError(
+                f"a placement is 3 coordinates [m] and a yaw [deg], got {self.translation!r}, {self.yaw_deg!r}"
+            ) from None
+        if len(values) != 3 or not all(np.isfinite(values)) or not np.isfinite(yaw):
             raise InvalidParameterError(
                 "a placement is 3 finite coordinates [m] and a finite yaw [deg], "
                 f"got {self.translation}, {self.yaw_deg}"
@@ -38,7 +44,7 @@ class Placement:
         if max(abs(v) for v in values) > 10.0:
             raise InvalidParameterError(f"a placement translation must be within 10 m of the base, got {values}")
         object.__setattr__(self, "translation", values)
-        object.__setattr__(self, "yaw_deg", float(self.yaw_deg))
+        object.__setattr__(self, "yaw_deg", yaw)
 
     @classmethod
     def parse(cls, text: str | None) -> Placement:
@@ -71,6 +77,8 @@ class Placement:
                     f"unknown placement keys {sorted(unknown)}; valid: translation [x, y, z] [m], yaw_deg"
                 )
             translation = value.get("translation", [value.get(k, 0.0) for k in ("x", "y", "z")])
+            if not isinstance(translation, list | tuple):
+                raise InvalidParameterError(f"a placement's translation is [x, y, z] [m], got {translation!r}")
             return cls(tuple(translation), value.get("yaw_deg", 0.0))
         try:
             values = [float(v) for v in value]
