@@ -100,18 +100,26 @@ class Placement:
 
     def points(self, positions: np.ndarray) -> np.ndarray:
         """Placed positions, shape (k, 3) [m]."""
+        if self.is_identity:
+            return np.asarray(positions, dtype=float)
         return np.asarray(positions, dtype=float) @ self.rotation.T + np.asarray(self.translation)
 
     def vectors(self, vectors: np.ndarray) -> np.ndarray:
         """Rotated free vectors (velocities, accelerations, angular velocities), shape (k, 3)."""
+        if self.yaw_deg == 0.0:
+            return np.asarray(vectors, dtype=float)
         return np.asarray(vectors, dtype=float) @ self.rotation.T
 
     def rotations(self, rotations: np.ndarray) -> np.ndarray:
         """Placed orientations R_z R, shape (k, 3, 3)."""
+        if self.yaw_deg == 0.0:
+            return np.asarray(rotations, dtype=float)
         return np.einsum("ij,kjl->kil", self.rotation, np.asarray(rotations, dtype=float))
 
     def quaternions(self, quaternions: np.ndarray) -> np.ndarray:
         """Placed unit quaternions (w, x, y, z), shape (k, 4): q_z(yaw) * q."""
+        if self.yaw_deg == 0.0:
+            return np.asarray(quaternions, dtype=float)
         half = 0.5 * np.deg2rad(self.yaw_deg)
         w0, z0 = np.cos(half), np.sin(half)
         w, x, y, z = np.asarray(quaternions, dtype=float).T

@@ -7,7 +7,7 @@ One function, :func:`robot_trajectory`, composes every export (CSV, MCAP, the re
    keeps the ready pose's orientation, pointing down);
 2. placement in the robot's base frame (rotation about z, translation);
 3. the joint path q(u): minimum-norm IK (app.robot.ik) on a grid of u (the demonstration's
-   samples, at least 2,001 points), interpolated by a C2 cubic spline in u;
+   samples; at least 2,001 and at most 20,001 points), interpolated by a C2 cubic spline in u;
 4. the time law u(t) (app.robot.timing), stretched when a limit would be exceeded;
 5. samples at the export rate, with derivatives by the chain rule
    (v = s' u_dot, a = s'' u_dot^2 + s' u_ddot, the same for q);
@@ -50,6 +50,7 @@ __all__ = [
 
 CHECK_RATE_HZ = 1000.0  # the rate of the limit check (the Panda's control rate)
 _MIN_PATH_POINTS = 2001
+_MAX_PATH_POINTS = 20001  # IK grid of at most this many poses (about 0.7 s); between them, a C2 spline
 _MAX_CHECK_ROWS = 2_000_000  # a longer trajectory is checked at a lower rate
 _MODELS = threading.local()  # one Panda model per thread: exports never queue behind each other
 
@@ -142,6 +143,8 @@ class _Path:
         u = demo.u
         if len(u) < _MIN_PATH_POINTS:
             u = np.union1d(u, np.linspace(0.0, 1.0, _MIN_PATH_POINTS))
+        elif len(u) > _MAX_PATH_POINTS:  # a long, densely sampled demonstration: every k-th sample
+            u = u[np.unique(np.linspace(0, len(u) - 1, _MAX_PATH_POINTS).round().astype(int))]
         self.u = u
         self.home_rotation = model.tool_pose(PANDA_HOME)[1]
         self.q_spline = None
