@@ -95,3 +95,21 @@ def test_execute_applies_the_placement(tmp_path):
         capture_output=True, text=True, cwd=ROOT,
     )  # fmt: skip
     assert proc.returncode != 0 and "out of reach" in proc.stderr
+
+
+def test_guidance_follows_the_placed_path(tmp_path):
+    """guide --path REPORT.json uses the report's placement: the reference curve is moved by it."""
+    logs = {}
+    for name, place in (("plain", "0,0,0"), ("placed", "0.05,-0.02,0.01")):
+        report = tmp_path / f"{name}.json"
+        assert _optimize("--place", place, "--report", str(report)).returncode == 0
+        log = tmp_path / f"{name}.csv"
+        proc = subprocess.run(
+            [sys.executable, "-m", "app", "guide", "--scenario", "center-reaching", "--method", "gn",
+             "--path", str(report), "--duration", "1", "--out", str(log), "--report", str(tmp_path / "g.json")],
+            capture_output=True, text=True, cwd=ROOT,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        logs[name] = _csv(log)
+    first = {k: np.array([logs[k][f"mu_{a}"][0] for a in "xyz"]) for k in logs}
+    np.testing.assert_allclose(first["placed"] - first["plain"], [0.05, -0.02, 0.01], atol=1e-9)

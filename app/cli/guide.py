@@ -33,7 +33,9 @@ def run(args: argparse.Namespace) -> None:
     from app.fixture import ArcLengthPath, run_scenario
     from app.io import atomic_write_text, read_report_spline, trajectory_csv, write_json
 
-    path = ArcLengthPath.from_spline(read_report_spline(args.path)) if args.path else None
+    path = None
+    if args.path:
+        path = ArcLengthPath.from_spline(_placed(read_report_spline(args.path), args.path))
     log, report, used = run_scenario(args.scenario, args.method, path, args.duration, seed=args.seed)
     report |= {"scenario": args.scenario, "method": args.method}
     atomic_write_text(args.out, trajectory_csv(log.columns()))
@@ -43,3 +45,17 @@ def run(args: argparse.Namespace) -> None:
         f"max phase rate {report['max_phase_rate']:.3g} m/s, DSJ(s) {report['dsj_phase']:.3g}, "
         f"path {used.length:.3f} m, {report['duration_s']:.1f} s"
     )
+
+
+def _placed(spline, report_path: str):
+    """The report's spline at the placement its export used (a B-spline is placed with its control points)."""
+    import json
+
+    from app.io import read_text
+    from app.robot import Placement
+    from app.splines import BSpline
+
+    placement = Placement.from_value(json.loads(read_text(report_path, "the report")).get("placement"))
+    if placement.is_identity:
+        return spline
+    return BSpline(placement.points(spline.control_points), spline.degree)
