@@ -98,7 +98,8 @@ class RobotTrajectory:
         ratios: peak |value| / limit of every quantity (finite differences at >= 1 kHz).
         placement: the placement applied.
         first_unreachable: the first sample out of reach, or None.
-        self_motion_path: the joint path on the IK grid, shape (m, 7) [rad], or None.
+        joint_path: the joint path on the IK grid of u (the poses reached), shape (m, 7) [rad], or
+            None without joints.
     """
 
     columns: dict[str, np.ndarray]
