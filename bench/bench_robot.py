@@ -27,6 +27,7 @@ from app.robot import (
     PandaModel,
     TeachingSimulation,
     damped_least_squares_path,
+    execute_joint_trajectory,
     execute_tool_trajectory,
     follow_path,
     robot_trajectory,
@@ -146,6 +147,17 @@ def main() -> None:
             flag = "" if law == "demonstration" or trajectory.ratios.within_limits else "  EXCEEDED"
             label = f"{name[:18]} {law:14s} {trajectory.duration:6.2f} s"
             print(f"  {label:40s}" + " ".join(f"{ratios[k]:9.3f}" for k in keys) + f"  ({seconds:.2f} s){flag}")
+
+    print("\nExecution of each exported time law (joint impedance, 1 kHz): worst joint's PAV error and torque")
+    for name, result in results.items():
+        for law in TIME_LAWS:
+            trajectory = robot_trajectory(result, ExportConfig(time_law=law), model)
+            log = execute_joint_trajectory(model, trajectory.columns["t"], trajectory.joint_positions)
+            figures = log.pav()
+            print(
+                f"  {name[:18]} {law:14s} {trajectory.duration:6.2f} s: error "
+                f"{max(figures['pav_tracking_error']) * 1e3:6.2f} mrad, torque {max(figures['pav_torque']):5.1f} N m"
+            )
 
     print("\nTable I (joint impedance, Franka gains, armature 0.1 kg m^2, 1 kHz): raw vs optimized")
     for name, result in results.items():

@@ -119,6 +119,13 @@ class RobotTrajectory:
     def has_joints(self) -> bool:
         return "q1" in self.columns
 
+    @property
+    def joint_positions(self) -> np.ndarray | None:
+        """Shape (k, 7), q1..q7 [rad] (what execute_joint_trajectory takes with columns["t"]), or None."""
+        if not self.has_joints:
+            return None
+        return np.column_stack([self.columns[f"q{k}"] for k in range(1, 8)])
+
     def report(self) -> dict:
         """The export's part of the optimization report: time_law, duration_s, limit_ratios, ..."""
         return {
