@@ -320,3 +320,22 @@ def test_placement_parsing_refuses_bad_text():
     for text in ("1,2", "a,b,c", "1,2,3,4,5"):
         with pytest.raises(InvalidParameterError, match="X,Y,Z"):
             Placement.parse(text)
+
+
+def test_stretching_a_time_law_scales_its_derivatives():
+    """u_c(t) = u(t / c): du/dt scales by 1/c and d2u/dt2 by 1/c^2; the stretch factor takes the k-th root."""
+    from app.robot.timing import TimeLawName, _table_law, stretch_factor
+
+    t = np.linspace(0.0, 2.0, 2001)
+    law = _table_law(TimeLawName.TIME_OPTIMAL, t, 0.5 - 0.5 * np.cos(np.pi * t / 2.0))
+    c = 1.7
+    slow = law.stretched(c)
+    assert slow.duration == pytest.approx(2.0 * c) and slow.stretch == pytest.approx(c)
+    probe = np.linspace(0.1, 1.9, 7)
+    u, du, ddu = law.evaluate(probe)
+    us, dus, ddus = slow.evaluate(c * probe)
+    np.testing.assert_allclose(us, u, atol=1e-12)
+    np.testing.assert_allclose(dus, du / c, rtol=1e-9)
+    np.testing.assert_allclose(ddus, ddu / c**2, rtol=1e-6, atol=1e-9)
+    assert stretch_factor({"position": 5.0, "velocity": 1.5, "acceleration": 4.0, "cartesian_jerk": 27.0}) == 3.0
+    assert stretch_factor({"velocity": 0.5, "jerk": None}) == 1.0
