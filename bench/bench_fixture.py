@@ -59,14 +59,14 @@ def main() -> None:
     print(f"Target following on a {path.length:.2f} m figure-eight, {args.duration:.0f} s at 1 kHz")
     print(f"{'law':>14} {'median us':>10} {'p99 us':>9} {'max us':>9}")
     for method, window in (("gn", None), ("vm", None), ("lqt", 20), ("lqt", 50), ("lqt", 100)):
-        lqt = LqtConfig(c2=2.0, window=window) if window else None
+        lqt = LqtConfig(c2=0.14, window=window) if window else None  # paper 001, target following
         law = make_phase_law(method, path, 0.001, lqt)
         user = TargetFollowingUser(path=path, speed=path.length / args.duration)
         log = run_guidance(path, law, user, args.duration)
         times = log.seconds_per_step * 1e6
         label = method if window is None else f"{method} T_W={window}"
         print(f"{label:>14} {np.median(times):>10.1f} {np.percentile(times, 99):>9.1f} {times.max():>9.1f}")
-    law = MinimumJerkLqtPhase(path, 0.001, LqtConfig(c2=2.0, window=50))
+    law = MinimumJerkLqtPhase(path, 0.001, LqtConfig(c2=0.14, window=50))
     x, x_dot = path.position(0.3), np.array([0.05, 0.0, 0.0])
     dense, structured = [], []
     for _ in range(50):
