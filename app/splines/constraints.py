@@ -7,6 +7,7 @@ minimum-N search, the constrained solve, the report and the GUI's deviation plot
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import StrEnum
 
 import numpy as np
@@ -15,6 +16,7 @@ from app.errors import DemonstrationError, InvalidParameterError
 
 __all__ = [
     "ConstraintType",
+    "SampleConstraints",
     "constraint_type",
     "cylinder_frames",
     "tolerance_from_stiffness",
@@ -27,7 +29,49 @@ class ConstraintType(StrEnum):
 
     BOX = "box"  # eq. (11)-(12), per-axis |e_k| <= rho_k
     BALL = "ball"  # eq. (13), ||e|| <= rho
-    CYLINDER = "cylinder"  # eq. (14)-(15), |e_t| <= rho along the tangent, ||e_n|| <= rho across
+    CYLINDER = "cylinder"  # eq. (14)-(15), |e_t| <= F rho along the tangent, ||e_n|| <= rho across
+
+
+@dataclass(frozen=True, eq=False)
+class SampleConstraints:
+    """The admissible set of every sample: what the search, the solve and the report measure.
+
+    Attributes:
+        tolerance: Shape (n + 1,) rho_j, or (n + 1, d) per-axis rho_j,k (box only) [m or rad].
+        kind: box, ball or cylinder.
+        frames: Shape (3, n + 1, 3), the cylinder's (tangent, normal, binormal); cylinder only.
+        along: the cylinder's along-path half-length as a factor of rho_j (eq. 14).
+    """
+
+    tolerance: np.ndarray
+    kind: ConstraintType
+    frames: np.ndarray | None = None
+    along: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.kind is ConstraintType.CYLINDER and self.frames is None:
+            raise InvalidParameterError("cylinder constraints need the frames of cylinder_frames()")
+        if self.tolerance.ndim == 2 and self.kind is not ConstraintType.BOX:
+            raise InvalidParameterError(
+                f"per-axis tolerances apply to the box constraint only, not to the {self.kind.value}"
+            )
+        if not np.isfinite(self.along) or self.along <= 0:
+            raise InvalidParameterError(f"the cylinder's along factor must be > 0, got {self.along}")
+
+    def ratios(self, deviations: np.ndarray, samples: np.ndarray | None = None) -> np.ndarray:
+        """Violation ratios of deviations at every sample, or at the given sample indices only.
+
+        Args:
+            deviations: Shape (n + 1, d), or (k, d) with samples given.
+            samples: Shape (k,), indices of the rows of deviations, or None for all.
+        """
+        if samples is None:
+            return violation_ratios(deviations, self.tolerance, self.kind, self.frames, self.along)
+        frames = None if self.frames is None else self.frames[:, samples]
+        return violation_ratios(deviations, self.tolerance[samples], self.kind, frames, self.along)
+
+    def __call__(self, deviations: np.ndarray) -> np.ndarray:
+        return self.ratios(deviations)
 
 
 def constraint_type(name: str | ConstraintType) -> ConstraintType:
@@ -126,6 +170,7 @@ def violation_ratios(
     tolerance: np.ndarray,
     kind: ConstraintType,
     frames: np.ndarray | None = None,
+    along: float = 1.0,
 ) -> np.ndarray:
     """Per-sample deviation / tolerance, measured the constraint's way (<= 1 inside).
 
@@ -134,6 +179,8 @@ def violation_ratios(
         tolerance: Shape (n + 1,) or, for the box, (n + 1, d): rho_j (per axis for the box).
         kind: the constraint type.
         frames: Shape (3, n + 1, 3), from cylinder_frames; needed for the cylinder.
+        along: the cylinder's along-path half-length as a factor of rho_j (eq. 14's epsilon_j =
+            along * rho_j; the across-path radius delta_j of eq. 15 is rho_j).
 
     Returns:
         Shape (n + 1,).
@@ -147,6 +194,8 @@ def violation_ratios(
         raise InvalidParameterError("cylinder constraints need the frames of cylinder_frames()")
     axial = np.abs(_rowdot(frames[0], deviations))
     radial = np.hypot(_rowdot(frames[1], deviations), _rowdot(frames[2], deviations))
+    if along != 1.0:
+        axial = axial / along
     return np.maximum(axial, radial) / tolerance
 
 

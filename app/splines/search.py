@@ -1,10 +1,16 @@
-"""The first stage of paper 000 Alg. 1: the smallest N whose approximating spline is feasible.
+"""The first stage of paper 000 Alg. 1: the smallest N whose least-squares spline is feasible.
 
 Feasibility of the lambda = 0 spline is not monotone in N (paper 000 Fig. 5), so the search scans
-N upwards from the start value and stops at the first feasible one: the smallest N whose
-least-squares fit is feasible (the constrained problem itself may be feasible with fewer). The least-squares fits depend on the samples only, not on rho or lambda, so a
-:class:`FitCache` keeps them: when only the tolerance limits move (the live sliders), the scan
-re-reads cached deviations instead of refitting.
+N upwards from the start value and stops at the first N whose least-squares fit meets every
+constraint. That is Alg. 1's N, a sufficient size: the constrained problem itself is often
+feasible with far fewer control points (see :mod:`app.splines.minimal`).
+
+The least-squares fits depend on the samples only, not on rho or lambda, so a :class:`FitCache`
+keeps them with, per N, a few *witness* samples where the fit came closest to (or beyond) its
+tolerance. Every N below the answer must be shown infeasible, and one violated sample suffices:
+the witnesses are checked first (a few ratios instead of 57,000), then a sparse subset of the
+samples, and only an N that passes both is evaluated at every sample. The answer is exactly the
+sequential scan's; moving a slider re-reads the witnesses instead of refitting.
 """
 
 from __future__ import annotations
@@ -19,13 +25,17 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from app.errors import BudgetExceededError, InfeasibleError
+from app.splines.constraints import SampleConstraints
 from app.splines.smoothing import SplineFitProblem
 
 __all__ = ["FitCache", "SearchResult", "minimum_control_points"]
 
 _SINGULAR = object()
+_WITNESSES = 16  # samples kept per N: the fit's worst under the last constraints checked
+_STRIDE = 16  # the sparse subset checked before a full evaluation: every 16th sample
 
 
 class FitCache:
@@ -36,8 +46,7 @@ class FitCache:
         points: Shape (n + 1, d), samples q_j.
         weights: Shape (n + 1,), w_j.
         degree: p.
-        memory_limit_bytes: deviations are kept per N up to this many bytes; beyond it only the
-            control points are kept and the deviations are re-evaluated when needed.
+        kept_problems: how many built :class:`SplineFitProblem` (basis at every sample) to keep.
     """
 
     def __init__(
@@ -46,17 +55,19 @@ class FitCache:
         points: np.ndarray,
         weights: np.ndarray,
         degree: int = 3,
-        memory_limit_bytes: int = 256 * 2**20,
+        kept_problems: int = 4,
     ) -> None:
         self.u, self.points, self.weights, self.degree = u, points, weights, degree
         self.key = fit_key(u, points, weights, degree)
         self._control_points: dict[int, object] = {}
-        self._deviations: dict[int, np.ndarray] = {}
+        self._eigenvalues: dict[int, float] = {}  # N + 1 -> mu_min of the interior normal matrix
+        self._bands: dict[int, np.ndarray] = {}  # N + 1 -> that matrix, (p + 1, N - 1) banded
+        self._witnesses: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # N + 1 -> (samples, deviations)
         self._problems: OrderedDict[int, SplineFitProblem] = OrderedDict()
-        self._memory_limit = memory_limit_bytes
-        self._memory = 0
+        self._kept = kept_problems
         self._lock = threading.Lock()
         self.lock = threading.RLock()  # held by the optimization using these fits (optimizer.py)
+        self.memo: dict = {}  # data derived from the samples alone (tangents), kept with the fits
 
     @property
     def n_samples(self) -> int:
@@ -71,49 +82,71 @@ class FitCache:
                 self._problems.move_to_end(n_control_points)
                 return problem
         problem = SplineFitProblem(self.u, self.points, self.weights, n_control_points, self.degree)
-        with self._lock:
-            self._problems[n_control_points] = problem
-            while len(self._problems) > 3:
-                self._problems.popitem(last=False)
+        self._keep_problem(problem)
         return problem
+
+    def _keep_problem(self, problem: SplineFitProblem) -> None:
+        with self._lock:
+            self._problems[problem.n_control_points] = problem
+            self._problems.move_to_end(problem.n_control_points)
+            while len(self._problems) > self._kept:
+                self._problems.popitem(last=False)
 
     def approximating(self, n_control_points: int) -> np.ndarray | None:
         """Shape (N + 1, d), the lambda = 0 control points, or None if the fit is singular."""
         cached = self._control_points.get(n_control_points)
         if cached is None:
-            self._fit(n_control_points)
+            self.fit(n_control_points)
             cached = self._control_points[n_control_points]
         return None if cached is _SINGULAR else cached
 
+    def is_fitted(self, n_control_points: int) -> bool:
+        """The least-squares fit at this N is known (possibly singular)."""
+        return n_control_points in self._control_points
+
+    def fit(self, n_control_points: int) -> SplineFitProblem:
+        """Fit at this N (thread-safe: the search fits two values of N at once) and return its data."""
+        problem = self.problem(n_control_points)
+        if n_control_points not in self._control_points:
+            try:
+                control_points = problem.solve(0.0)
+            except np.linalg.LinAlgError:
+                control_points = _SINGULAR
+            with self._lock:
+                self._control_points[n_control_points] = control_points
+                self._bands[n_control_points] = problem.interior_system(0.0)[0]
+        return problem
+
+    def smallest_eigenvalue(self, n_control_points: int) -> float:
+        """mu_min of B_I^T W B_I at this N (kept: the minimal search needs it for every N)."""
+        value = self._eigenvalues.get(n_control_points)
+        if value is None:
+            band = self._bands.get(n_control_points)
+            if band is None:
+                self.fit(n_control_points)
+                band = self._bands.get(n_control_points, self.problem(n_control_points).interior_system(0.0)[0])
+            try:
+                value = float(scipy.linalg.eigvals_banded(band, select="i", select_range=(0, 0), check_finite=False)[0])
+            except np.linalg.LinAlgError:
+                value = 0.0
+            self._eigenvalues[n_control_points] = value
+        return value
+
     def deviations(self, n_control_points: int) -> np.ndarray | None:
-        """Shape (n + 1, d), s(u_j) - q_j of the approximating spline, or None if singular."""
-        dev = self._deviations.get(n_control_points)
-        if dev is not None:
-            return dev
-        cached = self._control_points.get(n_control_points)
-        if cached is None:
-            return self._fit(n_control_points)
-        if cached is _SINGULAR:
+        """Shape (n + 1, d), s(u_j) - q_j of the approximating spline at every sample, or None if singular."""
+        control_points = self.approximating(n_control_points)
+        if control_points is None:
             return None
-        return self._keep(n_control_points, self.problem(n_control_points).deviations(cached))
+        return self.problem(n_control_points).deviations(control_points)
 
-    def _fit(self, n_control_points: int) -> np.ndarray | None:
-        # Thread-safe: the search fits two values of N at once (numpy releases the GIL).
-        problem = SplineFitProblem(self.u, self.points, self.weights, n_control_points, self.degree)
-        try:
-            control_points = problem.solve(0.0)
-        except np.linalg.LinAlgError:
-            self._control_points[n_control_points] = _SINGULAR
-            return None
-        self._control_points[n_control_points] = control_points
-        return self._keep(n_control_points, problem.deviations(control_points))
+    def witnesses(self, n_control_points: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """(samples, shape (k,); their deviations, shape (k, d)) kept for this N, or None."""
+        return self._witnesses.get(n_control_points)
 
-    def _keep(self, n_control_points: int, dev: np.ndarray) -> np.ndarray:
+    def keep_witnesses(self, n_control_points: int, samples: np.ndarray, deviations: np.ndarray) -> None:
+        """Remember where the fit at this N was worst (the constraints' view at the time)."""
         with self._lock:
-            if self._memory + dev.nbytes <= self._memory_limit and n_control_points not in self._deviations:
-                self._deviations[n_control_points] = dev
-                self._memory += dev.nbytes
-        return dev
+            self._witnesses[n_control_points] = (samples, deviations)
 
 
 def fit_key(u: np.ndarray, points: np.ndarray, weights: np.ndarray, degree: int) -> str:
@@ -146,7 +179,7 @@ class SearchResult:
 
 def minimum_control_points(
     cache: FitCache,
-    ratios: Callable[[np.ndarray], np.ndarray],
+    ratios: SampleConstraints | Callable[[np.ndarray], np.ndarray],
     tolerance_of: Callable[[int], str],
     n_start: int = 3,
     deadline: float | None = None,
@@ -155,7 +188,8 @@ def minimum_control_points(
 
     Args:
         cache: the least-squares fits of the samples.
-        ratios: maps deviations, shape (n + 1, d), to violation ratios, shape (n + 1,).
+        ratios: the samples' constraints, or any map from deviations, shape (n + 1, d), to
+            violation ratios, shape (n + 1,) (then every N is evaluated at every sample).
         tolerance_of: describes sample j's tolerance for error messages.
         n_start: the first N (N + 1 control points), at least the degree.
         deadline: time.perf_counter() value after which the search gives up.
@@ -166,25 +200,33 @@ def minimum_control_points(
     """
     start = time.perf_counter()
     n_max = cache.n_samples - 1
-    best: tuple[float, int, int] | None = None  # (max ratio, N, worst sample)
+    best: tuple[float, int, int] | None = None  # (max ratio found, N, worst sample)
     n_tried = 0
     workers = max(1, min(_WORKERS, n_max))
     candidates = range(max(n_start, cache.degree), n_max + 1)
+    stride = np.arange(0, cache.n_samples, _STRIDE)
+    hint = stride
     with ThreadPoolExecutor(workers) if workers > 1 else _Inline() as pool:
-        # Fit `workers` consecutive values of N at once, then read them in increasing order: the
-        # first feasible one is the answer, exactly as in a sequential scan.
-        for first in range(0, len(candidates), workers):
-            batch = candidates[first : first + workers]
-            results = list(pool.map(lambda n: _check(cache, ratios, n), batch))
-            for n, outcome in zip(batch, results, strict=True):
-                n_tried += 1
-                if outcome is None:
-                    continue
-                ratio, worst = outcome
-                if ratio <= 1.0:
+        position = 0
+        while position < len(candidates):
+            n = candidates[position]
+            problems: dict[int, SplineFitProblem] = {}
+            if not cache.is_fitted(n + 1):
+                # Fit `workers` consecutive values of N at once, then read them in increasing order:
+                # the first feasible one is the answer, exactly as in a sequential scan.
+                batch = [m for m in candidates[position : position + workers] if not cache.is_fitted(m + 1)]
+                problems = dict(zip(batch, pool.map(lambda m: cache.fit(m + 1), batch), strict=True))
+            outcome = _check(cache, ratios, n, problems.get(n), hint)
+            n_tried += 1
+            position += 1
+            if outcome is not None:
+                ratio, worst, full = outcome
+                if ratio <= 1.0 and full:
                     return SearchResult(n + 1, cache.approximating(n + 1), ratio, n_tried, time.perf_counter() - start)
                 if best is None or ratio < best[0]:
                     best = (ratio, n, worst)
+                kept = cache.witnesses(n + 1)
+                hint = stride if kept is None else np.union1d(kept[0], stride)
             if deadline is not None and time.perf_counter() > deadline:
                 where = (
                     f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} "
@@ -193,7 +235,7 @@ def minimum_control_points(
                     else ""
                 )
                 raise BudgetExceededError(
-                    f"the minimum-N search ran out of its time budget after N = {batch[-1]} of at most {n_max}"
+                    f"the minimum-N search ran out of its time budget after N = {n} of at most {n_max}"
                     f"{where}; raise the tolerances or the time budget"
                 )
     if best is None:
@@ -201,7 +243,7 @@ def minimum_control_points(
     ratio, n, worst = best
     raise InfeasibleError(
         f"no spline with up to {n_max + 1} control points meets every tolerance: the closest "
-        f"(N = {n}) misses sample {worst} ({tolerance_of(worst)}) by a factor {ratio:.3g}; "
+        f"(N = {n}) misses sample {worst} ({tolerance_of(worst)}) by a factor of at least {ratio:.3g}; "
         "raise rho_min or check that sample"
     )
 
@@ -209,13 +251,48 @@ def minimum_control_points(
 _WORKERS = min(2, os.cpu_count() or 1)
 
 
-def _check(cache: FitCache, ratios: Callable[[np.ndarray], np.ndarray], n: int) -> tuple[float, int] | None:
-    dev = cache.deviations(n + 1)
-    if dev is None:
+def _check(
+    cache: FitCache,
+    constraints: SampleConstraints | Callable[[np.ndarray], np.ndarray],
+    n: int,
+    problem: SplineFitProblem | None,
+    hint: np.ndarray,
+) -> tuple[float, int, bool] | None:
+    """(largest ratio found, its sample, whether every sample was evaluated), None if singular.
+
+    A ratio above 1 at any sample proves the fit infeasible, so the cheap checks come first: the
+    witnesses kept for this N, then the hint samples (the previous N's witnesses and a sparse
+    subset); only a fit that passes both is evaluated at every sample.
+    """
+    n_cp = n + 1
+    subsets = isinstance(constraints, SampleConstraints)
+    kept = cache.witnesses(n_cp)
+    if subsets and kept is not None:
+        r = constraints.ratios(kept[1], kept[0])
+        worst = int(np.argmax(r))
+        if r[worst] > 1.0:
+            return float(r[worst]), int(kept[0][worst]), False
+    control_points = cache.approximating(n_cp)
+    if control_points is None:
         return None
-    r = ratios(dev)
+    problem = problem or cache.problem(n_cp)
+    if subsets and kept is None:
+        dev = problem.evaluate_at(hint, control_points) - cache.points[hint]
+        r = constraints.ratios(dev, hint)
+        if r.max() > 1.0:
+            return _remember(cache, n_cp, hint, dev, r)
+    dev = problem.deviations(control_points)
+    r = constraints.ratios(dev) if subsets else constraints(dev)
+    return _remember(cache, n_cp, None, dev, r)
+
+
+def _remember(cache, n_cp, samples, dev, r) -> tuple[float, int, bool]:
+    k = min(_WITNESSES, len(r))
+    top = np.argpartition(r, len(r) - k)[len(r) - k :]
+    chosen = top if samples is None else samples[top]
+    cache.keep_witnesses(n_cp, chosen, dev[top].copy())
     worst = int(np.argmax(r))
-    return float(r[worst]), worst
+    return float(r[worst]), int(worst if samples is None else samples[worst]), samples is None
 
 
 class _Inline:

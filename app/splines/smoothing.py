@@ -43,8 +43,8 @@ class SplineFitProblem:
     n_control_points: int
     degree: int = 3
     spans: np.ndarray = field(init=False, repr=False)
-    basis: np.ndarray = field(init=False, repr=False)
-    design: sp.csr_matrix = field(init=False, repr=False)
+    basis_t: np.ndarray = field(init=False, repr=False)
+    _design: sp.csr_matrix | None = field(init=False, repr=False, default=None)
     _normal_band: np.ndarray = field(init=False, repr=False)
     _moment: np.ndarray = field(init=False, repr=False)
     _gram: np.ndarray | None = field(init=False, repr=False, default=None)
@@ -52,24 +52,56 @@ class SplineFitProblem:
 
     def __post_init__(self) -> None:
         p = self.degree
-        knots = clamped_uniform_knots(self.n_control_points, p)
-        self.spans, values = basis_functions(knots, self.u, p)
-        self.basis = values[0]
         n_cp = self.n_control_points
-        # Upper banded storage of B^T W B: band[p + i - j, j] = (B^T W B)[i, j] for i <= j.
-        band = np.zeros((p + 1, n_cp))
+        knots = clamped_uniform_knots(n_cp, p)
+        self.spans, self.basis_t = basis_rows(knots, self.u, p)
         first = self.spans - p
+        weighted = self.basis_t * self.weights
+        # Upper banded storage of B^T W B: band[p + i - j, j] = (B^T W B)[i, j] for i <= j, and the
+        # moment B^T W q, both as sums over the samples of each knot span (one pass each).
+        pairs = [(a, b) for a in range(p + 1) for b in range(a, p + 1)]
+        dim = self.points.shape[1]
+        points_t = np.ascontiguousarray(self.points.T)
+        rows = np.empty((len(pairs) + (p + 1) * dim, self.u.shape[0]))
+        for k, (a, b) in enumerate(pairs):
+            np.multiply(weighted[a], self.basis_t[b], out=rows[k])
         for a in range(p + 1):
-            wa = self.weights * self.basis[:, a]
-            for b in range(a, p + 1):
-                band[p - (b - a)] += np.bincount(first + b, wa * self.basis[:, b], minlength=n_cp)
+            for c in range(dim):
+                np.multiply(weighted[a], points_t[c], out=rows[len(pairs) + a * dim + c])
+        present, sums = _span_sums(first, rows, n_cp)
+        band = np.zeros((p + 1, n_cp))
+        for k, (a, b) in enumerate(pairs):
+            band[p - (b - a), present + b] += sums[k]
+        moment = np.zeros((n_cp, dim))
+        for a in range(p + 1):
+            moment[present + a] += sums[len(pairs) + a * dim : len(pairs) + (a + 1) * dim].T
         self._normal_band = band
-        columns = (first[:, None] + np.arange(p + 1)).ravel()
-        indptr = np.arange(0, (p + 1) * len(first) + 1, p + 1)
-        # The design matrix B, shape (n + 1, N + 1): one row of p + 1 basis values per sample.
-        self.design = sp.csr_matrix((self.basis.ravel(), columns, indptr), shape=(len(first), n_cp))
-        moment = self.design.T @ (self.weights[:, None] * self.points)
         self._moment = moment
+
+    @property
+    def basis(self) -> np.ndarray:
+        """Shape (n + 1, p + 1): basis[j, a] = B_{spans[j] - p + a}(u_j)."""
+        return self.basis_t.T
+
+    @property
+    def design(self) -> sp.csr_matrix:
+        """The design matrix B, shape (n + 1, N + 1): one row of p + 1 basis values per sample."""
+        if self._design is None:
+            p, n = self.degree, self.spans.shape[0]
+            columns = ((self.spans - p)[:, None] + np.arange(p + 1)).ravel()
+            indptr = np.arange(0, (p + 1) * n + 1, p + 1)
+            values = np.ascontiguousarray(self.basis_t.T).ravel()
+            self._design = sp.csr_matrix((values, columns, indptr), shape=(n, self.n_control_points))
+        return self._design
+
+    def evaluate_at(self, samples: np.ndarray, control_points: np.ndarray) -> np.ndarray:
+        """Shape (k, d), s(u_j) at the given sample indices only (cheap for a few samples)."""
+        p = self.degree
+        first = self.spans[samples] - p
+        out = self.basis_t[0, samples, None] * control_points[first]
+        for a in range(1, p + 1):
+            out += self.basis_t[a, samples, None] * control_points[first + a]
+        return out
 
     @property
     def gram(self) -> np.ndarray:
@@ -159,6 +191,57 @@ class SplineFitProblem:
     def cost(self, control_points: np.ndarray, lam: float) -> float:
         """J = J1 + lambda J2, eq. (5)."""
         return self.approximation_error(control_points) + lam * self.roughness(control_points)
+
+
+def basis_rows(knots: np.ndarray, u: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:
+    """Knot spans, shape (k,), and basis values transposed, shape (p + 1, k), at sorted or any u.
+
+    Clamped uniform cubic knots (the only ones this project builds) take the uniform cubic
+    B-spline polynomials on every span whose surrounding knots are equally spaced, with the span
+    found arithmetically; the two spans at each end (and any other degree) use the recursion.
+    """
+    n_cp = len(knots) - p - 1
+    n_spans = n_cp - p
+    if p != 3 or n_cp < 8:
+        spans, values = basis_functions(knots, u, p)
+        return spans, np.ascontiguousarray(values[0].T)
+    local = u * n_spans
+    index = np.clip(local.astype(np.int64), 0, n_spans - 1)  # u in [0, 1]: floor, u = 1 in the last span
+    t = local - index
+    s = 1.0 - t
+    t2 = t * t
+    t3 = t2 * t
+    rows = np.empty((4, u.shape[0]))
+    rows[0] = s * s * s / 6.0
+    rows[1] = (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0
+    rows[2] = (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0
+    rows[3] = t3 / 6.0
+    spans = index + p
+    ends = np.flatnonzero((index < 2) | (index > n_spans - 3))
+    if ends.size:
+        rows[:, ends] = _recursive_end_values(knots, u[ends], spans[ends], p).T
+    return spans, rows
+
+
+def _recursive_end_values(knots: np.ndarray, u: np.ndarray, spans: np.ndarray, p: int) -> np.ndarray:
+    from app.splines.bspline import _recursive_values  # the general recursion, shape (k, p + 1)
+
+    return _recursive_values(knots, u, spans, p)
+
+
+def _span_sums(first: np.ndarray, rows: np.ndarray, n_cp: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sums of each row of ``rows`` (shape (r, k)) over the samples of each occupied span.
+
+    Returns:
+        present: Shape (m,), the first control point index of every span holding a sample.
+        sums: Shape (r, m).
+    """
+    if first.shape[0] > 1 and np.all(first[1:] >= first[:-1]):
+        starts = np.flatnonzero(np.r_[True, first[1:] != first[:-1]])
+        return first[starts], np.add.reduceat(rows, starts, axis=1)
+    present = np.unique(first)
+    sums = np.stack([np.bincount(first, row, minlength=n_cp)[present] for row in rows])
+    return present, sums
 
 
 def smoothing_spline(

@@ -11,6 +11,14 @@ interface. Ball and (the radial part of) cylinder constraints are convex but cur
 the QP as outer slabs |d^T e| <= rho whose direction d is refined at every round at the samples
 that still violate (supporting hyperplanes), which converges to the curved constraint. Rows are
 scaled by 1 / rho_j so that the solver's absolute tolerance is a tolerance on the violation ratio.
+
+When a working-set QP fails (an interior-point method on an infeasible QP runs to its iteration
+limit rather than saying so), a phase-1 LP on the same rows, minimize tau subject to
+|a_i x - c_i| <= 1 + tau, decides: its optimum tau* > 0 means the relaxation, and so the full
+problem (every relaxation row is implied by a sample's true constraint), is infeasible. The LP's
+multipliers y form a Farkas certificate, checked here rather than taken on trust: A^T y = 0 to
+rounding and the bound it gives, sum_i |y_i| (1 - ...) < 0, proves that no control points meet
+those rows.
 """
 
 from __future__ import annotations
@@ -21,13 +29,23 @@ from dataclasses import dataclass
 import casadi
 import numpy as np
 import scipy.linalg
+import scipy.optimize
 import scipy.sparse as sp
 
-from app.errors import BudgetExceededError, SolverError
-from app.splines.constraints import ConstraintType, violation_ratios
-from app.splines.smoothing import SplineFitProblem
+from app.errors import BudgetExceededError, InfeasibleError, SolverError
+from app.splines.constraints import ConstraintType, SampleConstraints
+from app.splines.bspline import clamped_uniform_knots
+from app.splines.smoothing import SplineFitProblem, basis_rows
 
-__all__ = ["ConstrainedSolution", "solve_constrained"]
+__all__ = [
+    "ConstrainedSolution",
+    "FeasibilityDecision",
+    "decide_feasibility",
+    "feasible_radius",
+    "rows_phase_one",
+    "smallest_normal_eigenvalue",
+    "solve_constrained",
+]
 
 FEASIBILITY_TOLERANCE = 1e-6  # the contract: every sample within (1 + 1e-6) rho_j
 _SHRINK = 1e-8  # the QP aims slightly inside the tolerance, so rounding never leaves it
@@ -73,55 +91,212 @@ class ConstrainedSolution:
         return max(0.0, self.objective - self.lower_bound) / max(abs(self.objective), 1e-300)
 
 
+@dataclass(frozen=True)
+class FeasibilityDecision:
+    """Whether the constrained problem at one N has any solution, and the proof.
+
+    Attributes:
+        feasible: some spline with these N + 1 control points meets every sample's constraint.
+        solution: when feasible, the constrained smoothing optimum at this N (as solve_constrained).
+        certificate: when infeasible, the samples whose rows carry the Farkas certificate.
+        rows: when infeasible, those rows (samples, directions, scales), valid at any N.
+        margin: when infeasible, tau* > 0 of the phase-1 LP: no spline comes closer than a ratio
+            of 1 + tau* on the certificate's rows.
+        rounds: LP and QP solves used.
+    """
+
+    feasible: bool
+    solution: ConstrainedSolution | None
+    certificate: np.ndarray
+    rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+    margin: float
+    rounds: int
+
+
+class _Infeasible(Exception):
+    def __init__(self, margin: float, samples: np.ndarray, rounds: int) -> None:
+        super().__init__(margin)
+        self.margin, self.samples, self.rounds = margin, samples, rounds
+
+
 def solve_constrained(
     problem: SplineFitProblem,
     lam: float,
-    tolerance: np.ndarray,
-    kind: ConstraintType,
+    tolerance: np.ndarray | SampleConstraints,
+    kind: ConstraintType | None = None,
     frames: np.ndarray | None = None,
     warm_start: np.ndarray | None = None,
     deadline: float | None = None,
     max_rounds: int = 60,
+    along: float = 1.0,
 ) -> ConstrainedSolution:
     """The constrained smoothing B-spline at a fixed number of control points.
 
     Args:
         problem: the fit data at the chosen N.
         lam: lambda >= 0.
-        tolerance: Shape (n + 1,), or (n + 1, d) per axis for the box: rho_j > 0.
+        tolerance: Shape (n + 1,), or (n + 1, d) per axis for the box: rho_j > 0; or the
+            samples' constraints whole (then kind, frames and along are taken from it).
         kind: box, ball or cylinder.
         frames: Shape (3, n + 1, 3), cylinder frames (cylinder only).
         warm_start: Shape (N + 1, d), a feasible spline (the approximating spline of the search);
             the fallback should the working set not converge.
         deadline: time.perf_counter() value after which the solve stops.
         max_rounds: the largest number of working-set rounds.
+        along: the cylinder's along-path half-length as a factor of rho_j (eq. 14).
 
     Raises:
+        InfeasibleError: no spline with these N + 1 control points meets every constraint (proven
+            by a checked Farkas certificate).
         SolverError: the QP solver failed.
         BudgetExceededError: the deadline passed before any usable solution.
     """
-    qp = _WorkingSetQP(problem, lam, tolerance, kind, frames)
+    constraints = _constraints(tolerance, kind, frames, along)
+    qp = _WorkingSetQP(problem, lam, constraints)
+    try:
+        return _working_set_solve(qp, problem, lam, warm_start, deadline, max_rounds)
+    except _Infeasible as proof:
+        worst = ", ".join(str(int(j)) for j in proof.samples[:5])
+        raise InfeasibleError(
+            f"no spline with {problem.n_control_points} control points meets every tolerance: the solver's "
+            f"certificate shows that samples {worst}{'...' if len(proof.samples) > 5 else ''} cannot all be met "
+            f"(the best reaches {1 + proof.margin:.4g}x their tolerance); use more control points or wider tolerances"
+        ) from None
+
+
+def decide_feasibility(
+    problem: SplineFitProblem,
+    lam: float,
+    constraints: SampleConstraints,
+    prior_rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    deadline: float | None = None,
+    max_new: int | None = None,
+    max_rounds: int = 200,
+) -> FeasibilityDecision:
+    """Decide exactly whether any spline with these N + 1 control points meets every constraint.
+
+    Each round first runs the phase-1 LP on the working set (the least-squares fit's worst
+    samples, plus ``prior_rows``, e.g. the certificate of a neighbouring N): tau* > 0 with a
+    checked certificate proves the N infeasible. Otherwise the constrained smoothing QP on the
+    working set gives a spline; if it meets every sample, the N is feasible and that spline is the
+    constrained optimum at this N; else its violated samples join the working set.
+
+    Args:
+        problem: the fit data at this N.
+        lam: lambda of the smoothing objective (the solution's, when feasible).
+        constraints: every sample's constraint.
+        prior_rows: rows implied by the samples' constraints to include from the start.
+        deadline: time.perf_counter() value after which a BudgetExceededError is raised.
+        max_new: the most samples added to the working set per round (default 2 (N + 1), >= 64).
+        max_rounds: the most rounds.
+
+    Raises:
+        SolverError: a solver failed, or the rounds ran out undecided.
+        BudgetExceededError: the deadline passed undecided.
+    """
+    qp = _WorkingSetQP(problem, lam, constraints)
     control_points = qp.unconstrained()
     ratios = qp.ratios(control_points)
     if ratios.max() <= 1.0:
-        lower_bound = problem.cost(control_points, lam)
-        return ConstrainedSolution(
-            control_points,
-            lower_bound,
-            lower_bound,
-            float(ratios.max()),
-            True,
-            0,
-            0,
-            "no constraint is active: the unconstrained smoothing spline is inside every tolerance",
-        )
+        solution = _no_active_solution(problem, lam, control_points, ratios)
+        return FeasibilityDecision(True, solution, np.zeros(0, int), None, 0.0, 0)
+    cap = max_new if max_new is not None else max(64, 2 * problem.n_control_points)
+    qp.extend(control_points, ratios, cap=cap)
+    qp.add_rows(prior_rows)
+    solves = 0
+    for rounds in range(1, max_rounds + 1):
+        failed = None
+        if rounds > 1:  # the first round always runs the LP; later ones only when the QP fails
+            try:
+                control_points = qp.solve(control_points, _DECISION_OPTIONS)
+            except _QPFailed as failure:
+                failed = failure
+        if rounds == 1 or failed is not None:
+            margin, certificate = qp.phase_one(*qp.center_and_radius())
+            solves += 1
+            if certificate is not None:
+                return FeasibilityDecision(False, None, np.unique(certificate[0]), certificate, margin, solves)
+            if failed is not None:
+                raise SolverError(
+                    f"the QP solver stopped with status {failed.status!r} on {failed.rows} rows at "
+                    f"N + 1 = {problem.n_control_points}, although the phase-1 LP finds those rows feasible"
+                )
+            if rounds == 1:
+                try:
+                    control_points = qp.solve(control_points)
+                except _QPFailed as failure:
+                    raise SolverError(
+                        f"the QP solver stopped with status {failure.status!r} on {failure.rows} rows at N + 1 = "
+                        f"{problem.n_control_points}, although the phase-1 LP finds those rows feasible"
+                    ) from None
+        solves += 1
+        ratios = qp.ratios(control_points)
+        if ratios.max() <= 1.0 + _CONVERGED:
+            objective = problem.cost(control_points, lam)
+            solution = ConstrainedSolution(
+                control_points, objective, objective, float(ratios.max()), True, rounds,
+                qp.n_samples_constrained, f"optimal after {rounds} working-set rounds",
+            )  # fmt: skip
+            return FeasibilityDecision(True, solution, np.zeros(0, int), None, 0.0, solves)
+        if deadline is not None and time.perf_counter() > deadline:
+            raise BudgetExceededError(
+                f"deciding whether {problem.n_control_points} control points can meet every tolerance ran out "
+                "of the time budget; raise the time budget or use control_points = paper"
+            )
+        qp.extend(control_points, ratios, cap=cap)
+    raise SolverError(
+        f"deciding whether {problem.n_control_points} control points can meet every tolerance took more "
+        f"than {max_rounds} rounds"
+    )
+
+
+def _constraints(tolerance, kind, frames, along) -> SampleConstraints:
+    if isinstance(tolerance, SampleConstraints):
+        return tolerance
+    if kind is None:
+        raise SolverError("solve_constrained needs the constraint type with a tolerance array")
+    return SampleConstraints(np.asarray(tolerance, dtype=float), kind, frames, along)
+
+
+def _no_active_solution(problem, lam, control_points, ratios) -> ConstrainedSolution:
+    lower_bound = problem.cost(control_points, lam)
+    return ConstrainedSolution(
+        control_points,
+        lower_bound,
+        lower_bound,
+        float(ratios.max()),
+        True,
+        0,
+        0,
+        "no constraint is active: the unconstrained smoothing spline is inside every tolerance",
+    )
+
+
+def _working_set_solve(
+    qp, problem, lam, warm_start, deadline, max_rounds, cap=None, start=None, extended=False
+) -> ConstrainedSolution:
+    control_points = qp.unconstrained() if start is None else start
+    ratios = qp.ratios(control_points)
+    if ratios.max() <= 1.0:
+        return _no_active_solution(problem, lam, control_points, ratios)
     rounds = 0
     converged = False
     while rounds < max_rounds:
         if deadline is not None and time.perf_counter() > deadline:
             break
-        qp.extend(control_points, ratios)
-        control_points = qp.solve(control_points)
+        if not extended:
+            qp.extend(control_points, ratios, cap=cap)
+        extended = False
+        try:
+            control_points = qp.solve(control_points)
+        except _QPFailed as failure:
+            margin, certificate = qp.phase_one(*qp.center_and_radius())
+            if certificate is not None:
+                raise _Infeasible(margin, np.unique(certificate[0]), rounds + 1) from None
+            raise SolverError(
+                f"the QP solver stopped with status {failure.status!r} on {failure.rows} rows, "
+                "although the phase-1 LP finds those rows feasible"
+            ) from None
         rounds += 1
         ratios = qp.ratios(control_points)
         if ratios.max() <= 1.0 + _CONVERGED:
@@ -157,6 +332,12 @@ def solve_constrained(
     )
 
 
+class _QPFailed(Exception):
+    def __init__(self, status: str, rows: int) -> None:
+        super().__init__(status)
+        self.status, self.rows = status, rows
+
+
 def _blend_into_feasible(qp: _WorkingSetQP, candidate: np.ndarray, feasible: np.ndarray) -> np.ndarray:
     """The point nearest to candidate on the segment to a feasible point that is feasible.
 
@@ -176,16 +357,10 @@ def _blend_into_feasible(qp: _WorkingSetQP, candidate: np.ndarray, feasible: np.
 class _WorkingSetQP:
     """The growing QP: objective fixed, rows added per constrained sample and cut direction."""
 
-    def __init__(
-        self,
-        problem: SplineFitProblem,
-        lam: float,
-        tolerance: np.ndarray,
-        kind: ConstraintType,
-        frames: np.ndarray | None,
-    ) -> None:
-        self.problem, self.kind, self.frames = problem, kind, frames
-        self.tolerance = np.asarray(tolerance, dtype=float)
+    def __init__(self, problem: SplineFitProblem, lam: float, constraints: SampleConstraints) -> None:
+        self.problem, self.constraints = problem, constraints
+        self.kind, self.frames = constraints.kind, constraints.frames
+        self.tolerance = constraints.tolerance
         self.dim = problem.points.shape[1]
         self.n_interior = problem.n_control_points - 2
         self.band, self.rhs = problem.interior_system(lam)
@@ -200,37 +375,61 @@ class _WorkingSetQP:
         self.interior_samples = np.arange(1, problem.points.shape[0] - 1)
         self._rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (samples, directions, scales)
         self._constrained = np.zeros(problem.points.shape[0], dtype=bool)
-        key = ("qp_hessian", float(lam))
-        if key not in problem.memo:  # built once per N and lambda, reused by every re-run
-            hessian = sp.block_diag([2.0 * _dense_band_to_sparse(self.band)] * self.dim, format="csc")
-            problem.memo[key] = _to_casadi(hessian)
-        self._hessian = problem.memo[key]
+        self._lam = float(lam)
+        self._center: tuple[np.ndarray, float] | None = None
         self._gradient = -2.0 * self.rhs.T.ravel()
+
+    @property
+    def _hessian(self) -> casadi.DM:
+        key = ("qp_hessian", self._lam)
+        if key not in self.problem.memo:  # built once per N and lambda, reused by every re-run
+            hessian = sp.block_diag([2.0 * _dense_band_to_sparse(self.band)] * self.dim, format="csc")
+            self.problem.memo[key] = _to_casadi(hessian)
+        return self.problem.memo[key]
 
     @property
     def n_samples_constrained(self) -> int:
         return int(self._constrained.sum())
 
     def unconstrained(self) -> np.ndarray:
-        interior = scipy.linalg.solveh_banded(self.band, self.rhs, check_finite=False)
+        try:
+            interior = scipy.linalg.solveh_banded(self.band, self.rhs, check_finite=False)
+        except np.linalg.LinAlgError:  # lambda = 0 and a basis function without samples: any minimizer
+            dense = _dense_band_to_sparse(self.band).toarray()
+            interior = np.linalg.lstsq(dense, self.rhs, rcond=None)[0]
         return self._full(interior)
 
     def ratios(self, control_points: np.ndarray) -> np.ndarray:
-        r = violation_ratios(self.problem.deviations(control_points), self.tolerance, self.kind, self.frames)
+        r = self.constraints.ratios(self.problem.deviations(control_points))
         r[[0, -1]] = 0.0  # interpolated exactly by construction
         return r
 
-    def extend(self, control_points: np.ndarray, ratios: np.ndarray) -> None:
-        """Constrain the samples near or over their tolerance; refine cuts where still violated."""
+    def extend(
+        self, control_points: np.ndarray, ratios: np.ndarray, cap: int | None = None, extra: np.ndarray | None = None
+    ) -> None:
+        """Constrain the samples near or over their tolerance; refine cuts where still violated.
+
+        Args:
+            control_points: Shape (N + 1, d), the current spline.
+            ratios: Shape (n + 1,), its violation ratios.
+            cap: the most new samples to add (the worst first), None for all near ones.
+            extra: Shape (k,), samples to constrain as well (e.g. a neighbouring N's certificate).
+        """
         candidates = self.interior_samples[ratios[self.interior_samples] > _NEAR]
         new = candidates[~self._constrained[candidates]]
+        if cap is not None and len(new) > cap:
+            new = new[np.argpartition(ratios[new], len(new) - cap)[len(new) - cap :]]
+        if extra is not None and len(extra):
+            extra = np.asarray(extra, dtype=int)
+            extra = extra[(extra > 0) & (extra < len(ratios) - 1)]
+            new = np.union1d(new, extra[~self._constrained[extra]])
         if self.kind is ConstraintType.BOX:
             if len(new):
                 self._add_box(new)
         else:
             violated = candidates[self._constrained[candidates] & (ratios[candidates] > 1.0 + _CONVERGED)]
             if self.kind is ConstraintType.CYLINDER and len(new):
-                self._add_rows(new, self.frames[0, new], 1.0 / self._rho(new))
+                self._add_rows(new, self.frames[0, new], 1.0 / (self.constraints.along * self._rho(new)))
             cut = np.concatenate([new, violated])
             if len(cut):
                 self._add_rows(cut, self._cut_directions(control_points, cut), 1.0 / self._rho(cut))
@@ -251,7 +450,7 @@ class _WorkingSetQP:
             self._add_rows(samples, directions, 1.0 / rho[:, axis])
 
     def _cut_directions(self, control_points: np.ndarray, samples: np.ndarray) -> np.ndarray:
-        dev = self.problem.deviations(control_points)[samples]
+        dev = self.problem.evaluate_at(samples, control_points) - self.problem.points[samples]
         if self.kind is ConstraintType.CYLINDER:
             tangent = self.frames[0, samples]
             dev = dev - np.sum(dev * tangent, axis=1, keepdims=True) * tangent  # across the tangent
@@ -264,27 +463,28 @@ class _WorkingSetQP:
     def _add_rows(self, samples: np.ndarray, directions: np.ndarray, scales: np.ndarray) -> None:
         self._rows.append((samples, directions, scales))
 
-    def solve(self, start: np.ndarray) -> np.ndarray:
-        samples = np.concatenate([r[0] for r in self._rows])
-        directions = np.concatenate([r[1] for r in self._rows])
-        scales = np.concatenate([r[2] for r in self._rows])
-        p = self.problem.degree
-        n_rows = len(samples)
-        spans = self.problem.spans[samples]
-        basis = self.problem.basis[samples]
-        rows, cols, vals = [], [], []
-        for a in range(p + 1):
-            index = spans - p + a - 1  # column among the internal control points
-            keep = (index >= 0) & (index < self.n_interior)
-            for c in range(self.dim):
-                rows.append(np.flatnonzero(keep))
-                cols.append(c * self.n_interior + index[keep])
-                vals.append((directions[:, c] * basis[:, a] * scales)[keep])
-        matrix = sp.csc_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(n_rows, self.dim * self.n_interior),
-        )
-        offset = scales * np.einsum("jc,jc->j", directions, self.target[samples])
+    def _matrix(self) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
+        """The scaled rows: (A, shape (m, d (N - 1)); offsets c, shape (m,); row index, shape (m,))."""
+        samples, directions, scales = self.rows()
+        matrix, offset = _constraint_matrix(
+            self.problem.spans[samples], self.problem.basis_t[:, samples], self.target[samples],
+            directions, scales, self.n_interior, self.problem.degree,
+        )  # fmt: skip
+        return matrix, offset, samples
+
+    def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every row so far: (samples, shape (m,); directions, shape (m, d); scales 1 / tolerance, shape (m,))."""
+        return tuple(np.concatenate([r[k] for r in self._rows]) for k in range(3))
+
+    def add_rows(self, rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> None:
+        """Add rows known to be implied by their samples' constraints (e.g. a neighbouring N's certificate)."""
+        if rows is not None and len(rows[0]):
+            keep = (rows[0] > 0) & (rows[0] < self.problem.points.shape[0] - 1)
+            self._rows.append(tuple(r[keep] for r in rows))
+
+    def solve(self, start: np.ndarray, options: dict | None = None) -> np.ndarray:
+        matrix, offset, _ = self._matrix()
+        n_rows = matrix.shape[0]
         bound = 1.0 - _SHRINK
         a_casadi = _to_casadi(matrix)
         try:
@@ -292,12 +492,7 @@ class _WorkingSetQP:
                 "constrained_spline",
                 "piqp",
                 {"h": self._hessian.sparsity(), "a": a_casadi.sparsity()},
-                {
-                    "error_on_fail": False,
-                    "verbose": False,
-                    "print_problem": False,
-                    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "verbose": False},
-                },
+                options or _PIQP_OPTIONS,
             )
             out = solver(
                 h=self._hessian,
@@ -311,12 +506,259 @@ class _WorkingSetQP:
             raise SolverError(f"the QP solver failed on {n_rows} constraint rows: {error}") from error
         stats = solver.stats()
         if not stats.get("success", False):
-            raise SolverError(f"the QP solver stopped with status {stats.get('return_status')!r} on {n_rows} rows")
+            raise _QPFailed(str(stats.get("return_status")), n_rows)
         interior = np.asarray(out["x"]).reshape(self.dim, self.n_interior).T
         return self._full(interior)
 
+    def center_and_radius(self) -> tuple[np.ndarray, float]:
+        """The least-squares spline at this N and the radius around it holding every feasible spline."""
+        if self._center is None:
+            band, rhs = self.problem.interior_system(0.0)
+            try:
+                interior = scipy.linalg.solveh_banded(band, rhs, check_finite=False)
+            except np.linalg.LinAlgError:
+                self._center = (self._full(np.zeros_like(rhs)), np.inf)
+            else:
+                mu = smallest_normal_eigenvalue(self.problem)
+                radius = feasible_radius(mu, self.problem.weights, self.constraints, self.dim)
+                self._center = (self._full(interior), radius)
+        return self._center
+
+    def phase_one(
+        self, center: np.ndarray, radius: float
+    ) -> tuple[float, tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+        """The phase-1 LP on the working set's rows (see :func:`_phase_one`).
+
+        Args:
+            center: Shape (N + 1, d), the least-squares spline at this N.
+            radius: from :func:`feasible_radius`.
+        """
+        if not self._rows:
+            return -np.inf, None
+        matrix, offset, _ = self._matrix()
+        tau, used = _phase_one(matrix, offset, radius, center[1:-1].T.ravel())
+        if used is None:
+            return tau, None
+        return tau, tuple(r[used] for r in self.rows())
+
     def _full(self, interior: np.ndarray) -> np.ndarray:
         return np.vstack([self.problem.points[:1], interior, self.problem.points[-1:]])
+
+
+_PHASE_ONE_REGULARIZATION = 1e-8
+_CERTIFIED = 1e-9  # tau* and the Farkas bound must clear rounding by this much
+_LP_OPTIONS = {  # the certificate is checked afterwards, so the LP need not be solved to 1e-10
+    "error_on_fail": False,
+    "verbose": False,
+    "print_problem": False,
+    "piqp": {"eps_abs": 1e-7, "eps_rel": 1e-7, "verbose": False},
+}
+_DECISION_OPTIONS = {  # an infeasible QP runs to the iteration limit: keep it short, the LP decides
+    "error_on_fail": False,
+    "verbose": False,
+    "print_problem": False,
+    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "verbose": False, "max_iter": 60},
+}
+_PIQP_OPTIONS = {
+    "error_on_fail": False,
+    "verbose": False,
+    "print_problem": False,
+    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "verbose": False},
+}
+
+
+def _constraint_matrix(
+    spans: np.ndarray,
+    basis_t: np.ndarray,
+    target: np.ndarray,
+    directions: np.ndarray,
+    scales: np.ndarray,
+    n_interior: int,
+    p: int,
+) -> tuple[sp.csc_matrix, np.ndarray]:
+    """Rows s_i d_i^T (B_I(u_j) X - target_j), as A x - c with x the internal control points by axis."""
+    dim = directions.shape[1]
+    rows, cols, vals = [], [], []
+    for a in range(p + 1):
+        index = spans - p + a - 1  # column among the internal control points
+        keep = (index >= 0) & (index < n_interior)
+        for c in range(dim):
+            rows.append(np.flatnonzero(keep))
+            cols.append(c * n_interior + index[keep])
+            vals.append((directions[:, c] * basis_t[a] * scales)[keep])
+    matrix = sp.csc_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(len(spans), dim * n_interior),
+    )
+    offset = scales * np.einsum("jc,jc->j", directions, target)
+    return matrix, offset
+
+
+def feasible_radius(smallest_eigenvalue: float, weights: np.ndarray, constraints: SampleConstraints, dim: int) -> float:
+    """R with ||X - X_ls||_F <= R for every spline meeting every sample's constraint.
+
+    A feasible spline has B_I X = T + E with every row e_j inside its sample's set, so
+    X - X_ls = (B_I^T W B_I)^-1 B_I^T W E and ||X - X_ls||_F <= ||W^1/2 E||_F / sqrt(mu_min),
+    mu_min the smallest eigenvalue of B_I^T W B_I, with ||e_j|| at most rho_j (ball),
+    sqrt(F^2 + 1) rho_j (cylinder) or ||rho_j||_2 (box). This bounds the phase-1 LP, which keeps
+    the LP a relaxation of the full problem while making its certificate independent of scale.
+
+    Args:
+        smallest_eigenvalue: mu_min of B_I^T W B_I (see :func:`smallest_normal_eigenvalue`).
+        weights: Shape (n + 1,), w_j.
+        constraints: the samples' constraints.
+        dim: d, the dimension of the samples.
+    """
+    rho = constraints.tolerance
+    if rho.ndim == 2:
+        reach2 = np.sum(rho * rho, axis=1)
+    elif constraints.kind is ConstraintType.CYLINDER:
+        reach2 = (1.0 + constraints.along**2) * rho * rho
+    elif constraints.kind is ConstraintType.BOX:
+        reach2 = dim * rho * rho
+    else:
+        reach2 = rho * rho
+    mu = float(smallest_eigenvalue)
+    if not mu > 0:
+        return np.inf
+    return float(np.sqrt(np.sum(weights * reach2) / mu))
+
+
+def smallest_normal_eigenvalue(problem: SplineFitProblem) -> float:
+    """mu_min of B_I^T W B_I, the least-squares normal matrix of the internal control points."""
+    key = "smallest_normal_eigenvalue"
+    if key not in problem.memo:
+        band, _ = problem.interior_system(0.0)
+        values = scipy.linalg.eigvals_banded(band, select="i", select_range=(0, 0), check_finite=False)
+        problem.memo[key] = float(values[0])
+    return problem.memo[key]
+
+
+def rows_phase_one(
+    u: np.ndarray,
+    points: np.ndarray,
+    n_control_points: int,
+    rows: tuple[np.ndarray, np.ndarray, np.ndarray],
+    center: np.ndarray,
+    radius: float,
+) -> tuple[float, tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+    """The phase-1 LP of given rows at another N, from the basis at their samples only.
+
+    A row |d^T e_j| <= 1 / s holds for every spline meeting sample j's constraint whatever N is,
+    so a certificate found at one N is a cheap first try at its neighbours: the LP involves only
+    the few control points those samples see.
+
+    Args:
+        u, points: the samples, shapes (n + 1,) and (n + 1, d).
+        n_control_points: N + 1.
+        rows: (samples, directions, scales) of the rows.
+        center: Shape (N + 1, d), the least-squares spline at this N.
+        radius: from :func:`feasible_radius` at this N.
+
+    Returns:
+        (tau*, the certificate's rows) when infeasibility is proven, else (tau* or -inf, None).
+    """
+    p = 3
+    samples, directions, scales = rows
+    knots = clamped_uniform_knots(n_control_points, p)
+    spans, basis_t = basis_rows(knots, u[samples], p)
+    target = points[samples].copy()
+    first, last = spans - p == 0, spans == n_control_points - 1
+    target[first] -= basis_t[0, first, None] * points[0]
+    target[last] -= basis_t[p, last, None] * points[-1]
+    matrix, offset = _constraint_matrix(spans, basis_t, target, directions, scales, n_control_points - 2, p)
+    tau, used = _phase_one(matrix, offset, radius, center[1:-1].T.ravel())
+    return tau, None if used is None else tuple(r[used] for r in rows)
+
+
+def _phase_one(
+    matrix: sp.csc_matrix, offset: np.ndarray, radius: float, center: np.ndarray
+) -> tuple[float, np.ndarray | None]:
+    """min tau s.t. |a_i x - c_i| <= 1 + tau, |x - center| <= radius; a checked certificate if tau* > 0.
+
+    The box |x - center| <= radius holds for every feasible spline (:func:`feasible_radius`), so
+    the LP is a relaxation of the full problem, and bounded.
+
+    Returns:
+        (tau*, mask of the rows carrying the certificate) when infeasibility is proven;
+        (tau* or -inf, None) otherwise.
+    """
+    if not np.isfinite(radius):
+        return -np.inf, None
+    offset = offset - matrix @ center  # in x - center the offsets are the rows' ratios at the center
+    used_columns = np.flatnonzero(np.diff(matrix.indptr))
+    matrix = matrix[:, used_columns]  # control points no row sees are free: dropping them changes nothing
+    solved = _phase_one_piqp(matrix, offset, radius) or _phase_one_highs(matrix, offset, radius)
+    if solved is None:
+        return -np.inf, None
+    tau, upper, lower = solved
+    total = upper.sum() + lower.sum()
+    if tau <= _CERTIFIED or total <= 0:
+        return tau, None
+    y = (upper - lower) / total
+    # Farkas: every x meeting all rows has y^T A x <= sum y+ (c + 1) - sum y- (c - 1) =: bound, and
+    # inside the box y^T A x = r^T x >= -radius ||r||_1 with r = A^T y (zero up to rounding), so
+    # bound + radius ||r||_1 < 0 proves that no x in the box meets them: a check in floating point of
+    # whatever multipliers the solver returned.
+    bound = float(np.sum(np.maximum(y, 0) * (offset + 1.0)) - np.sum(np.maximum(-y, 0) * (offset - 1.0)))
+    residual = float(np.abs(matrix.T @ y).sum())
+    if bound + radius * residual >= -_CERTIFIED:
+        return -np.inf, None
+    return tau, np.abs(y) > 1e-9
+
+
+def _phase_one_piqp(
+    matrix: sp.csc_matrix, offset: np.ndarray, radius: float
+) -> tuple[float, np.ndarray, np.ndarray] | None:
+    """(tau*, multipliers of the upper rows, of the lower rows), both >= 0; None if PIQP fails."""
+    n_rows, n_x = matrix.shape
+    ones = sp.csc_matrix(np.ones((n_rows, 1)))
+    # Rows [A, -1] z <= c + 1 and [A, +1] z >= c - 1, with z = (x, tau).
+    a_lp = sp.vstack([sp.hstack([matrix, -ones]), sp.hstack([matrix, ones])]).tocsc()
+    # A vanishing proximal term: PIQP often runs a pure LP to its iteration limit, a strictly convex
+    # QP it solves; the certificate is checked afterwards whatever produced it.
+    h_lp = sp.identity(n_x + 1, format="csc") * _PHASE_ONE_REGULARIZATION
+    a_casadi, h_casadi = _to_casadi(a_lp), _to_casadi(h_lp)
+    gradient = np.zeros(n_x + 1)
+    gradient[-1] = 1.0
+    inf = np.full(n_rows, np.inf)
+    box = min(radius, 1e6)
+    lower_x, upper_x = np.full(n_x + 1, -box), np.full(n_x + 1, box)
+    lower_x[-1], upper_x[-1] = -1.0, 1e6  # 1 + tau >= 0
+    try:
+        solver = casadi.conic(
+            "constrained_spline_phase_one", "piqp", {"h": h_casadi.sparsity(), "a": a_casadi.sparsity()},
+            _LP_OPTIONS,
+        )  # fmt: skip
+        out = solver(
+            h=h_casadi, g=gradient, a=a_casadi, lba=np.r_[-inf, offset - 1.0], uba=np.r_[offset + 1.0, inf],
+            lbx=lower_x, ubx=upper_x,
+        )  # fmt: skip
+    except RuntimeError:
+        return None
+    if not solver.stats().get("success", False):
+        return None
+    multipliers = np.asarray(out["lam_a"]).ravel()
+    tau = float(np.asarray(out["x"])[-1, 0])
+    return tau, np.maximum(multipliers[:n_rows], 0.0), np.maximum(-multipliers[n_rows:], 0.0)
+
+
+def _phase_one_highs(
+    matrix: sp.csc_matrix, offset: np.ndarray, radius: float
+) -> tuple[float, np.ndarray, np.ndarray] | None:
+    """The same LP by HiGHS's simplex (scipy), when PIQP does not converge."""
+    n_rows, n_x = matrix.shape
+    ones = sp.csc_matrix(np.ones((n_rows, 1)))
+    a_ub = sp.vstack([sp.hstack([matrix, -ones]), sp.hstack([-matrix, -ones])]).tocsc()
+    cost = np.zeros(n_x + 1)
+    cost[-1] = 1.0
+    box = min(radius, 1e6)
+    bounds = [(-box, box)] * n_x + [(-1.0, None)]
+    result = scipy.optimize.linprog(cost, A_ub=a_ub, b_ub=np.r_[offset + 1.0, 1.0 - offset], bounds=bounds, method="highs")
+    if result.status != 0:
+        return None
+    marginals = -np.asarray(result.ineqlin.marginals)  # >= 0 for a minimization
+    return float(result.x[-1]), np.maximum(marginals[:n_rows], 0.0), np.maximum(marginals[n_rows:], 0.0)
 
 
 def _dense_band_to_sparse(band: np.ndarray) -> sp.csc_matrix:
