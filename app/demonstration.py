@@ -7,7 +7,7 @@ file formats all take and return this one record.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -35,6 +35,10 @@ class Demonstration:
         quaternion: Shape (n + 1, 4) unit (w, x, y, z), or None.
         stiffness: Shape (n + 1,), sigma in [0, 1], or None.
         tolerance: Shape (n + 1,), rho_j [m], or None (used when no stiffness is given).
+        axis_tolerance: Shape (n + 1, 3), per-axis box tolerances rho_j,x, rho_j,y, rho_j,z [m]
+            (eq. 11-12), or None; used by the box constraint in place of rho_j.
+        weight: Shape (n + 1,), the weights w_j > 0 of eq. (5) (J1 = sum_j w_j ||s(u_j) - q_j||^2),
+            or None for w_j = 1.
     """
 
     t: np.ndarray
@@ -42,6 +46,8 @@ class Demonstration:
     quaternion: np.ndarray | None = None
     stiffness: np.ndarray | None = None
     tolerance: np.ndarray | None = None
+    axis_tolerance: np.ndarray | None = None
+    weight: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=float).ravel()
@@ -89,6 +95,24 @@ class Demonstration:
                 j = int(np.argmin(rho))
                 raise DemonstrationError(f"tolerance must be > 0 m, got {rho[j]:g} at sample {j}")
             object.__setattr__(self, "tolerance", rho)
+        if self.axis_tolerance is not None:
+            rho = np.asarray(self.axis_tolerance, dtype=float)
+            if rho.shape != (n, 3):
+                raise DemonstrationError(f"per-axis tolerances must have shape ({n}, 3), got {rho.shape}")
+            _check_finite("tolerance_x, tolerance_y, tolerance_z", rho)
+            if rho.min() <= 0:
+                j, k = np.unravel_index(int(np.argmin(rho)), rho.shape)
+                raise DemonstrationError(f"tolerance_{'xyz'[k]} must be > 0 m, got {rho[j, k]:g} at sample {j}")
+            object.__setattr__(self, "axis_tolerance", rho)
+        if self.weight is not None:
+            w = np.asarray(self.weight, dtype=float).ravel()
+            if w.shape != (n,):
+                raise DemonstrationError(f"weight must have {n} values, got {w.shape[0]}")
+            _check_finite("weight", w)
+            if w.min() <= 0:
+                j = int(np.argmin(w))
+                raise DemonstrationError(f"weight must be > 0 (w_j of eq. 5), got {w[j]:g} at sample {j}")
+            object.__setattr__(self, "weight", w)
 
     @property
     def n_samples(self) -> int:
@@ -105,12 +129,29 @@ class Demonstration:
         """Shape (n + 1,), u_j = (t_j - t_0) / (t_n - t_0), eq. (20)."""
         return (self.t - self.t[0]) / self.duration
 
+    @property
+    def weights(self) -> np.ndarray:
+        """Shape (n + 1,), w_j of eq. (5): the weight column, else ones."""
+        return np.ones(self.n_samples) if self.weight is None else self.weight
+
     def sigma(self, config: ToleranceLimits) -> np.ndarray:
-        """The stiffness of every sample; inferred from the tolerance column when only it is given."""
+        """The stiffness of every sample; inferred from the tolerance columns when only they are given.
+
+        A tolerance rho_j is read back through eq. (3) with the configuration's limits:
+        sigma_j = (rho_max - rho_j) / (rho_max - rho_min), clipped to [0, 1]. With per-axis
+        tolerances only, rho_j is their smallest. With rho_min = rho_max the map carries no
+        stiffness; sigma_j is then 1 where rho_j <= rho_min (as tight as asked for) and 0 above.
+        """
         if self.stiffness is not None:
             return self.stiffness
-        if self.tolerance is not None:
-            return np.clip((config.rho_max - self.tolerance) / (config.rho_max - config.rho_min), 0.0, 1.0)
+        rho = self.tolerance
+        if rho is None and self.axis_tolerance is not None:
+            rho = self.axis_tolerance.min(axis=1)
+        if rho is not None:
+            span = config.rho_max - config.rho_min
+            if span <= 0:
+                return np.where(rho <= config.rho_min, 1.0, 0.0)
+            return np.clip((config.rho_max - rho) / span, 0.0, 1.0)
         raise DemonstrationError(
             "the demonstration has neither a stiffness nor a tolerance column; give one, or an sEMG recording"
         )
@@ -121,7 +162,19 @@ class Demonstration:
 
         if self.stiffness is None and self.tolerance is not None:
             return self.tolerance
+        if self.stiffness is None and self.tolerance is None and self.axis_tolerance is not None:
+            return self.axis_tolerance.min(axis=1)
         return tolerance_from_stiffness(self.sigma(config), config.rho_min, config.rho_max, config.mapping_shape)
+
+    def box_tolerance(self, config: ToleranceLimits) -> np.ndarray:
+        """rho_j,k [m] for the box constraint: shape (n + 1, 3) from the per-axis columns, else (n + 1,)."""
+        if self.axis_tolerance is not None:
+            return self.axis_tolerance
+        return self.position_tolerance(config)
+
+    def with_stiffness(self, stiffness: np.ndarray) -> Demonstration:
+        """The same demonstration with another stiffness profile (e.g. from an sEMG recording)."""
+        return replace(self, stiffness=stiffness)
 
 
 def _check_finite(name: str, values: np.ndarray) -> None:

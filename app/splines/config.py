@@ -14,6 +14,9 @@ __all__ = ["OptimizationConfig"]
 
 _CONSTRAINTS = tuple(c.value for c in ConstraintType)
 _ROTATION_CONSTRAINTS = ("box", "ball")
+CONTROL_POINTS = ("paper", "minimal")
+TANGENTS = ("smooth", "paper")
+SEMG_ALIGNMENTS = ("centred", "causal")
 
 
 @dataclass(frozen=True)
@@ -32,6 +35,16 @@ class OptimizationConfig:
         mapping_shape: 0 for the paper's linear stiffness-to-tolerance map, else the shape of
             the nonlinear map (see tolerance_from_stiffness).
         time_budget_s: the whole optimization stops with a clear error after this long.
+        control_points: ``paper``: Alg. 1's N, the first whose least-squares spline is feasible;
+            ``minimal``: the smallest N whose constrained problem is feasible (decided exactly for
+            every N below Alg. 1's).
+        tangent: the cylinder's axis at sample j: ``smooth``, the unit tangent of the stage-1
+            least-squares spline at u_j; ``paper``, the raw step q_{j+1} - q_j of eq. (14).
+        cylinder_along: the cylinder's along-path half-length as a factor of rho_j (eq. 14's
+            epsilon_j = cylinder_along * rho_j; the across-path radius delta_j of eq. 15 is rho_j).
+        semg_alignment: how stiffness from a recorded sEMG file is aligned with the motion:
+            ``centred`` (the RMS window centred on each sample, no lag) or ``causal`` (the window
+            ends at the sample, as live, lagging by half of it).
     """
 
     rho_min: float = parameter(
@@ -63,6 +76,25 @@ class OptimizationConfig:
     )
     time_budget_s: float = parameter(
         60.0, "give up after this many seconds", unit="s", low=0.0, low_open=True, high=3600.0, flag="--time-budget"
+    )
+    control_points: str = parameter(
+        "paper",
+        "paper: Alg. 1's N (first feasible least-squares fit); minimal: the smallest N whose constrained problem "
+        "is feasible",
+        choices=CONTROL_POINTS,
+    )
+    tangent: str = parameter(
+        "smooth",
+        "cylinder axis: smooth (tangent of the stage-1 least-squares spline) or paper (raw sample difference)",
+        choices=TANGENTS,
+    )
+    cylinder_along: float = parameter(
+        1.0, "the cylinder's along-path half-length as a factor of rho", low=0.0, low_open=True, high=100.0,
+    )  # fmt: skip
+    semg_alignment: str = parameter(
+        "centred",
+        "stiffness from an sEMG file: centred RMS window (no lag) or causal (as live, half a window late)",
+        choices=SEMG_ALIGNMENTS,
     )
 
     @classmethod

@@ -19,6 +19,8 @@ __all__ = [
     "SampleConstraints",
     "constraint_type",
     "cylinder_frames",
+    "frames_from_tangents",
+    "smooth_cylinder_frames",
     "tolerance_from_stiffness",
     "violation_ratios",
 ]
@@ -126,11 +128,12 @@ def check_tolerance_limits(rho_min: float, rho_max: float, unit: str = "m") -> N
 
 
 def cylinder_frames(points: np.ndarray) -> np.ndarray:
-    """The rotations R_j = [t_j n_j b_j]^T of the cylinder constraint, eq. (14)-(15).
+    """The rotations R_j = [t_j n_j b_j]^T of the cylinder constraint from raw steps, eq. (14)-(15).
 
-    t_j = (q_{j+1} - q_j) / ||q_{j+1} - q_j||; the last sample takes the last step's tangent, and
-    samples where the hand pauses (zero-length step) take the nearest non-zero step's tangent.
-    n_j is the normalized largest of t_j x i, t_j x j, t_j x k, and b_j = t_j x n_j.
+    The paper's axis: t_j = (q_{j+1} - q_j) / ||q_{j+1} - q_j||; the last sample takes the last
+    step's tangent, and samples where the hand pauses (zero-length step) take the nearest non-zero
+    step's tangent. Tremor dominates such one-sample steps; :func:`smooth_cylinder_frames` gives
+    the axis of a smooth estimate instead.
 
     Args:
         points: Shape (n + 1, 3), in [m].
@@ -141,28 +144,68 @@ def cylinder_frames(points: np.ndarray) -> np.ndarray:
         R_j and R_j @ e expresses e in (tangent, normal, binormal) coordinates.
     """
     steps = np.diff(points, axis=0)
-    lengths = np.linalg.norm(steps, axis=1)
-    scale = max(float(np.max(np.abs(points))), 1.0)
-    moving = lengths > 1e-12 * scale
+    tangents = _unit_nearest_moving(steps, max(float(np.max(np.abs(points))), 1.0) * 1e-12)
+    return frames_from_tangents(np.vstack([tangents, tangents[-1:]]))
+
+
+def smooth_cylinder_frames(velocities: np.ndarray) -> np.ndarray:
+    """Cylinder frames whose axis is the unit tangent of a smooth estimate of the path.
+
+    Args:
+        velocities: Shape (n + 1, 3), ds/du of a smooth spline at every u_j (the stage-1
+            least-squares spline). Where it (nearly) vanishes, at a pause, the nearest sample
+            with a direction lends its own.
+
+    Returns:
+        Shape (3, n + 1, 3), as :func:`cylinder_frames`.
+    """
+    speed = np.linalg.norm(velocities, axis=1)
+    floor = 1e-9 * max(float(np.max(speed)), 1e-300)
+    return frames_from_tangents(_unit_nearest_moving(velocities, floor))
+
+
+def _unit_nearest_moving(vectors: np.ndarray, floor: float) -> np.ndarray:
+    lengths = np.linalg.norm(vectors, axis=1)
+    moving = lengths > floor
     if not moving.any():
         raise DemonstrationError(
             "the demonstration never moves, so it has no tangent for cylinder constraints; "
             "use the ball or box constraint"
         )
+    if moving.all():
+        return vectors / lengths[:, None]
     idx = np.flatnonzero(moving)
-    # Nearest moving step for every step (ties go to the earlier one).
-    positions = np.arange(len(steps))
+    # Nearest moving row for every row (ties go to the earlier one).
+    positions = np.arange(len(vectors))
     right = np.clip(np.searchsorted(idx, positions), 0, len(idx) - 1)
     left = np.clip(right - 1, 0, len(idx) - 1)
     nearest = np.where(np.abs(idx[left] - positions) <= np.abs(idx[right] - positions), idx[left], idx[right])
-    tangents = steps[nearest] / lengths[nearest][:, None]
-    tangents = np.vstack([tangents, tangents[-1:]])
-    crosses = np.cross(tangents[:, None, :], np.eye(3)[None, :, :])  # (n+1, 3, 3)
-    best = np.argmax(np.linalg.norm(crosses, axis=2), axis=1)
-    normals = crosses[np.arange(len(tangents)), best]
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    binormals = np.cross(tangents, normals)
-    return np.stack([tangents, normals, binormals], axis=0)
+    return vectors[nearest] / lengths[nearest][:, None]
+
+
+def frames_from_tangents(tangents: np.ndarray) -> np.ndarray:
+    """R_j = [t_j n_j b_j]^T from unit tangents: n_j the normalized largest of t_j x i, t_j x j,
+    t_j x k (the one across the axis on which t_j has its smallest component), b_j = t_j x n_j.
+
+    Args:
+        tangents: Shape (n + 1, 3), unit vectors.
+
+    Returns:
+        Shape (3, n + 1, 3), as :func:`cylinder_frames`.
+    """
+    t = np.asarray(tangents, dtype=float)
+    tx, ty, tz = t[:, 0], t[:, 1], t[:, 2]
+    axis = np.argmin(np.abs(t), axis=1)  # ||t x e_k||^2 = 1 - t_k^2: largest where |t_k| is smallest
+    zero = np.zeros_like(tx)
+    normals = np.empty_like(t)
+    # t x e_x = (0, tz, -ty), t x e_y = (-tz, 0, tx), t x e_z = (ty, -tx, 0)
+    normals[:, 0] = np.where(axis == 0, zero, np.where(axis == 1, -tz, ty))
+    normals[:, 1] = np.where(axis == 0, tz, np.where(axis == 1, zero, -tx))
+    normals[:, 2] = np.where(axis == 0, -ty, np.where(axis == 1, tx, zero))
+    normals /= np.sqrt(np.sum(normals * normals, axis=1))[:, None]
+    nx, ny, nz = normals[:, 0], normals[:, 1], normals[:, 2]
+    binormals = np.stack([ty * nz - tz * ny, tz * nx - tx * nz, tx * ny - ty * nx], axis=1)
+    return np.stack([t, normals, binormals], axis=0)
 
 
 def violation_ratios(

@@ -46,6 +46,7 @@ class MinimalResult:
         n_decided: values of N decided (all infeasible but the last).
         n_certified_by_neighbour: of those, how many a neighbouring N's certificate settled.
         seconds: wall time of the search.
+        solution_seconds: of which the decision of the feasible N (its constrained solve).
     """
 
     n_control_points: int
@@ -53,6 +54,7 @@ class MinimalResult:
     n_decided: int
     n_certified_by_neighbour: int
     seconds: float
+    solution_seconds: float = 0.0
 
 
 def minimal_control_points(
@@ -92,9 +94,11 @@ def minimal_control_points(
                 n_cheap += 1
                 rows = certificate
                 continue
+        began = time.perf_counter()
         decision = decide_feasibility(cache.problem(n_cp), lam, constraints, rows, deadline)
         if decision.feasible:
-            return MinimalResult(n_cp, decision.solution, n_decided, n_cheap, time.perf_counter() - start)
+            now = time.perf_counter()
+            return MinimalResult(n_cp, decision.solution, n_decided, n_cheap, now - start, now - began)
         rows = _merge(decision.rows, rows)
     return MinimalResult(n_control_points_paper, None, n_decided, n_cheap, time.perf_counter() - start)
 

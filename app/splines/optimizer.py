@@ -1,5 +1,9 @@
 """The whole optimization of a demonstration: tolerances, minimum-N search, constrained solve.
 
+With ``control_points = "minimal"`` the minimal-N search (app.splines.minimal) follows Alg. 1
+and the constrained spline is the one at the smallest feasible N; Alg. 1's result is kept
+alongside (``SplineResult.paper``) so that the report can compare the two.
+
 This is the one entry point that the command line, the HTTP API and the GUI call. A
 :class:`TrajectoryOptimizer` keeps the least-squares fits of the demonstrations it has seen, so
 that re-running with other tolerance limits or another lambda (the live sliders) skips the costly
@@ -11,6 +15,7 @@ from __future__ import annotations
 
 import threading
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -18,7 +23,14 @@ from app.demonstration import Demonstration
 from app.metrics import approximation_error
 from app.splines.bspline import BSpline
 from app.splines.config import OptimizationConfig
-from app.splines.constraints import ConstraintType, cylinder_frames, tolerance_from_stiffness, violation_ratios
+from app.splines.constraints import (
+    ConstraintType,
+    SampleConstraints,
+    cylinder_frames,
+    smooth_cylinder_frames,
+    tolerance_from_stiffness,
+)
+from app.splines.minimal import minimal_control_points
 from app.splines.orientation import mean_quaternion, rotation_vectors
 from app.splines.result import OptimizationResult, OrientationSpline, SplineResult
 from app.splines.search import FitCache, fit_key, minimum_control_points
@@ -39,8 +51,7 @@ class TrajectoryOptimizer:
         self._max_cached = max_cached
         self._lock = threading.Lock()
 
-    def _cache(self, u: np.ndarray, points: np.ndarray) -> FitCache:
-        weights = np.ones(points.shape[0])
+    def _cache(self, u: np.ndarray, points: np.ndarray, weights: np.ndarray) -> FitCache:
         key = fit_key(u, points, weights, 3)
         with self._lock:
             cache = self._caches.pop(key, None) or FitCache(u, points, weights)
@@ -50,13 +61,15 @@ class TrajectoryOptimizer:
         return cache
 
     def optimize(self, demo: Demonstration, config: OptimizationConfig | None = None) -> OptimizationResult:
-        """Run paper 000 Alg. 1 on the position and, if present, on the orientation."""
+        """Run paper 000 Alg. 1 (or the minimal-N search) on the position and, if present, the orientation."""
         config = config or OptimizationConfig()
         deadline = time.perf_counter() + config.time_budget_s
-        u = demo.u
-        rho = demo.position_tolerance(config)
-        frames = cylinder_frames(demo.position) if config.constraint is ConstraintType.CYLINDER else None
-        position = self._channel(u, demo.position, rho, config.constraint, frames, config, deadline, "m")
+        u, weights = demo.u, demo.weights
+        if config.constraint is ConstraintType.BOX:
+            rho = demo.box_tolerance(config)
+        else:
+            rho = demo.position_tolerance(config)
+        position = self._channel(u, demo.position, weights, rho, config.constraint, config, deadline, "m")
         orientation = None
         if demo.quaternion is not None:
             reference = mean_quaternion(demo.quaternion)
@@ -64,48 +77,96 @@ class TrajectoryOptimizer:
             rho_rot = tolerance_from_stiffness(
                 demo.sigma(config), config.rho_min_rot, config.rho_max_rot, config.mapping_shape
             )
-            result = self._channel(u, vectors, rho_rot, config.rotation_constraint, None, config, deadline, "rad")
+            result = self._channel(u, vectors, weights, rho_rot, config.rotation_constraint, config, deadline, "rad")
             orientation = OrientationSpline(result, reference)
         return OptimizationResult(demo, config, position, orientation)
 
-    def _channel(self, u, points, rho, kind, frames, config, deadline, unit) -> SplineResult:
-        cache = self._cache(u, points)
+    def _channel(self, u, points, weights, rho, kind, config, deadline, unit) -> SplineResult:
+        cache = self._cache(u, points, weights)
         with cache.lock:  # one optimization at a time fills and reads a demonstration's fits
-            return self._solve_channel(cache, points, rho, kind, frames, config, deadline, unit)
+            return self._solve_channel(cache, points, rho, kind, config, deadline, unit)
 
-    def _solve_channel(self, cache, points, rho, kind, frames, config, deadline, unit) -> SplineResult:
-
-        def ratios(dev: np.ndarray) -> np.ndarray:
-            return violation_ratios(dev, rho, kind, frames)
+    def _solve_channel(self, cache, points, rho, kind, config, deadline, unit) -> SplineResult:
+        scalar_rho = rho if rho.ndim == 1 else rho.min(axis=1)
 
         def describe(j: int) -> str:
-            return f"t index {j}, tolerance {rho[j]:.4g} {unit}"
+            return f"t index {j}, tolerance {scalar_rho[j]:.4g} {unit}"
 
-        search = minimum_control_points(cache, ratios, describe, config.n_start, deadline)
+        frames = _frames(cache, scalar_rho, config, describe, deadline) if kind is ConstraintType.CYLINDER else None
+        along = config.cylinder_along if kind is ConstraintType.CYLINDER else 1.0
+        constraints = SampleConstraints(rho, kind, frames, along)
+        search = minimum_control_points(cache, constraints, describe, config.n_start, deadline)
         problem = cache.problem(search.n_control_points)
         start = time.perf_counter()
-        solution = solve_constrained(problem, config.lam, rho, kind, frames, search.control_points, deadline)
+        solution = solve_constrained(problem, config.lam, constraints, warm_start=search.control_points, deadline=deadline)
         solve_seconds = time.perf_counter() - start
-        smoothing = problem.solve(config.lam) if config.lam > 0 else search.control_points
-        final = solution.control_points
-        fitted = problem.evaluate(final)  # once, for both the ratios and J1
-        return SplineResult(
-            spline=BSpline(final),
-            approximating=BSpline(search.control_points),
-            smoothing=BSpline(smoothing),
-            tolerance=rho,
-            ratios=ratios(fitted - points),
-            constraint=kind,
-            lam=config.lam,
-            J1=approximation_error(fitted, points, cache.weights),
-            J2=problem.roughness(final),
-            max_violation_ratio=solution.max_violation_ratio,
-            optimal=solution.optimal,
-            search_seconds=search.seconds,
-            solve_seconds=solve_seconds,
-            n_tried=search.n_tried,
-            status=solution.status,
+        paper = _spline_result(cache, problem, solution, search.control_points, constraints, config, search, solve_seconds)
+        if config.control_points != "minimal":
+            return paper
+        minimal = minimal_control_points(
+            cache, constraints, config.lam, search.n_control_points, config.n_start, deadline
         )
+        if minimal.solution is None:  # every smaller N is infeasible: Alg. 1's N is the minimum
+            return replace(paper, minimal_seconds=minimal.seconds, n_decided=minimal.n_decided, paper=paper)
+        problem = cache.problem(minimal.n_control_points)
+        approximating = cache.approximating(minimal.n_control_points)
+        if approximating is None:
+            approximating = minimal.solution.control_points
+        result = _spline_result(
+            cache, problem, minimal.solution, approximating, constraints, config, search, minimal.solution_seconds
+        )
+        return replace(result, minimal_seconds=minimal.seconds, n_decided=minimal.n_decided, paper=paper)
+
+
+def _frames(cache: FitCache, rho: np.ndarray, config: OptimizationConfig, describe, deadline) -> np.ndarray:
+    """The cylinder frames: of the raw steps (tangent = paper) or of the stage-1 spline (smooth).
+
+    The smooth axis is the unit tangent of the least-squares spline that Alg. 1's first stage finds
+    under ball constraints of the same rho (the cylinder's own stage 1 needs the frames; the ball
+    of radius rho lies inside a cylinder of half-length and radius rho, so this N also bounds it).
+    """
+    if config.tangent == "paper":
+        key = ("frames", "paper")
+        if key not in cache.memo:
+            cache.memo[key] = cylinder_frames(cache.points)
+        return cache.memo[key]
+    ball = SampleConstraints(rho, ConstraintType.BALL)
+    stage_one = minimum_control_points(cache, ball, describe, config.n_start, deadline)
+    key = ("frames", "smooth", stage_one.n_control_points)
+    if key not in cache.memo:
+        for old in [k for k in cache.memo if k[:2] == ("frames", "smooth")]:
+            del cache.memo[old]  # one smooth estimate at a time
+        velocity = cache.problem(stage_one.n_control_points).velocity(stage_one.control_points)
+        cache.memo[key] = smooth_cylinder_frames(velocity)
+    return cache.memo[key]
+
+
+def _spline_result(cache, problem, solution, approximating, constraints, config, search, solve_seconds) -> SplineResult:
+    final = solution.control_points
+    fitted = problem.evaluate(final)  # once, for both the ratios and J1
+    smoothing = problem.solve(config.lam) if config.lam > 0 else approximating
+    rho = constraints.tolerance
+    return SplineResult(
+        spline=BSpline(final),
+        approximating=BSpline(approximating),
+        smoothing=BSpline(smoothing),
+        tolerance=rho if rho.ndim == 1 else rho.min(axis=1),
+        ratios=constraints.ratios(fitted - cache.points),
+        constraint=constraints.kind,
+        lam=config.lam,
+        J1=approximation_error(fitted, cache.points, cache.weights),
+        J2=problem.roughness(final),
+        max_violation_ratio=solution.max_violation_ratio,
+        optimal=solution.optimal,
+        search_seconds=search.seconds,
+        solve_seconds=solve_seconds,
+        n_tried=search.n_tried,
+        status=solution.status,
+        n_control_points_paper=search.n_control_points,
+        axis_tolerance=rho if rho.ndim == 2 else None,
+        frames=constraints.frames,
+        cylinder_along=constraints.along,
+    )
 
 
 def optimize_demonstration(

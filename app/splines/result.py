@@ -38,6 +38,14 @@ class SplineResult:
         n_tried: values of N checked by the search.
         status: how the constrained solve ended.
         solver: the numerical solver used.
+        n_control_points_paper: N + 1 of Alg. 1 (the first N whose least-squares spline is feasible).
+        axis_tolerance: Shape (n + 1, 3), per-axis box tolerances when used, else None (then
+            ``tolerance`` is their smallest per sample, for display).
+        frames: Shape (3, n + 1, 3), the cylinder frames used, else None.
+        cylinder_along: the cylinder's along-path half-length factor.
+        minimal_seconds: time of the minimal-N search (0 unless control_points = minimal).
+        n_decided: values of N decided by the minimal-N search.
+        paper: with control_points = minimal, the result at Alg. 1's N, for comparison.
     """
 
     spline: BSpline
@@ -56,6 +64,13 @@ class SplineResult:
     n_tried: int
     status: str
     solver: str = SOLVER_NAME
+    n_control_points_paper: int = 0
+    axis_tolerance: np.ndarray | None = None
+    frames: np.ndarray | None = None
+    cylinder_along: float = 1.0
+    minimal_seconds: float = 0.0
+    n_decided: int = 0
+    paper: SplineResult | None = None
 
     @property
     def feasible(self) -> bool:
@@ -64,11 +79,12 @@ class SplineResult:
 
     def report(self) -> dict:
         """The spline part of the optimization report (docs/formats.md)."""
-        return {
+        out = {
             "degree": self.spline.degree,
             "knots": self.spline.knots.tolist(),
             "control_points": self.spline.control_points.tolist(),
             "n_control_points": self.spline.n_control_points,
+            "n_control_points_paper": self.n_control_points_paper or self.spline.n_control_points,
             "lambda": self.lam,
             "constraint": self.constraint.value,
             "J1": self.J1,
@@ -82,6 +98,20 @@ class SplineResult:
             "status": self.status,
             "solver": self.solver,
         }
+        if self.constraint is ConstraintType.CYLINDER:
+            out["cylinder_along"] = self.cylinder_along
+        if self.paper is not None:
+            out["minimal_search_seconds"] = self.minimal_seconds
+            out["n_decided"] = self.n_decided
+            out["paper"] = {
+                "n_control_points": self.paper.spline.n_control_points,
+                "J1": self.paper.J1,
+                "J2": self.paper.J2,
+                "max_violation_ratio": self.paper.max_violation_ratio,
+                "feasible": self.paper.feasible,
+                "optimal": self.paper.optimal,
+            }
+        return out
 
 
 @dataclass(frozen=True)
@@ -126,17 +156,23 @@ class OptimizationResult:
 
     def motion_metrics(self) -> dict[str, dict[str, float]]:
         """Table II and Sec. VI-D figures of the demonstration (finite differences) and of the
-        optimized trajectory (closed form), at the demonstration's samples."""
+        optimized trajectory (closed form), at the demonstration's samples; with
+        control_points = minimal also of the spline at Alg. 1's N (``paper``)."""
         demo = self.demonstration
         vel, acc, jerk = finite_difference_derivatives(demo.t, demo.position)
         raw = motion_peaks(vel, acc)
         raw["jerk_mav"], raw["jerk_mhav"] = jerk_mav_mhav(jerk)
-        u, duration = demo.u, demo.duration
-        spline = self.position.spline
+        out = {"demonstration": raw, "optimized": self._spline_metrics(self.position.spline)}
+        if self.position.paper is not None:
+            out["paper"] = self._spline_metrics(self.position.paper.spline)
+        return out
+
+    def _spline_metrics(self, spline: BSpline) -> dict[str, float]:
+        u, duration = self.demonstration.u, self.demonstration.duration
         vel, acc, jerk = (spline.evaluate(u, r) / duration**r for r in (1, 2, 3))
-        optimized = motion_peaks(vel, acc)
-        optimized["jerk_mav"], optimized["jerk_mhav"] = jerk_mav_mhav(jerk)
-        return {"demonstration": raw, "optimized": optimized}
+        metrics = motion_peaks(vel, acc)
+        metrics["jerk_mav"], metrics["jerk_mhav"] = jerk_mav_mhav(jerk)
+        return metrics
 
     def report(self) -> dict:
         """The optimization report JSON of docs/formats.md."""
@@ -144,11 +180,16 @@ class OptimizationResult:
         out["n_samples"] = self.demonstration.n_samples
         out["duration_s"] = self.demonstration.duration
         out["rho_min"], out["rho_max"] = self.config.rho_min, self.config.rho_max
+        out["control_points_mode"] = self.config.control_points
+        out["tangent"] = self.config.tangent
         if self.orientation is not None:
             out["orientation"] = self.orientation.report()
             out["rho_min_rot"], out["rho_max_rot"] = self.config.rho_min_rot, self.config.rho_max_rot
             out["feasible"] = bool(out["feasible"] and self.orientation.result.feasible)
             out["search_seconds"] += self.orientation.result.search_seconds
             out["solve_seconds"] += self.orientation.result.solve_seconds
+        out["search_seconds"] += self.position.minimal_seconds
+        if self.orientation is not None:
+            out["search_seconds"] += self.orientation.result.minimal_seconds
         out["metrics"] = self.motion_metrics()
         return out

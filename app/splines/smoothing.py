@@ -19,7 +19,7 @@ from app.errors import InvalidParameterError
 from app.metrics import approximation_error
 from app.splines.bspline import BSpline, basis_functions, clamped_uniform_knots, roughness_matrix
 
-__all__ = ["SplineFitProblem", "smoothing_spline"]
+__all__ = ["SplineFitProblem", "basis_rows", "derivative_rows", "smoothing_spline"]
 
 
 @dataclass
@@ -93,6 +93,16 @@ class SplineFitProblem:
             values = np.ascontiguousarray(self.basis_t.T).ravel()
             self._design = sp.csr_matrix((values, columns, indptr), shape=(n, self.n_control_points))
         return self._design
+
+    def velocity(self, control_points: np.ndarray) -> np.ndarray:
+        """Shape (n + 1, d), ds/du at every sample."""
+        knots = clamped_uniform_knots(self.n_control_points, self.degree)
+        spans, rows = derivative_rows(knots, self.u, self.degree)
+        first = spans - self.degree
+        out = rows[0, :, None] * control_points[first]
+        for a in range(1, self.degree + 1):
+            out += rows[a, :, None] * control_points[first + a]
+        return out
 
     def evaluate_at(self, samples: np.ndarray, control_points: np.ndarray) -> np.ndarray:
         """Shape (k, d), s(u_j) at the given sample indices only (cheap for a few samples)."""
@@ -220,6 +230,36 @@ def basis_rows(knots: np.ndarray, u: np.ndarray, p: int) -> tuple[np.ndarray, np
     ends = np.flatnonzero((index < 2) | (index > n_spans - 3))
     if ends.size:
         rows[:, ends] = _recursive_end_values(knots, u[ends], spans[ends], p).T
+    return spans, rows
+
+
+def derivative_rows(knots: np.ndarray, u: np.ndarray, p: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Knot spans, shape (k,), and first derivatives d B / du of the basis, shape (p + 1, k).
+
+    As :func:`basis_rows`: the uniform cubic polynomials' derivatives on the uniform spans, the
+    recursion (Piegl & Tiller A2.3) on the two spans at each end and for other degrees.
+    """
+    n_cp = len(knots) - p - 1
+    n_spans = n_cp - p
+    if p != 3 or n_cp < 8:
+        spans, values = basis_functions(knots, u, p, derivatives=1)
+        return spans, np.ascontiguousarray(values[1].T)
+    local = u * n_spans
+    index = np.clip(local.astype(np.int64), 0, n_spans - 1)
+    t = local - index
+    s = 1.0 - t
+    t2 = t * t
+    rows = np.empty((4, u.shape[0]))
+    half = 0.5 * n_spans  # d/du = n_spans d/dt
+    rows[0] = -half * s * s
+    rows[1] = half * (3.0 * t2 - 4.0 * t)
+    rows[2] = half * (-3.0 * t2 + 2.0 * t + 1.0)
+    rows[3] = half * t2
+    spans = index + p
+    ends = np.flatnonzero((index < 2) | (index > n_spans - 3))
+    if ends.size:
+        _, values = basis_functions(knots, u[ends], p, derivatives=1)
+        rows[:, ends] = values[1].T
     return spans, rows
 
 

@@ -50,6 +50,7 @@ __all__ = [
 FEASIBILITY_TOLERANCE = 1e-6  # the contract: every sample within (1 + 1e-6) rho_j
 _SHRINK = 1e-8  # the QP aims slightly inside the tolerance, so rounding never leaves it
 _CONVERGED = 1e-7  # a relaxation this close to feasible is accepted as the optimum
+_LATER_ROUNDS = 4  # after the first round of a feasibility decision, a larger share of samples joins
 _NEAR = 0.95  # samples above this ratio join the working set before they are violated
 SOLVER_NAME = "casadi/piqp (working set)"
 
@@ -243,7 +244,7 @@ def decide_feasibility(
                 f"deciding whether {problem.n_control_points} control points can meet every tolerance ran out "
                 "of the time budget; raise the time budget or use control_points = paper"
             )
-        qp.extend(control_points, ratios, cap=cap)
+        qp.extend(control_points, ratios, cap=_LATER_ROUNDS * cap)
     raise SolverError(
         f"deciding whether {problem.n_control_points} control points can meet every tolerance took more "
         f"than {max_rounds} rounds"
@@ -418,7 +419,7 @@ class _WorkingSetQP:
         candidates = self.interior_samples[ratios[self.interior_samples] > _NEAR]
         new = candidates[~self._constrained[candidates]]
         if cap is not None and len(new) > cap:
-            new = new[np.argpartition(ratios[new], len(new) - cap)[len(new) - cap :]]
+            new = self._spread(new, ratios, cap)
         if extra is not None and len(extra):
             extra = np.asarray(extra, dtype=int)
             extra = extra[(extra > 0) & (extra < len(ratios) - 1)]
@@ -434,6 +435,27 @@ class _WorkingSetQP:
             if len(cut):
                 self._add_rows(cut, self._cut_directions(control_points, cut), 1.0 / self._rho(cut))
         self._constrained[new] = True
+
+    def _spread(self, samples: np.ndarray, ratios: np.ndarray, cap: int) -> np.ndarray:
+        """At most cap of the samples: the worst of every knot span first, then the worst overall.
+
+        Infeasibility is local (a few spans that cannot bend enough), so a working set spread over
+        the spans finds a certificate in fewer rounds than one crowded where the fit is worst.
+        """
+        spans = self.problem.spans[samples]  # sorted with the samples
+        starts = np.flatnonzero(np.r_[True, spans[1:] != spans[:-1]])
+        r = ratios[samples]
+        order = np.lexsort((-r, spans))  # by span, worst first within each
+        per_span = samples[order[starts]] if len(starts) <= cap else samples[order[starts]][:0]
+        if len(per_span) == 0 or len(per_span) > cap:
+            return samples[np.argpartition(r, len(r) - cap)[len(r) - cap :]]
+        rest = np.setdiff1d(samples, per_span, assume_unique=True)
+        room = cap - len(per_span)
+        if room > 0 and len(rest):
+            room = min(room, len(rest))
+            rest = rest[np.argpartition(ratios[rest], len(rest) - room)[len(rest) - room :]]
+            return np.union1d(per_span, rest)
+        return per_span
 
     def _rho(self, samples: np.ndarray) -> np.ndarray:
         return self.tolerance[samples] if self.tolerance.ndim == 1 else self.tolerance[samples, 0]
