@@ -22,6 +22,7 @@ from app.semg import (
     stiffness_from_semg,
 )
 from app.io import parse_semg_csv, read_calibration, read_semg
+from app.semg.calibration import stiffness as stiffness_of_envelope
 
 RATE = 1000.0
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
@@ -32,7 +33,7 @@ def _settled_gain(freq: float, amplitude: float = 1.0, seconds: float = 6.0, con
     config = config or EmgChainConfig()
     t = np.arange(0, seconds, 1 / config.rate_hz)
     x = amplitude * np.sin(2 * np.pi * freq * t)[:, None]
-    return envelope(x, config)[-1, 0] / (amplitude / np.sqrt(2))
+    return envelope(x, config, alignment="causal")[-1, 0] / (amplitude / np.sqrt(2))
 
 
 def _db(gain: float) -> float:
@@ -67,7 +68,7 @@ def test_envelope_follows_a_known_amplitude_modulation():
     t = np.arange(0, 8, 1 / RATE)
     amplitude = 1.0 + 0.5 * np.sin(2 * np.pi * 0.4 * t)
     x = (amplitude * np.sin(2 * np.pi * 150 * t))[:, None]
-    env = envelope(x, EmgChainConfig())[:, 0]
+    env = envelope(x, EmgChainConfig(), alignment="causal")[:, 0]
     expected = np.sqrt(np.convolve(amplitude**2 / 2, np.ones(200) / 200, "full")[: len(t)])
     settled = t > 1.0
     np.testing.assert_allclose(env[settled], expected[settled], rtol=0.02)
@@ -78,7 +79,7 @@ def test_envelope_follows_a_known_amplitude_modulation():
 def test_chunked_processing_equals_whole(chunks, channels):
     """Any chunking gives the whole-recording envelope to 1e-12, with one output per input sample."""
     x = np.random.default_rng(len(chunks)).normal(size=(sum(chunks), channels)) * 50
-    whole = envelope(x, EmgChainConfig())
+    whole = envelope(x, EmgChainConfig(), alignment="causal")
     chain = EmgChain(EmgChainConfig(), channels)
     parts, start = [], 0
     for size in chunks:
@@ -87,6 +88,51 @@ def test_chunked_processing_equals_whole(chunks, channels):
     chunked = np.vstack(parts)
     assert chunked.shape == x.shape
     np.testing.assert_allclose(chunked, whole, rtol=0, atol=1e-12 * max(1.0, np.abs(whole).max()))
+
+
+def test_centred_envelope_follows_the_modulation_without_lag():
+    """Offline (centred) the envelope is the modulation / sqrt(2) averaged over the window centred on each sample."""
+    t = np.arange(0, 8, 1 / RATE)
+    amplitude = 1.0 + 0.5 * np.sin(2 * np.pi * 0.4 * t)
+    x = (amplitude * np.sin(2 * np.pi * 150 * t))[:, None]
+    env = envelope(x, EmgChainConfig())[:, 0]
+    power = amplitude**2 / 2
+    expected = np.sqrt([power[max(0, k - 99) : k + 101].mean() for k in range(len(t))])
+    inside = (t > 1.0) & (t < 7.0)
+    np.testing.assert_allclose(env[inside], expected[inside], rtol=0.02)
+    # The causal envelope of the same signal is the centred one delayed by half a window.
+    causal = envelope(x, EmgChainConfig(), alignment="causal")[:, 0]
+    np.testing.assert_allclose(causal[1100:7000], env[1000:6900], rtol=1e-9)
+
+
+def test_unknown_alignment_is_refused():
+    with pytest.raises(InvalidParameterError, match="centred | causal"):
+        envelope(np.ones((10, 1)), EmgChainConfig(), alignment="ahead")
+
+
+def _lag_of_peak_correlation(estimate, truth, max_lag=30):
+    """The lag (samples) maximizing the correlation of estimate[k] with truth[k - lag]."""
+    e, g = estimate - estimate.mean(), truth - truth.mean()
+    lags = np.arange(-max_lag, max_lag + 1)
+    scores = [np.dot(e[max(0, L) : len(e) + min(0, L)], g[max(0, -L) : len(g) - max(0, L)]) / (len(e) - abs(L)) for L in lags]
+    return int(lags[int(np.argmax(scores))])
+
+
+def test_offline_stiffness_has_no_lag_against_its_generating_profile():
+    """Centred (the offline default) the shipped sample's stiffness peaks in cross-correlation with its
+    generating profile at lag 0 +- 1 sample at 100 Hz; the causal chain lags by about half a window (10)."""
+    calibration = calibrate(read_semg(RECORDINGS / "mvc_calibration_synthetic_semg.csv").signal, RATE).calibration
+    recording = read_semg(RECORDINGS / "obstacle_course_synthetic_semg.csv")
+    truth = np.loadtxt(RECORDINGS / "obstacle_course_synthetic_semg_truth.csv", delimiter=",", skiprows=1)
+    lags = {}
+    for alignment in ("centred", "causal"):
+        env = envelope(recording.signal, EmgChainConfig(rate_hz=recording.rate_hz), alignment=alignment)
+        sigma = stiffness_of_envelope(env, calibration.e_max)
+        lags[alignment] = _lag_of_peak_correlation(stiffness_at(recording.t, sigma, truth[:, 0]), truth[:, 1])
+    assert abs(lags["centred"]) <= 1, lags
+    assert 8 <= lags["causal"] <= 12, lags
+    default = stiffness_from_semg(recording.signal, recording.rate_hz, calibration)
+    assert _lag_of_peak_correlation(stiffness_at(recording.t, default, truth[:, 0]), truth[:, 1]) == lags["centred"]
 
 
 def _independent_emax(signal, windows, rate=RATE):

@@ -130,7 +130,9 @@ def calibrate(signal: np.ndarray, rate_hz: float, mains_hz: float = 50.0) -> Cal
     signal = np.asarray(signal, dtype=float)
     _check_signal(signal, rate_hz)
     config = EmgChainConfig(rate_hz=rate_hz, mains_hz=mains_hz)
-    env = envelope(signal, config)
+    # e_max normalizes live (causal) envelopes too: take it from the causal envelope, whose plateau
+    # inside a contraction is the one a live stream reaches; the detection below re-centres it.
+    env = envelope(signal, config, alignment="causal")
     total = env.sum(axis=1)
     t = np.arange(signal.shape[0]) / rate_hz
     windows = _contractions(env, config)

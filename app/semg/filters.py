@@ -2,8 +2,13 @@
 
 Per channel: a 50 Hz notch (60 Hz selectable) against mains hum, a 20 Hz high-pass against
 baseline wander and motion artefacts, and the root mean square over a 200 ms running window. The
-chain is causal and keeps its state, so the same object serves a replayed recording and a live
-stream: feeding a recording in chunks gives the same envelope as feeding it whole.
+chain (:class:`EmgChain`) is causal and keeps its state, so the same object serves a replayed
+recording and a live stream: feeding a recording in chunks gives the same envelope as feeding it
+whole.
+
+A causal window ending at sample k describes the muscles half a window (100 ms) earlier. Offline,
+where the whole recording is at hand, :func:`envelope` centres the window on each sample instead
+(``alignment="centred"``, the default): the same filters, the same window length, no lag.
 """
 
 from __future__ import annotations
@@ -15,7 +20,9 @@ import scipy.signal
 
 from app.errors import InvalidParameterError, SignalError
 
-__all__ = ["EmgChain", "EmgChainConfig", "envelope"]
+__all__ = ["ALIGNMENTS", "EmgChain", "EmgChainConfig", "centred_rms", "envelope"]
+
+ALIGNMENTS = ("centred", "causal")
 
 
 @dataclass(frozen=True)
@@ -134,9 +141,41 @@ class EmgChain:
         return np.sqrt(mean_square)
 
 
-def envelope(signal: np.ndarray, config: EmgChainConfig) -> np.ndarray:
-    """The RMS envelope of a whole recording, shape (n, channels), through a fresh chain."""
+def envelope(signal: np.ndarray, config: EmgChainConfig, alignment: str = "centred") -> np.ndarray:
+    """The RMS envelope of a whole recording, shape (n, channels).
+
+    Args:
+        signal: Shape (n, channels) or (n,), raw sEMG.
+        config: the chain's parameters.
+        alignment: ``centred``: the RMS over the window centred on each sample (offline, no lag);
+            ``causal``: the window ending at each sample, exactly what a live stream gets from
+            :class:`EmgChain` (half a window late).
+    """
+    if alignment not in ALIGNMENTS:
+        raise InvalidParameterError(f"the sEMG alignment must be one of {' | '.join(ALIGNMENTS)}, got {alignment!r}")
     signal = np.asarray(signal, dtype=float)
     if signal.ndim == 1:
         signal = signal[:, None]
-    return EmgChain(config, signal.shape[1]).process(signal)
+    if alignment == "causal":
+        return EmgChain(config, signal.shape[1]).process(signal)
+    if signal.shape[0] and not np.isfinite(signal).all():
+        raise SignalError("the sEMG signal holds NaN or inf")
+    filtered = scipy.signal.sosfilt(config.sos(), signal, axis=0)  # the live chain's filters
+    return centred_rms(filtered, config.window_samples)
+
+
+def centred_rms(filtered: np.ndarray, window: int) -> np.ndarray:
+    """RMS over samples k - (window - 1) // 2 .. k + window // 2 (fewer at the ends), shape (n, channels).
+
+    Args:
+        filtered: Shape (n, channels), the filtered signal.
+        window: the window length in samples, >= 1.
+    """
+    n = filtered.shape[0]
+    cumulative = np.zeros((n + 1, filtered.shape[1]))
+    np.cumsum(filtered * filtered, axis=0, out=cumulative[1:])
+    k = np.arange(n)
+    low = np.clip(k - (window - 1) // 2, 0, n)
+    high = np.clip(k + window // 2 + 1, 0, n)
+    mean_square = (cumulative[high] - cumulative[low]) / (high - low)[:, None]
+    return np.sqrt(np.maximum(mean_square, 0.0))
