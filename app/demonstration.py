@@ -23,6 +23,7 @@ class ToleranceLimits(Protocol):
     rho_min: float
     rho_max: float
     mapping_shape: float
+    uniform_stiffness: float
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,7 @@ class Demonstration:
             if q.shape != (n, 4):
                 raise DemonstrationError(f"quaternion must have shape ({n}, 4), got {q.shape}")
             _check_finite("quaternion", q)
+            q = q / np.maximum(np.abs(q).max(axis=1, keepdims=True), 1e-300)  # no overflow for huge entries
             norms = np.linalg.norm(q, axis=1)
             if np.any(norms < 1e-6):
                 j = int(np.argmax(norms < 1e-6))
@@ -135,12 +137,13 @@ class Demonstration:
         return np.ones(self.n_samples) if self.weight is None else self.weight
 
     def sigma(self, config: ToleranceLimits) -> np.ndarray:
-        """The stiffness of every sample; inferred from the tolerance columns when only they are given.
+        """The stiffness of every sample: the stiffness column; else inferred from the tolerance columns;
+        else the configuration's uniform stiffness (a plain t, x, y, z demonstration).
 
         A tolerance rho_j is read back through eq. (3) with the configuration's limits:
-        sigma_j = (rho_max - rho_j) / (rho_max - rho_min), clipped to [0, 1]. With per-axis
-        tolerances only, rho_j is their smallest. With rho_min = rho_max the map carries no
-        stiffness; sigma_j is then 1 where rho_j <= rho_min (as tight as asked for) and 0 above.
+        sigma_j = (rho_max - rho_j) / (rho_max - rho_min), clipped to [0, 1]; with per-axis
+        tolerances only, rho_j is their smallest. With rho_min = rho_max every tolerance maps to the
+        same tube and sigma_j is 0.
         """
         if self.stiffness is not None:
             return self.stiffness
@@ -149,12 +152,17 @@ class Demonstration:
             rho = self.axis_tolerance.min(axis=1)
         if rho is not None:
             span = config.rho_max - config.rho_min
-            if span <= 0:
-                return np.where(rho <= config.rho_min, 1.0, 0.0)
+            if span <= 0:  # rho_min = rho_max: every tolerance maps to the same tube
+                return np.zeros_like(rho)
             return np.clip((config.rho_max - rho) / span, 0.0, 1.0)
-        raise DemonstrationError(
-            "the demonstration has neither a stiffness nor a tolerance column; give one, or an sEMG recording"
-        )
+        return np.full(self.n_samples, float(config.uniform_stiffness))
+
+    @property
+    def stiffness_source(self) -> str:
+        """Where the stiffness comes from: "stiffness", "tolerance" (columns) or "uniform"."""
+        if self.stiffness is not None:
+            return "stiffness"
+        return "tolerance" if self.tolerance is not None or self.axis_tolerance is not None else "uniform"
 
     def position_tolerance(self, config: ToleranceLimits) -> np.ndarray:
         """rho_j [m]: the given tolerance column, else mapped from stiffness (eq. 3)."""
