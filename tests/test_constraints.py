@@ -1,12 +1,25 @@
 """Tolerances from stiffness and the constraint measures."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from app.errors import DemonstrationError, InvalidParameterError
-from app.splines import ConstraintType, constraint_type, cylinder_frames, tolerance_from_stiffness, violation_ratios
+from app.splines import (
+    ConstraintType,
+    OptimizationConfig,
+    constraint_type,
+    cylinder_frames,
+    frames_from_tangents,
+    optimize_demonstration,
+    tolerance_from_stiffness,
+    violation_ratios,
+)
+
+RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 
 
 def test_stiffer_hand_gives_tighter_tube():
@@ -81,3 +94,55 @@ def test_ratios_measure_each_constraint_its_own_way():
     np.testing.assert_allclose(violation_ratios(dev, rho, ConstraintType.CYLINDER, cylinder_frames(q)), 0.4)
     per_axis = np.array([[1.0, 0.5, 1.0]] * 3)
     np.testing.assert_allclose(violation_ratios(dev, per_axis, ConstraintType.BOX), 0.8)
+
+
+def test_frame_normals_follow_the_papers_rule():
+    """n_j is the normalized largest of t x i, t x j, t x k (eq. 14-15), b_j = t_j x n_j."""
+    rng = np.random.default_rng(5)
+    t = rng.normal(size=(200, 3))
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    frames = frames_from_tangents(t)
+    crosses = np.cross(t[:, None, :], np.eye(3)[None, :, :])
+    best = crosses[np.arange(len(t)), np.argmax(np.linalg.norm(crosses, axis=2), axis=1)]
+    np.testing.assert_allclose(frames[1], best / np.linalg.norm(best, axis=1, keepdims=True), atol=1e-12)
+    np.testing.assert_allclose(frames[2], np.cross(t, frames[1]), atol=1e-12)
+
+
+def test_cylinder_along_factor_scales_the_axial_part():
+    """With along = F the axial deviation counts against F rho, the radial one against rho."""
+    frames = frames_from_tangents(np.array([[1.0, 0, 0], [1.0, 0, 0]]))
+    dev = np.array([[0.02, 0.0, 0.0], [0.0, 0.006, 0.008]])
+    rho = np.array([0.01, 0.01])
+    np.testing.assert_allclose(violation_ratios(dev, rho, ConstraintType.CYLINDER, frames, along=4.0), [0.5, 1.0])
+    np.testing.assert_allclose(violation_ratios(dev, rho, ConstraintType.CYLINDER, frames), [2.0, 1.0])
+
+
+def test_smooth_axis_follows_the_path_on_the_tremor_laden_sample():
+    """On the shipped obstacle course (tremor of 1-3 mm at 8-12 Hz) the smooth cylinder axis is within
+    10 degrees of the intended path's tangent at 97 % of the samples where the hand moves (95th
+    percentile below 10 degrees); the paper's raw-step axis is not (more than 45 degrees off at over a
+    third of all samples). The intended path is regenerated from the seed that made the sample."""
+    from app.io import read_demonstration
+    from app.synthetic import obstacle_course
+
+    demo = read_demonstration(RECORDINGS / "obstacle_course_synthetic.csv")
+    result = optimize_demonstration(demo, OptimizationConfig(constraint="cylinder"))
+    smooth = result.position.frames[0]
+    plan = obstacle_course(n_samples=60001, duration=60.0, seed=0)  # recordings/make_samples.py
+    velocity = np.gradient(plan.ideal, plan.t, axis=0)
+    speed = np.linalg.norm(velocity, axis=1)
+    nearest = np.empty(demo.n_samples, dtype=int)
+    for j, (t, p) in enumerate(zip(demo.t, demo.position, strict=True)):  # the robot lags the hand a little
+        lo, hi = np.searchsorted(plan.t, [t - 0.3, t + 0.3])
+        nearest[j] = lo + int(np.argmin(np.linalg.norm(plan.ideal[lo:hi] - p, axis=1)))
+    tangent = velocity[nearest] / np.maximum(speed[nearest], 1e-12)[:, None]
+    moving = speed[nearest] > 0.2 * np.median(speed[speed > 1e-4])
+
+    def degrees(axis):
+        return np.degrees(np.arccos(np.clip(np.abs(np.sum(axis * tangent, axis=1)), 0.0, 1.0)))
+
+    assert moving.mean() > 0.9
+    smooth_angle = degrees(smooth)[moving]
+    assert np.mean(smooth_angle <= 10.0) >= 0.97 and np.percentile(smooth_angle, 95) <= 10.0
+    raw = degrees(cylinder_frames(demo.position)[0])
+    assert np.mean(raw > 45.0) > 0.33

@@ -167,3 +167,98 @@ def test_tolerance_column_is_used_directly():
     result = optimize_demonstration(Demonstration(t, p, tolerance=rho), OptimizationConfig(constraint="ball"))
     dev = np.linalg.norm(result.position.spline.evaluate(result.demonstration.u) - p, axis=1)
     assert np.all(dev <= rho * (1 + 1e-6))
+
+
+def _corner_pause_demo(n=1500, seed=2):
+    """A hand moving along x, stopping 3 s at a right-angle corner, then along y; tremor and one jerk."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 15.0, n)
+    s = np.clip(t / 6.0, 0, 1)
+    r = np.clip((t - 9.0) / 6.0, 0, 1)
+    smooth = lambda x: x**3 * (10 - 15 * x + 6 * x**2)  # noqa: E731
+    p = np.c_[0.3 * smooth(s), 0.3 * smooth(r), np.zeros(n)]
+    p += 1.5e-3 * np.sin(2 * np.pi * 10 * t)[:, None] * rng.normal(size=3)
+    p[(t > 7.0) & (t < 7.1)] += [0, 0, 7e-3]  # an involuntary jerk during the pause
+    stiffness = np.where((t > 5.0) & (t < 10.0), 1.0, 0.2)  # careful at the corner
+    return Demonstration(t, p, stiffness=stiffness)
+
+
+@pytest.mark.parametrize("kind", list(ConstraintType))
+def test_minimal_control_points_are_feasible_and_no_more_than_the_papers(course_demo, kind):
+    """control_points = minimal: a feasible spline with <= Alg. 1's N + 1, the report naming both and
+    carrying the metrics of both; the paper's spline is the default run's."""
+    config = OptimizationConfig(constraint=kind, control_points="minimal")
+    result = optimize_demonstration(course_demo, config)
+    paper = optimize_demonstration(course_demo, OptimizationConfig(constraint=kind))
+    report = result.report()
+    assert report["n_control_points"] <= report["n_control_points_paper"] == paper.report()["n_control_points"]
+    assert result.position.feasible and report["feasible"]
+    assert report["paper"]["n_control_points"] == report["n_control_points_paper"]
+    assert report["paper"]["J2"] == pytest.approx(paper.position.J2, rel=1e-9)
+    assert set(report["metrics"]) == {"demonstration", "optimized", "paper"}
+    assert paper.report()["n_control_points_paper"] == paper.report()["n_control_points"]
+
+
+def test_minimal_needs_far_fewer_control_points_on_a_corner_with_a_pause():
+    """With a corner, a pause and a jerk, the constrained problem is feasible with a fraction of Alg. 1's N."""
+    result = optimize_demonstration(_corner_pause_demo(), OptimizationConfig(constraint="ball", control_points="minimal"))
+    report = result.report()
+    assert report["n_control_points"] < 0.7 * report["n_control_points_paper"]
+    assert result.position.max_violation_ratio <= 1 + 1e-6
+
+
+def test_per_axis_box_tolerances_and_weights_come_from_the_csv():
+    """tolerance_x..z bound each axis under the box; weight scales J1 (eq. 5) and survives a round trip."""
+    from app.io import demonstration_csv, parse_demonstration_csv
+
+    demo = _corner_pause_demo(600)
+    n = demo.n_samples
+    axis = np.c_[np.full(n, 0.004), np.full(n, 0.008), np.full(n, 0.002)]
+    weight = np.where(np.arange(n) < n // 2, 1.0, 4.0)
+    text = demonstration_csv(Demonstration(demo.t, demo.position, axis_tolerance=axis, weight=weight))
+    assert text.splitlines()[0] == "t,x,y,z,tolerance_x,tolerance_y,tolerance_z,weight"
+    parsed = parse_demonstration_csv(text)
+    np.testing.assert_array_equal(parsed.axis_tolerance, axis)
+    np.testing.assert_array_equal(parsed.weight, weight)
+    result = optimize_demonstration(parsed, OptimizationConfig(constraint="box"))
+    dev = np.abs(result.position.spline.evaluate(parsed.u) - parsed.position)
+    assert np.all(dev <= axis * (1 + 1e-6))
+    assert np.any(dev[:, 2] > 0.99 * axis[:, 2])  # the tight axis is active
+    fitted = result.position.spline.evaluate(parsed.u)
+    assert result.position.J1 == pytest.approx(np.sum(weight * np.sum((fitted - parsed.position) ** 2, axis=1)))
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("t,x,y,z,tolerance_x,tolerance_y\n0,0,0,0,1,1\n", "a per-axis tolerance needs all of tolerance_x"),
+        ("t,x,y,z,weight\n0,0,0,0,1\n1,1,0,0,0\n2,2,0,0,1\n3,3,0,0,1\n", "weight must be > 0"),
+        ("t,x,y,z,tolerance_x,tolerance_y,tolerance_z\n" + "".join(f"{k},{k},0,0,0.01,-1,0.01\n" for k in range(4)),
+         "tolerance_y must be > 0 m"),
+    ],
+)
+def test_bad_axis_tolerances_and_weights_are_explained(text, message):
+    from app.io import parse_demonstration_csv
+
+    with pytest.raises(DemonstrationError, match=message):
+        parse_demonstration_csv(text)
+
+
+def test_tolerance_column_with_orientation_and_equal_limits_runs():
+    """Regression: a tolerance column with orientation and rho_min = rho_max no longer fails on NaN stiffness."""
+    w = tilted_welding(n_samples=400, duration=8.0, seed=1)
+    rho = np.full(400, 0.01)
+    demo = Demonstration(w.t, w.position, w.quaternion, tolerance=rho)
+    result = optimize_demonstration(demo, OptimizationConfig(rho_min=0.01, rho_max=0.01))
+    assert result.position.feasible and result.orientation.result.feasible
+
+
+def test_paper_tangent_keeps_the_raw_difference(course_demo):
+    """tangent = paper uses eq. (14)'s raw step; smooth differs from it."""
+    from app.splines import cylinder_frames
+
+    paper = optimize_demonstration(course_demo, OptimizationConfig(tangent="paper"))
+    np.testing.assert_array_equal(paper.position.frames, cylinder_frames(course_demo.position))
+    smooth = optimize_demonstration(course_demo, OptimizationConfig())
+    assert not np.allclose(smooth.position.frames[0], paper.position.frames[0])
+    assert smooth.position.feasible and paper.position.feasible

@@ -6,6 +6,7 @@ import pytest
 import scipy.interpolate
 import scipy.sparse as sp
 
+from app.errors import InfeasibleError
 from app.splines import (
     ConstraintType,
     FitCache,
@@ -15,8 +16,12 @@ from app.splines import (
     cylinder_frames,
     minimum_control_points,
     solve_constrained,
+    tolerance_from_stiffness,
     violation_ratios,
 )
+from app.splines.constraints import SampleConstraints
+from app.splines.minimal import minimal_control_points
+from app.splines.solve import decide_feasibility, feasible_radius, smallest_normal_eigenvalue
 from tests.conftest import wavy_samples
 
 LAM = 1e-4
@@ -168,3 +173,145 @@ def test_per_axis_box_tolerances_are_respected():
     dev = np.abs(problem.deviations(solution.control_points))
     assert np.all(dev <= per_axis * (1 + 1e-6))
     assert np.any(dev[:, 2] > 0.99 * per_axis[:, 2])  # the tight axis is active
+
+
+def _clarabel_margin(u, q, rho, n_control_points, kind, frames, along=1.0, ball=None):
+    """tau* = min over splines of max_j (ratio_j) - 1, by Clarabel's conic interior point (every sample a cone).
+
+    The constrained problem at this N is feasible exactly when tau* <= 0. ball = (center, radius):
+    also ||X - center||_F <= radius, center of shape (N - 1, 3) for the internal control points.
+    """
+    knots = clamped_uniform_knots(n_control_points)
+    B = scipy.interpolate.BSpline.design_matrix(u, knots, 3).toarray()
+    ni = n_control_points - 2
+    BI = B[:, 1:-1]
+    target = q - B[:, [0, -1]] @ q[[0, -1]]
+    nx = 3 * ni + 1  # internal control points by axis, then tau
+    rows, rhs, cones = [], [], []
+
+    def scaled(direction, j, scale):
+        r = np.zeros(nx)
+        for c in range(3):
+            r[c * ni : (c + 1) * ni] = direction[c] * BI[j] * scale
+        return r, direction @ target[j] * scale
+
+    tau = np.zeros(nx)
+    tau[-1] = 1.0
+    interior = range(1, len(u) - 1)
+    if kind is not ConstraintType.BALL:  # |d^T e_j| / rho <= 1 + tau: box axes, cylinder axis
+        for j in interior:
+            directions = np.eye(3) if kind is ConstraintType.BOX else frames[0, j : j + 1]
+            scale = 1 / rho[j] if kind is ConstraintType.BOX else 1 / (along * rho[j])
+            for d in directions:
+                r, t = scaled(d, j, scale)
+                rows += [r - tau, -r - tau]
+                rhs += [1 + t, 1 - t]
+        cones.append(clarabel.NonnegativeConeT(len(rows)))
+    if kind is not ConstraintType.BOX:  # ||P e_j|| / rho <= 1 + tau: ball, cylinder across
+        for j in interior:
+            rows.append(-tau)
+            rhs.append(1.0)
+            directions = np.eye(3) if kind is ConstraintType.BALL else frames[1:, j]
+            for d in directions:
+                r, t = scaled(d, j, 1 / rho[j])
+                rows.append(r)
+                rhs.append(t)
+            cones.append(clarabel.SecondOrderConeT(1 + len(directions)))
+    if ball is not None:
+        center, radius = ball
+        rows.append(np.zeros(nx))
+        rhs.append(radius)
+        for k in range(3 * ni):
+            r = np.zeros(nx)
+            r[k] = -1.0
+            rows.append(r)
+            rhs.append(-center.T.ravel()[k])
+        cones.append(clarabel.SecondOrderConeT(1 + 3 * ni))
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    P = sp.csc_matrix((nx, nx))
+    solution = clarabel.DefaultSolver(P, tau, sp.csc_matrix(np.array(rows)), np.array(rhs), cones, settings).solve()
+    return float(solution.x[-1])
+
+
+@pytest.fixture(scope="module")
+def flipping_course():
+    """500 samples of the obstacle course (corners, pauses, jerks) whose feasibility flips between N."""
+    from app.synthetic import obstacle_course
+
+    d = obstacle_course(n_samples=500, duration=10.0, seed=3)
+    u = (d.t - d.t[0]) / (d.t[-1] - d.t[0])
+    return u, d.position, tolerance_from_stiffness(d.stiffness, 0.004, 0.02)
+
+
+@pytest.mark.parametrize("kind", list(ConstraintType))
+def test_feasibility_decisions_match_clarabel_for_every_n(flipping_course, kind):
+    """Every N is decided as Clarabel's margin says (feasible iff tau* <= 0), flips included, and the
+    minimal search returns Clarabel's smallest feasible N."""
+    u, q, rho = flipping_course
+    frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
+    constraints = SampleConstraints(rho, kind, frames)
+    cache = FitCache(u, q, np.ones(len(u)))
+    paper = minimum_control_points(cache, constraints, str)
+    margins = {n: _clarabel_margin(u, q, rho, n, kind, frames) for n in range(16, 31)}
+    ours = {n: decide_feasibility(cache.problem(n), LAM, constraints) for n in margins}
+    for n, margin in margins.items():
+        if abs(margin) > 1e-6:  # a margin at rounding level could go either way
+            assert ours[n].feasible == (margin <= 0), (n, margin)
+        if ours[n].feasible:
+            assert ours[n].solution.max_violation_ratio <= 1 + 1e-6
+        else:
+            assert ours[n].margin > 0 and len(ours[n].certificate) > 0
+    if kind is ConstraintType.BOX:
+        feasible = [margins[n] <= 0 for n in sorted(margins)]
+        assert any(a and not b for a, b in zip(feasible, feasible[1:])), "the fixture must flip back"
+    smallest = min(n for n, m in margins.items() if m <= 0)
+    assert all(_clarabel_margin(u, q, rho, n, kind, frames) > 0 for n in range(4, 16))
+    minimal = minimal_control_points(cache, constraints, LAM, paper.n_control_points)
+    assert minimal.n_control_points == smallest < paper.n_control_points
+
+
+def test_an_infeasible_n_is_reported_as_infeasible_with_the_samples_to_blame(flipping_course):
+    """solve_constrained at an N that cannot meet the tolerances raises InfeasibleError (not a solver failure)."""
+    u, q, rho = flipping_course
+    problem = SplineFitProblem(u, q, np.ones(len(u)), 12)
+    assert _clarabel_margin(u, q, rho, 12, ConstraintType.BALL, None) > 0.01
+    with pytest.raises(InfeasibleError, match="no spline with 12 control points meets every tolerance"):
+        solve_constrained(problem, LAM, rho, ConstraintType.BALL)
+
+
+def test_a_certificate_is_infeasible_on_its_own_by_clarabel(flipping_course):
+    """A certificate's samples, with the radius that bounds every feasible spline, are infeasible for Clarabel;
+    and that radius does bound a feasible spline (found at a feasible N)."""
+    u, q, rho = flipping_course
+    constraints = SampleConstraints(rho, ConstraintType.BOX)
+    problem = SplineFitProblem(u, q, np.ones(len(u)), 14)
+    decision = decide_feasibility(problem, LAM, constraints)
+    assert not decision.feasible
+    center = problem.solve(0.0)[1:-1]
+    radius = feasible_radius(smallest_normal_eigenvalue(problem), problem.weights, constraints, 3)
+    keep = np.union1d([0, len(u) - 1], decision.certificate)
+    margin = _clarabel_margin(u[keep], q[keep], rho[keep], 14, ConstraintType.BOX, None, ball=(center, radius))
+    assert margin > 0
+    feasible_n = minimal_control_points(FitCache(u, q, np.ones(len(u))), constraints, LAM, 40).n_control_points
+    at = SplineFitProblem(u, q, np.ones(len(u)), feasible_n)
+    spline = decide_feasibility(at, LAM, constraints).solution.control_points
+    bound = feasible_radius(smallest_normal_eigenvalue(at), at.weights, constraints, 3)
+    assert np.linalg.norm(spline[1:-1] - at.solve(0.0)[1:-1]) <= bound
+
+
+@pytest.mark.parametrize("along", [0.5, 3.0])
+def test_cylinder_along_factor_scales_the_axial_limit_only(along):
+    """With along = F the solution keeps |e_t| <= F rho and ||e_n|| <= rho, and matches Clarabel's objective."""
+    u, q, rho = _fixture(seed=11)
+    frames = cylinder_frames(q)
+    constraints = SampleConstraints(rho, ConstraintType.CYLINDER, frames, along)
+    cache = FitCache(u, q, np.ones(len(u)))
+    search = minimum_control_points(cache, constraints, str)
+    problem = cache.problem(search.n_control_points)
+    solution = solve_constrained(problem, LAM, constraints, warm_start=search.control_points)
+    e = problem.deviations(solution.control_points)
+    axial = np.abs(np.sum(e * frames[0], axis=1))
+    radial = np.hypot(np.sum(e * frames[1], axis=1), np.sum(e * frames[2], axis=1))
+    assert np.all(axial <= along * rho * (1 + 1e-6)) and np.all(radial <= rho * (1 + 1e-6))
+    assert solution.feasible and solution.optimal

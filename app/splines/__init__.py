@@ -5,17 +5,21 @@ from app.splines.bspline import BSpline, basis_functions, clamped_uniform_knots,
 from app.splines.config import OptimizationConfig
 from app.splines.constraints import (
     ConstraintType,
+    SampleConstraints,
     constraint_type,
     cylinder_frames,
+    frames_from_tangents,
+    smooth_cylinder_frames,
     tolerance_from_stiffness,
     violation_ratios,
 )
+from app.splines.minimal import MinimalResult, minimal_control_points
 from app.splines.optimizer import TrajectoryOptimizer, optimize_demonstration
 from app.splines.result import OptimizationResult, OrientationSpline, SplineResult
 from app.splines.sampling import MAX_RATE_HZ, sample_times, sample_trajectory
 from app.splines.search import FitCache, SearchResult, minimum_control_points
 from app.splines.smoothing import SplineFitProblem, smoothing_spline
-from app.splines.solve import ConstrainedSolution, solve_constrained
+from app.splines.solve import ConstrainedSolution, FeasibilityDecision, decide_feasibility, solve_constrained
 
 __all__ = [
     "MAX_RATE_HZ",
@@ -23,10 +27,13 @@ __all__ = [
     "ConstrainedSolution",
     "ConstraintType",
     "Demonstration",
+    "FeasibilityDecision",
     "FitCache",
+    "MinimalResult",
     "OptimizationConfig",
     "OptimizationResult",
     "OrientationSpline",
+    "SampleConstraints",
     "SearchResult",
     "SplineFitProblem",
     "SplineResult",
@@ -35,11 +42,15 @@ __all__ = [
     "clamped_uniform_knots",
     "constraint_type",
     "cylinder_frames",
+    "decide_feasibility",
+    "frames_from_tangents",
+    "minimal_control_points",
     "minimum_control_points",
     "optimize_demonstration",
     "roughness_matrix",
     "sample_times",
     "sample_trajectory",
+    "smooth_cylinder_frames",
     "smoothing_spline",
     "solve_constrained",
     "tolerance_from_stiffness",

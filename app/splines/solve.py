@@ -217,11 +217,14 @@ def decide_feasibility(
             solves += 1
             if certificate is not None:
                 return FeasibilityDecision(False, None, np.unique(certificate[0]), certificate, margin, solves)
-            if failed is not None:
-                raise SolverError(
-                    f"the QP solver stopped with status {failed.status!r} on {failed.rows} rows at "
-                    f"N + 1 = {problem.n_control_points}, although the phase-1 LP finds those rows feasible"
-                )
+            if failed is not None:  # feasible rows, a slow QP: give it the full iteration budget
+                try:
+                    control_points = qp.solve(control_points)
+                except _QPFailed as failure:
+                    raise SolverError(
+                        f"the QP solver stopped with status {failure.status!r} on {failure.rows} rows at "
+                        f"N + 1 = {problem.n_control_points}, although the phase-1 LP finds those rows feasible"
+                    ) from None
             if rounds == 1:
                 try:
                     control_points = qp.solve(control_points)
