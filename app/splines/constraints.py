@@ -68,12 +68,25 @@ class SampleConstraints:
             samples: Shape (k,), indices of the rows of deviations, or None for all.
         """
         if samples is None:
+            if self.kind is ConstraintType.CYLINDER:
+                return self._cylinder_ratios(deviations)
             return violation_ratios(deviations, self.tolerance, self.kind, self.frames, self.along)
         frames = None if self.frames is None else self.frames[:, samples]
         return violation_ratios(deviations, self.tolerance[samples], self.kind, frames, self.along)
 
     def __call__(self, deviations: np.ndarray) -> np.ndarray:
         return self.ratios(deviations)
+
+    def _cylinder_ratios(self, deviations: np.ndarray) -> np.ndarray:
+        """eq. (14)-(15) at every sample, on contiguous per-component arrays (the hot path)."""
+        frames_t = self.__dict__.get("_frames_t")
+        if frames_t is None:
+            frames_t = np.ascontiguousarray(self.frames.transpose(0, 2, 1))  # (axis, component, sample)
+            object.__setattr__(self, "_frames_t", frames_t)
+        d = np.ascontiguousarray(deviations.T)
+        along, normal, binormal = (f[0] * d[0] + f[1] * d[1] + f[2] * d[2] for f in frames_t)
+        axial = np.abs(along) if self.along == 1.0 else np.abs(along) / self.along
+        return np.maximum(axial, np.sqrt(normal * normal + binormal * binormal)) / self.tolerance
 
 
 def constraint_type(name: str | ConstraintType) -> ConstraintType:
@@ -229,18 +242,22 @@ def violation_ratios(
         Shape (n + 1,).
     """
     if kind is ConstraintType.BOX:
-        rho = tolerance if tolerance.ndim == 2 else tolerance[:, None]
-        return np.max(np.abs(deviations) / rho, axis=1)
+        scaled = np.abs(deviations) / tolerance if tolerance.ndim == 2 else np.abs(deviations)
+        worst = scaled[:, 0]
+        for axis in range(1, scaled.shape[1]):  # a column-wise maximum: faster than max(axis=1) on (n, 3)
+            worst = np.maximum(worst, scaled[:, axis])
+        return worst if tolerance.ndim == 2 else worst / tolerance
     if kind is ConstraintType.BALL:
-        return np.linalg.norm(deviations, axis=1) / tolerance
+        return np.sqrt(np.einsum("jc,jc->j", deviations, deviations)) / tolerance
     if frames is None:
         raise InvalidParameterError("cylinder constraints need the frames of cylinder_frames()")
     axial = np.abs(_rowdot(frames[0], deviations))
-    radial = np.hypot(_rowdot(frames[1], deviations), _rowdot(frames[2], deviations))
+    normal, binormal = _rowdot(frames[1], deviations), _rowdot(frames[2], deviations)
+    radial = np.sqrt(normal * normal + binormal * binormal)
     if along != 1.0:
         axial = axial / along
     return np.maximum(axial, radial) / tolerance
 
 
 def _rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
+    return np.einsum("jc,jc->j", a, b)

@@ -50,9 +50,25 @@ class TrajectoryOptimizer:
         self._caches: dict[str, FitCache] = {}
         self._max_cached = max_cached
         self._lock = threading.Lock()
+        self._keys: dict[tuple[int, int, int], tuple[object, str]] = {}  # identity -> (samples kept alive, digest)
 
-    def _cache(self, u: np.ndarray, points: np.ndarray, weights: np.ndarray) -> FitCache:
-        key = fit_key(u, points, weights, 3)
+    def _key(self, demo: Demonstration, points: np.ndarray, channel: str) -> str:
+        """The digest of a channel's samples, remembered per demonstration object: the live sliders
+        re-run the same demonstration, and hashing 57,000 samples costs milliseconds."""
+        identity = (id(demo), id(points), hash(channel))
+        with self._lock:
+            kept = self._keys.get(identity)
+            if kept is not None and kept[0][0] is demo and kept[0][1] is points:
+                return kept[1]
+        key = fit_key(demo.u, points, demo.weights, 3)
+        with self._lock:
+            self._keys[identity] = ((demo, points), key)
+            while len(self._keys) > 2 * self._max_cached:
+                self._keys.pop(next(iter(self._keys)))
+        return key
+
+    def _cache(self, u: np.ndarray, points: np.ndarray, weights: np.ndarray, key: str | None = None) -> FitCache:
+        key = key or fit_key(u, points, weights, 3)
         with self._lock:
             cache = self._caches.pop(key, None) or FitCache(u, points, weights)
             self._caches[key] = cache  # most recent last
@@ -69,20 +85,27 @@ class TrajectoryOptimizer:
             rho = demo.box_tolerance(config)
         else:
             rho = demo.position_tolerance(config)
-        position = self._channel(u, demo.position, weights, rho, config.constraint, config, deadline, "m")
+        key = self._key(demo, demo.position, "position")
+        position = self._channel(u, demo.position, weights, rho, config.constraint, config, deadline, "m", key)
         orientation = None
         if demo.quaternion is not None:
             reference = mean_quaternion(demo.quaternion)
-            vectors = rotation_vectors(demo.quaternion, reference)
+            vectors = self._rotation_vectors(demo, reference)
             rho_rot = tolerance_from_stiffness(
                 demo.sigma(config), config.rho_min_rot, config.rho_max_rot, config.mapping_shape
             )
-            result = self._channel(u, vectors, weights, rho_rot, config.rotation_constraint, config, deadline, "rad")
+            key = self._key(demo, demo.quaternion, "orientation")
+            result = self._channel(
+                u, vectors, weights, rho_rot, config.rotation_constraint, config, deadline, "rad", key
+            )
             orientation = OrientationSpline(result, reference)
         return OptimizationResult(demo, config, position, orientation)
 
-    def _channel(self, u, points, weights, rho, kind, config, deadline, unit) -> SplineResult:
-        cache = self._cache(u, points, weights)
+    def _rotation_vectors(self, demo: Demonstration, reference: np.ndarray) -> np.ndarray:
+        return rotation_vectors(demo.quaternion, reference)
+
+    def _channel(self, u, points, weights, rho, kind, config, deadline, unit, key=None) -> SplineResult:
+        cache = self._cache(u, points, weights, key)
         with cache.lock:  # one optimization at a time fills and reads a demonstration's fits
             return self._solve_channel(cache, points, rho, kind, config, deadline, unit)
 
@@ -143,19 +166,25 @@ def _frames(cache: FitCache, rho: np.ndarray, config: OptimizationConfig, descri
 
 def _spline_result(cache, problem, solution, approximating, constraints, config, search, solve_seconds) -> SplineResult:
     final = solution.control_points
-    fitted = problem.evaluate(final)  # once, for both the ratios and J1
-    smoothing = problem.solve(config.lam) if config.lam > 0 else approximating
     rho = constraints.tolerance
+    roughness = problem.roughness(final)
+    if solution.ratios is not None:  # the solve measured every sample already
+        ratios = solution.ratios
+        approximation = max(0.0, problem.quadratic_cost(final, config.lam) - config.lam * roughness)
+    else:
+        fitted = problem.evaluate(final)
+        ratios = constraints.ratios(fitted - cache.points)
+        approximation = approximation_error(fitted, cache.points, cache.weights)
     return SplineResult(
         spline=BSpline(final),
         approximating=BSpline(approximating),
-        smoothing=BSpline(smoothing),
+        smoothing=BSpline(problem.solve(config.lam) if config.lam > 0 else approximating),
         tolerance=rho if rho.ndim == 1 else rho.min(axis=1),
-        ratios=constraints.ratios(fitted - cache.points),
+        ratios=ratios,
         constraint=constraints.kind,
         lam=config.lam,
-        J1=approximation_error(fitted, cache.points, cache.weights),
-        J2=problem.roughness(final),
+        J1=approximation,
+        J2=roughness,
         max_violation_ratio=solution.max_violation_ratio,
         optimal=solution.optimal,
         search_seconds=search.seconds,

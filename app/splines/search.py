@@ -29,7 +29,8 @@ import scipy.linalg
 
 from app.errors import BudgetExceededError, InfeasibleError
 from app.splines.constraints import SampleConstraints
-from app.splines.smoothing import SplineFitProblem
+from app.splines.bspline import clamped_uniform_knots
+from app.splines.smoothing import SplineFitProblem, basis_rows
 
 __all__ = ["FitCache", "SearchResult", "minimum_control_points"]
 
@@ -63,6 +64,7 @@ class FitCache:
         self._eigenvalues: dict[int, float] = {}  # N + 1 -> mu_min of the interior normal matrix
         self._bands: dict[int, np.ndarray] = {}  # N + 1 -> that matrix, (p + 1, N - 1) banded
         self._witnesses: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # N + 1 -> (samples, deviations)
+        self._stack: dict | None = None  # witness_stack's results until the witnesses change
         self._problems: OrderedDict[int, SplineFitProblem] = OrderedDict()
         self._kept = kept_problems
         self._lock = threading.Lock()
@@ -147,6 +149,28 @@ class FitCache:
         """Remember where the fit at this N was worst (the constraints' view at the time)."""
         with self._lock:
             self._witnesses[n_control_points] = (samples, deviations)
+            self._stack = None
+
+    def witness_stack(self, candidates: range) -> tuple[np.ndarray, np.ndarray] | None:
+        """Witnesses of the leading run of candidates (values of N) that have _WITNESSES of them, stacked:
+        samples, shape (m, k), and deviations, shape (m, k, d); None if the first has none."""
+        with self._lock:
+            if self._stack is None:
+                self._stack = {}
+            first = candidates[0] if len(candidates) else None
+            if first in self._stack:
+                return self._stack[first]
+            rows = []
+            for n in candidates:
+                kept = self._witnesses.get(n + 1)
+                if kept is None or len(kept[0]) != _WITNESSES:
+                    break
+                rows.append(kept)
+            stack = None
+            if rows:
+                stack = (np.stack([r[0] for r in rows]), np.stack([r[1] for r in rows]))
+            self._stack[first] = stack
+            return stack
 
 
 def fit_key(u: np.ndarray, points: np.ndarray, weights: np.ndarray, degree: int) -> str:
@@ -205,10 +229,22 @@ def minimum_control_points(
     workers = max(1, min(_WORKERS, n_max))
     candidates = range(max(n_start, cache.degree), n_max + 1)
     stride = np.arange(0, cache.n_samples, _STRIDE)
-    hint = stride
+    hint: tuple[np.ndarray, ...] = (stride,)
     with ThreadPoolExecutor(workers) if workers > 1 else _Inline() as pool:
         position = 0
         while position < len(candidates):
+            if isinstance(ratios, SampleConstraints):
+                # Every N from here whose kept witnesses still violate is refuted in one vectorized step.
+                skipped, witness_best = _refuted_run(cache, ratios, candidates[position:])
+                if skipped:
+                    n_tried += skipped
+                    position += skipped
+                    if witness_best is not None and (best is None or witness_best[0] < best[0]):
+                        best = witness_best
+                    kept = cache.witnesses(candidates[position - 1] + 1)
+                    hint = (stride, kept[0])
+                    if position >= len(candidates):
+                        break
             n = candidates[position]
             problems: dict[int, SplineFitProblem] = {}
             if not cache.is_fitted(n + 1):
@@ -226,7 +262,7 @@ def minimum_control_points(
                 if best is None or ratio < best[0]:
                     best = (ratio, n, worst)
                 kept = cache.witnesses(n + 1)
-                hint = stride if kept is None else np.union1d(kept[0], stride)
+                hint = (stride,) if kept is None else (stride, kept[0])  # for the next N
             if deadline is not None and time.perf_counter() > deadline:
                 where = (
                     f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} "
@@ -256,13 +292,14 @@ def _check(
     constraints: SampleConstraints | Callable[[np.ndarray], np.ndarray],
     n: int,
     problem: SplineFitProblem | None,
-    hint: np.ndarray,
+    hint: tuple[np.ndarray, ...],
 ) -> tuple[float, int, bool] | None:
     """(largest ratio found, its sample, whether every sample was evaluated), None if singular.
 
     A ratio above 1 at any sample proves the fit infeasible, so the cheap checks come first: the
     witnesses kept for this N, then the hint samples (the previous N's witnesses and a sparse
-    subset); only a fit that passes both is evaluated at every sample.
+    subset, evaluated from their own basis values); only a fit that passes both is evaluated at
+    every sample.
     """
     n_cp = n + 1
     subsets = isinstance(constraints, SampleConstraints)
@@ -272,18 +309,58 @@ def _check(
         worst = int(np.argmax(r))
         if r[worst] > 1.0:
             return float(r[worst]), int(kept[0][worst]), False
+        hint = (*hint, kept[0])
+    hint = np.unique(np.concatenate(hint))
     control_points = cache.approximating(n_cp)
     if control_points is None:
         return None
-    problem = problem or cache.problem(n_cp)
-    if subsets and kept is None:
-        dev = problem.evaluate_at(hint, control_points) - cache.points[hint]
+    if subsets:
+        if problem is not None:
+            dev = problem.evaluate_at(hint, control_points) - cache.points[hint]
+        else:
+            dev = _evaluate_at(cache, n_cp, hint, control_points) - cache.points[hint]
         r = constraints.ratios(dev, hint)
         if r.max() > 1.0:
             return _remember(cache, n_cp, hint, dev, r)
+    problem = problem or cache.problem(n_cp)
     dev = problem.deviations(control_points)
     r = constraints.ratios(dev) if subsets else constraints(dev)
     return _remember(cache, n_cp, None, dev, r)
+
+
+def _refuted_run(
+    cache: FitCache, constraints: SampleConstraints, candidates: range
+) -> tuple[int, tuple[float, int, int] | None]:
+    """How many leading candidates their kept witnesses refute, and the closest of those.
+
+    The witnesses of consecutive N are stacked and their ratios computed at once, so that a live
+    re-run over a few hundred refuted N costs one numpy pass instead of a few hundred.
+    """
+    stack = cache.witness_stack(candidates)
+    if stack is None:
+        return 0, None
+    samples, deviations = stack
+    m, k = samples.shape
+    r = constraints.ratios(deviations.reshape(m * k, -1), samples.ravel()).reshape(m, k)
+    worst = np.argmax(r, axis=1)
+    peak = r[np.arange(m), worst]
+    held = np.flatnonzero(peak <= 1.0)
+    count = int(held[0]) if len(held) else m
+    if count == 0:
+        return 0, None
+    closest = int(np.argmin(peak[:count]))
+    return count, (float(peak[closest]), candidates[closest], int(samples[closest, worst[closest]]))
+
+
+def _evaluate_at(cache: FitCache, n_cp: int, samples: np.ndarray, control_points: np.ndarray) -> np.ndarray:
+    """s(u_j) at a few samples from their own basis values (no basis at every sample needed)."""
+    p = cache.degree
+    spans, rows = basis_rows(clamped_uniform_knots(n_cp, p), cache.u[samples], p)
+    first = spans - p
+    out = rows[0, :, None] * control_points[first]
+    for a in range(1, p + 1):
+        out += rows[a, :, None] * control_points[first + a]
+    return out
 
 
 def _remember(cache, n_cp, samples, dev, r) -> tuple[float, int, bool]:

@@ -202,6 +202,23 @@ class SplineFitProblem:
         """J = J1 + lambda J2, eq. (5)."""
         return self.approximation_error(control_points) + lam * self.roughness(control_points)
 
+    def quadratic_cost(self, control_points: np.ndarray, lam: float) -> float:
+        """J of eq. (5) from the quadratic in the internal control points, tr(X^T M X) - 2 tr(b^T X) + J(X = 0):
+        no pass over the samples (J at X = 0 is evaluated once per lambda and kept)."""
+        band, rhs = self.interior_system(lam)
+        key = ("cost_at_zero", float(lam))
+        if key not in self.memo:
+            zero = control_points.copy()
+            zero[1:-1] = 0.0
+            self.memo[key] = self.cost(zero, lam)
+        x = control_points[1:-1]
+        p = band.shape[0] - 1
+        mx = band[p][:, None] * x  # diagonal
+        for k in range(1, p + 1):  # upper band row p - k holds the k-th superdiagonal at columns k..
+            mx[:-k] += band[p - k, k:][:, None] * x[k:]
+            mx[k:] += band[p - k, k:][:, None] * x[:-k]
+        return float(np.sum(x * mx) - 2.0 * np.sum(rhs * x) + self.memo[key])
+
 
 def basis_rows(knots: np.ndarray, u: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:
     """Knot spans, shape (k,), and basis values transposed, shape (p + 1, k), at sorted or any u.

@@ -50,7 +50,6 @@ __all__ = [
 FEASIBILITY_TOLERANCE = 1e-6  # the contract: every sample within (1 + 1e-6) rho_j
 _SHRINK = 1e-8  # the QP aims slightly inside the tolerance, so rounding never leaves it
 _CONVERGED = 1e-7  # a relaxation this close to feasible is accepted as the optimum
-_LATER_ROUNDS = 4  # after the first round of a feasibility decision, a larger share of samples joins
 _NEAR = 0.95  # samples above this ratio join the working set before they are violated
 SOLVER_NAME = "casadi/piqp (working set)"
 
@@ -69,6 +68,7 @@ class ConstrainedSolution:
         working_set_size: samples constrained in the last QP.
         status: a short human-readable account of how the solve ended.
         solver: name of the numerical solver.
+        ratios: Shape (n + 1,), the violation ratio of every sample at the solution, or None.
     """
 
     control_points: np.ndarray
@@ -80,6 +80,7 @@ class ConstrainedSolution:
     working_set_size: int
     status: str
     solver: str = SOLVER_NAME
+    ratios: np.ndarray | None = None
 
     @property
     def feasible(self) -> bool:
@@ -206,40 +207,26 @@ def decide_feasibility(
     qp.add_rows(prior_rows)
     solves = 0
     for rounds in range(1, max_rounds + 1):
-        failed = None
-        if rounds > 1:  # the first round always runs the LP; later ones only when the QP fails
-            try:
-                control_points = qp.solve(control_points, _DECISION_OPTIONS)
-            except _QPFailed as failure:
-                failed = failure
-        if rounds == 1 or failed is not None:
-            margin, certificate = qp.phase_one(*qp.center_and_radius())
-            solves += 1
-            if certificate is not None:
-                return FeasibilityDecision(False, None, np.unique(certificate[0]), certificate, margin, solves)
-            if failed is not None:  # feasible rows, a slow QP: give it the full iteration budget
-                try:
-                    control_points = qp.solve(control_points)
-                except _QPFailed as failure:
-                    raise SolverError(
-                        f"the QP solver stopped with status {failure.status!r} on {failure.rows} rows at "
-                        f"N + 1 = {problem.n_control_points}, although the phase-1 LP finds those rows feasible"
-                    ) from None
-            if rounds == 1:
-                try:
-                    control_points = qp.solve(control_points)
-                except _QPFailed as failure:
-                    raise SolverError(
-                        f"the QP solver stopped with status {failure.status!r} on {failure.rows} rows at N + 1 = "
-                        f"{problem.n_control_points}, although the phase-1 LP finds those rows feasible"
-                    ) from None
+        # The LP first: an infeasible working set is proven so at once, and the QP, which an
+        # infeasible QP would run to its iteration limit, only ever sees feasible rows.
+        margin, certificate = qp.phase_one(*qp.center_and_radius())
+        solves += 1
+        if certificate is not None:
+            return FeasibilityDecision(False, None, np.unique(certificate[0]), certificate, margin, solves)
+        try:
+            control_points = qp.solve(control_points)
+        except _QPFailed as failure:
+            raise SolverError(
+                f"the QP solver stopped with status {failure.status!r} on {failure.rows} rows at "
+                f"N + 1 = {problem.n_control_points}, although the phase-1 LP finds those rows feasible"
+            ) from None
         solves += 1
         ratios = qp.ratios(control_points)
         if ratios.max() <= 1.0 + _CONVERGED:
-            objective = problem.cost(control_points, lam)
+            objective = problem.quadratic_cost(control_points, lam)
             solution = ConstrainedSolution(
                 control_points, objective, objective, float(ratios.max()), True, rounds,
-                qp.n_samples_constrained, f"optimal after {rounds} working-set rounds",
+                qp.n_samples_constrained, f"optimal after {rounds} working-set rounds", ratios=ratios,
             )  # fmt: skip
             return FeasibilityDecision(True, solution, np.zeros(0, int), None, 0.0, solves)
         if deadline is not None and time.perf_counter() > deadline:
@@ -247,7 +234,7 @@ def decide_feasibility(
                 f"deciding whether {problem.n_control_points} control points can meet every tolerance ran out "
                 "of the time budget; raise the time budget or use control_points = paper"
             )
-        qp.extend(control_points, ratios, cap=_LATER_ROUNDS * cap)
+        qp.extend(control_points, ratios, cap=cap)
     raise SolverError(
         f"deciding whether {problem.n_control_points} control points can meet every tolerance took more "
         f"than {max_rounds} rounds"
@@ -263,7 +250,7 @@ def _constraints(tolerance, kind, frames, along) -> SampleConstraints:
 
 
 def _no_active_solution(problem, lam, control_points, ratios) -> ConstrainedSolution:
-    lower_bound = problem.cost(control_points, lam)
+    lower_bound = problem.quadratic_cost(control_points, lam)
     return ConstrainedSolution(
         control_points,
         lower_bound,
@@ -273,6 +260,7 @@ def _no_active_solution(problem, lam, control_points, ratios) -> ConstrainedSolu
         0,
         0,
         "no constraint is active: the unconstrained smoothing spline is inside every tolerance",
+        ratios=ratios,
     )
 
 
@@ -306,7 +294,7 @@ def _working_set_solve(
         if ratios.max() <= 1.0 + _CONVERGED:
             converged = True
             break
-    lower_bound = problem.cost(control_points, lam)  # the last relaxation's optimum bounds the true one
+    lower_bound = problem.quadratic_cost(control_points, lam)  # the last relaxation's optimum bounds the true one
     status = f"optimal after {rounds} working-set rounds" if converged else ""
     if not converged or ratios.max() > 1.0 + FEASIBILITY_TOLERANCE:
         if warm_start is None or qp.ratios(warm_start).max() > 1.0:
@@ -323,7 +311,7 @@ def _working_set_solve(
         ratios = qp.ratios(control_points)
         reason = "ran out of its time budget" if rounds < max_rounds else f"stopped after {rounds} rounds"
         status = f"the working set {reason}; blended toward the feasible warm start"
-    objective = problem.cost(control_points, lam)
+    objective = problem.quadratic_cost(control_points, lam)
     return ConstrainedSolution(
         control_points,
         objective,
@@ -333,6 +321,7 @@ def _working_set_solve(
         rounds,
         qp.n_samples_constrained,
         status,
+        ratios=ratios,
     )
 
 
@@ -370,12 +359,6 @@ class _WorkingSetQP:
         self.band, self.rhs = problem.interior_system(lam)
         # q_j minus the fixed end control points' share of s(u_j): e_j = B_I,j X - target_j. Only the
         # samples of the first and last spans see the end control points.
-        p, last = problem.degree, problem.n_control_points - 1
-        first_span = (problem.spans - p == 0)[:, None]
-        last_span = (problem.spans == last)[:, None]
-        q0, qn = problem.end_points
-        self.target = problem.points - np.where(first_span, problem.basis[:, :1] * q0, 0.0)
-        self.target -= np.where(last_span, problem.basis[:, p : p + 1] * qn, 0.0)
         self.interior_samples = np.arange(1, problem.points.shape[0] - 1)
         self._rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (samples, directions, scales)
         self._constrained = np.zeros(problem.points.shape[0], dtype=bool)
@@ -492,10 +475,21 @@ class _WorkingSetQP:
         """The scaled rows: (A, shape (m, d (N - 1)); offsets c, shape (m,); row index, shape (m,))."""
         samples, directions, scales = self.rows()
         matrix, offset = _constraint_matrix(
-            self.problem.spans[samples], self.problem.basis_t[:, samples], self.target[samples],
+            self.problem.spans[samples], self.problem.basis_t[:, samples], self._target(samples),
             directions, scales, self.n_interior, self.problem.degree,
         )  # fmt: skip
         return matrix, offset, samples
+
+    def _target(self, samples: np.ndarray) -> np.ndarray:
+        """q_j minus the fixed end control points' share of s(u_j), so that e_j = B_I,j X - target_j
+        (only the samples of the first and last spans see the end control points)."""
+        p, problem = self.problem.degree, self.problem
+        spans = problem.spans[samples]
+        target = problem.points[samples].copy()
+        first, last = spans - p == 0, spans == problem.n_control_points - 1
+        target[first] -= problem.basis_t[0, samples[first], None] * problem.points[0]
+        target[last] -= problem.basis_t[p, samples[last], None] * problem.points[-1]
+        return target
 
     def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every row so far: (samples, shape (m,); directions, shape (m, d); scales 1 / tolerance, shape (m,))."""
@@ -577,12 +571,6 @@ _LP_OPTIONS = {  # the certificate is checked afterwards, so the LP need not be 
     "verbose": False,
     "print_problem": False,
     "piqp": {"eps_abs": 1e-7, "eps_rel": 1e-7, "verbose": False},
-}
-_DECISION_OPTIONS = {  # an infeasible QP runs to the iteration limit: keep it short, the LP decides
-    "error_on_fail": False,
-    "verbose": False,
-    "print_problem": False,
-    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "verbose": False, "max_iter": 60},
 }
 _PIQP_OPTIONS = {
     "error_on_fail": False,
