@@ -1,41 +1,57 @@
-"""Benchmark of the spline core (issue 2): minimum-N search, constrained solve, live re-runs.
+"""Benchmark of the spline core: Alg. 1, the constrained solve, live re-runs, the minimal-N search.
 
-    python bench/bench_splines.py [--sizes 1000 6000 57000] [--baseline-max 6000]
+    python bench/bench_splines.py [--sizes 1000 6000 57000] [--ipopt-max 6000] [--no-baseline]
 
 Realistic demonstrations (app.synthetic.obstacle_course: ~1.5 m of path with sharp corners,
 8-12 Hz tremor of 1-3 mm, involuntary jerks of 4-8 mm with one inside a rho_min zone) at
 100 Hz for 1,000 and 6,000 samples and at 1 kHz for 57,000 (the paper's 57.45 s demonstration).
-For each constraint type it prints the N found, the search and solve times, the worst violation
-ratio, and compares the second stage with a straightforward CasADi formulation (every sample a
-constraint, IPOPT) solved in the same process at the sizes where that baseline finishes.
-Figures are printed, never asserted.
+
+The machine is shared, so every figure of this code is printed next to the same figure of a
+*baseline measured in the same process*: the spline package as it was before this round
+(git commit BASELINE_COMMIT, extracted to a temporary folder and imported as ``baseline_app``).
+Their ratio does not depend on how busy the cores are. The IPOPT comparison (every sample a
+constraint, CasADi SX + IPOPT) is first solve against first solve and warm against warm, all
+measured in this run. Figures are printed, never asserted.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import os
+import re
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import casadi
 import numpy as np
 import scipy.sparse as sp
 
-from app.splines import (
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from app.splines import (  # noqa: E402
     ConstraintType,
     Demonstration,
     FitCache,
     OptimizationConfig,
+    SampleConstraints,
     TrajectoryOptimizer,
     cylinder_frames,
+    minimal_control_points,
     minimum_control_points,
     solve_constrained,
     tolerance_from_stiffness,
-    violation_ratios,
 )
-from app.synthetic import obstacle_course
+from app.synthetic import obstacle_course  # noqa: E402
 
 LAM = 1e-5
+BASELINE_COMMIT = "9149974"  # the spline core before round 2 (issue 13)
+LIMITS = ((0.0055, 0.025), (0.005, 0.022), (0.006, 0.024), (0.005, 0.025))  # slider moves
 
 
 def demonstration(n: int) -> Demonstration:
@@ -44,17 +60,47 @@ def demonstration(n: int) -> Demonstration:
     return Demonstration(d.t, d.position, stiffness=d.stiffness)
 
 
-def ipopt_baseline(problem, rho, kind, frames, warm):
-    """Every sample a constraint, CasADi SX + IPOPT: (build seconds, solve seconds, objective)."""
+def load_baseline():
+    """The baseline spline package, imported as baseline_app (None if git cannot provide it)."""
+    folder = Path(tempfile.gettempdir()) / f"bench_splines_baseline_{BASELINE_COMMIT}"
+    package = folder / "baseline_app"
+    if not package.exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        try:
+            archive = subprocess.run(
+                ["git", "-C", str(ROOT), "archive", BASELINE_COMMIT, "app"], check=True, capture_output=True
+            ).stdout
+        except (OSError, subprocess.CalledProcessError):
+            return None
+        subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+        (folder / "app").rename(package)
+        for path in package.rglob("*.py"):
+            text = path.read_text(encoding="utf-8")
+            path.write_text(re.sub(r"\bapp\.", "baseline_app.", text).replace("from app import", "from baseline_app import"))
+    sys.path.insert(0, str(folder))
+    return importlib.import_module("baseline_app.splines")
+
+
+def timed(fn, repeats: int = 1) -> tuple[float, list[float], object]:
+    """(first, all times in s, last result)."""
+    times, result = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - start)
+    return times[0], times, result
+
+
+def ipopt_problem(problem, rho, kind, frames):
+    """Every sample a constraint, CasADi SX + IPOPT: (build seconds, solver, bounds)."""
     start = time.perf_counter()
     ni = problem.n_control_points - 2
     band, rhs = problem.interior_system(LAM)
     diagonals = [band[3 - k, k:] for k in range(4)]
     M = sp.diags(diagonals + diagonals[1:], [0, 1, 2, 3, -1, -2, -3], shape=(ni, ni)).tocsc()
+    M.sort_indices()
     x = casadi.SX.sym("x", 3 * ni)
     X = casadi.reshape(x, ni, 3)
-    M = M.tocsc()
-    M.sort_indices()
     Md = casadi.DM(casadi.Sparsity(ni, ni, M.indptr.tolist(), M.indices.tolist()), M.data)
     objective = sum(
         casadi.dot(X[:, c], casadi.mtimes(Md, X[:, c])) - 2 * casadi.dot(casadi.DM(rhs[:, c]), X[:, c])
@@ -78,90 +124,152 @@ def ipopt_baseline(problem, rho, kind, frames, warm):
         lbg, ubg = -np.inf * np.ones(len(r)), r**2
     else:
         t, n_, b_ = (casadi.DM(frames[k, 1:-1]) for k in range(3))
-        axial = casadi.sum2(E * t)
-        radial = casadi.sum2(E * n_) ** 2 + casadi.sum2(E * b_) ** 2
-        g = casadi.vertcat(axial, radial)
+        g = casadi.vertcat(casadi.sum2(E * t), casadi.sum2(E * n_) ** 2 + casadi.sum2(E * b_) ** 2)
         lbg, ubg = np.r_[-r, -np.inf * np.ones(len(r))], np.r_[r, r**2]
-    solver = casadi.nlpsol(
-        "baseline",
-        "ipopt",
-        {"x": x, "f": objective, "g": g},
-        {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"},
-    )
-    built = time.perf_counter()
-    out = solver(x0=warm[1:-1].T.ravel(), lbg=lbg, ubg=ubg)
-    solved = time.perf_counter()
+    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
+    solver = casadi.nlpsol("baseline", "ipopt", {"x": x, "f": objective, "g": g}, options)
+    warm = casadi.nlpsol(
+        "baseline_warm", "ipopt", {"x": x, "f": objective, "g": g},
+        {**options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-9,
+         "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9},
+    )  # fmt: skip
+    return time.perf_counter() - start, solver, warm, lbg, ubg
+
+
+def ipopt_objective(problem, out) -> float:
+    ni = problem.n_control_points - 2
     interior = np.asarray(out["x"]).reshape(3, ni).T
-    control = np.vstack([problem.points[:1], interior, problem.points[-1:]])
-    return built - start, solved - built, problem.cost(control, LAM)
+    return problem.cost(np.vstack([problem.points[:1], interior, problem.points[-1:]]), LAM)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 6000, 57000])
-    parser.add_argument("--baseline-max", type=int, default=6000, help="largest n for the IPOPT baseline")
+    parser.add_argument("--ipopt-max", type=int, default=6000, help="largest n for the IPOPT comparison")
     parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--no-baseline", action="store_true", help="skip the in-process baseline")
+    parser.add_argument("--minimal-sizes", type=int, nargs="*", default=[6000, 57000])
     args = parser.parse_args()
+    base = None if args.no_baseline else load_baseline()
+    print(f"cores: {os.cpu_count()}, load average at start: {os.getloadavg()[0]:.1f}")
+    print(f"baseline: {'commit ' + BASELINE_COMMIT + ' in this process' if base else 'not run'}\n")
 
-    print("Second stage and search per constraint type (lambda = 1e-5, rho 5-25 mm)")
-    print("solve ms: median of repeated solves (the QP Hessian is kept per N and lambda, as in live re-runs);")
-    print("1st solve: the first solve, which also builds it; speed-up = IPOPT solve / median solve")
-    print(
-        f"{'n':>6} {'type':>9} {'N+1':>5} {'search ms':>10} {'solve ms':>9} {'max ratio':>12} "
-        f"{'1st solve':>9} {'ipopt build s':>13} {'ipopt solve s':>13} {'speed-up':>9} {'obj rel diff':>12}"
-    )
-    per_sample = {}
+    print("1. Alg. 1 from scratch (fresh fit cache) and the second stage (median of repeated solves), lambda 1e-5,")
+    print("   rho 5-25 mm, paper tangent; 'base' = the baseline in this process, 'x' = base / ours")
+    header = f"{'n':>6} {'type':>9} {'N+1':>5} {'alg1 ms':>9} {'base':>8} {'x':>5} {'solve ms':>9} {'base':>8} {'x':>5}"
+    print(header + f" {'max ratio':>12}")
     for n in args.sizes:
         demo = demonstration(n)
         rho = tolerance_from_stiffness(demo.stiffness, 0.005, 0.025)
         for kind in ConstraintType:
             frames = cylinder_frames(demo.position) if kind is ConstraintType.CYLINDER else None
+            constraints = SampleConstraints(rho, kind, frames)
             cache = FitCache(demo.u, demo.position, np.ones(n))
-            t0 = time.perf_counter()
-            search = minimum_control_points(cache, lambda d, k=kind, f=frames, r=rho: violation_ratios(d, r, k, f), str)
-            search_s = time.perf_counter() - t0
+            alg1, _, search = timed(lambda c=cache, k=constraints: minimum_control_points(c, k, str))
             problem = cache.problem(search.n_control_points)
-            times, solution = [], None
-            for _ in range(args.repeats):
-                t0 = time.perf_counter()
-                solution = solve_constrained(problem, LAM, rho, kind, frames, search.control_points)
-                times.append(time.perf_counter() - t0)
-            solve_s = statistics.median(times)
-            per_sample.setdefault(kind, []).append((n, search_s + solve_s))
-            line = (
-                f"{n:>6} {kind.value:>9} {search.n_control_points:>5} {search_s * 1e3:>10.1f} "
-                f"{solve_s * 1e3:>9.2f} {solution.max_violation_ratio:>12.9f} {times[0] * 1e3:>9.2f}"
+            _, solves, solution = timed(
+                lambda p=problem, k=constraints, s=search: solve_constrained(p, LAM, k, warm_start=s.control_points),
+                args.repeats,
             )
-            if n <= args.baseline_max:
-                build_s, ipopt_s, objective = ipopt_baseline(problem, rho, kind, frames, search.control_points)
-                diff = abs(objective - solution.objective) / solution.objective
-                line += f" {build_s:>13.2f} {ipopt_s:>13.3f} {ipopt_s / solve_s:>8.0f}x {diff:>12.2e}"
-            else:
-                line += f" {'(not run: the DESIGN.md prototype needed 35 s to build, >5 min for cylinder)':>40}"
-            print(line, flush=True)
+            line = f"{n:>6} {kind.value:>9} {search.n_control_points:>5} {alg1 * 1e3:>9.1f}"
+            base_alg1 = base_solve = None
+            if base:
+                bcache = base.FitCache(demo.u, demo.position, np.ones(n))
+                bratio = lambda d, k=kind, f=frames: base.violation_ratios(d, rho, base.ConstraintType(k.value), f)  # noqa: E731
+                base_alg1, _, bsearch = timed(lambda: base.minimum_control_points(bcache, bratio, str))
+                bproblem = bcache.problem(bsearch.n_control_points)
+                bkind = base.ConstraintType(kind.value)
+                _, bsolves, _ = timed(
+                    lambda: base.solve_constrained(bproblem, LAM, rho, bkind, frames, bsearch.control_points),
+                    args.repeats,
+                )
+                base_solve = statistics.median(bsolves)
+            solve = statistics.median(solves)
+            line += f" {base_alg1 * 1e3:>8.1f} {base_alg1 / alg1:>5.1f}" if base_alg1 else f" {'-':>8} {'-':>5}"
+            line += f" {solve * 1e3:>9.2f}"
+            line += f" {base_solve * 1e3:>8.2f} {base_solve / solve:>5.1f}" if base_solve else f" {'-':>8} {'-':>5}"
+            print(line + f" {solution.max_violation_ratio:>12.9f}", flush=True)
 
-    print("\nGrowth with n (search + solve, seconds per 1,000 samples)")
-    for kind, rows in per_sample.items():
-        print(f"  {kind.value:>9}: " + ", ".join(f"n={n}: {1e3 * s / n:.3f}" for n, s in rows))
+    print("\n2. The same second stage against IPOPT (every sample a constraint), like with like:")
+    print("   first solve = the first call after building; warm = a second call started from the first's solution")
+    print(
+        f"{'n':>6} {'type':>9} {'ours 1st ms':>11} {'ipopt 1st s':>11} {'x':>6} {'ours warm ms':>12} "
+        f"{'ipopt warm s':>12} {'x':>6} {'ipopt build s':>13} {'obj rel diff':>12}"
+    )
+    for n in [s for s in args.sizes if s <= args.ipopt_max]:
+        demo = demonstration(n)
+        rho = tolerance_from_stiffness(demo.stiffness, 0.005, 0.025)
+        for kind in ConstraintType:
+            frames = cylinder_frames(demo.position) if kind is ConstraintType.CYLINDER else None
+            constraints = SampleConstraints(rho, kind, frames)
+            cache = FitCache(demo.u, demo.position, np.ones(n))
+            search = minimum_control_points(cache, constraints, str)
+            problem = cache.problem(search.n_control_points)
+            first, solves, solution = timed(
+                lambda: solve_constrained(problem, LAM, constraints, warm_start=search.control_points), args.repeats
+            )
+            build, solver, warm_solver, lbg, ubg = ipopt_problem(problem, rho, kind, frames)
+            x0 = search.control_points[1:-1].T.ravel()
+            ipopt_first, _, out = timed(lambda: solver(x0=x0, lbg=lbg, ubg=ubg))
+            _, warm_times, _ = timed(
+                lambda: warm_solver(x0=out["x"], lam_x0=out["lam_x"], lam_g0=out["lam_g"], lbg=lbg, ubg=ubg), 3
+            )
+            ipopt_warm = statistics.median(warm_times)
+            ours_warm = statistics.median(solves[1:])
+            diff = abs(ipopt_objective(problem, out) - solution.objective) / solution.objective
+            print(
+                f"{n:>6} {kind.value:>9} {first * 1e3:>11.2f} {ipopt_first:>11.3f} {ipopt_first / first:>5.0f}x "
+                f"{ours_warm * 1e3:>12.2f} {ipopt_warm:>12.3f} {ipopt_warm / ours_warm:>5.0f}x {build:>13.2f} {diff:>12.2e}",
+                flush=True,
+            )
 
-    print("\nWhole pipeline (search + solve), the live-slider case and from scratch")
+    print("\n3. Whole pipeline (TrajectoryOptimizer.optimize: Alg. 1 + second stage + result), default settings")
+    print("   (smooth tangent for the cylinder): from scratch, and the live case of only the limits changed (median of 4)")
     for n in [s for s in args.sizes if s >= 6000]:
         demo = demonstration(n)
         for kind in ConstraintType:
             optimizer = TrajectoryOptimizer()
-            t0 = time.perf_counter()
-            optimizer.optimize(demo, OptimizationConfig(constraint=kind))
-            scratch = time.perf_counter() - t0
-            live = []
-            for rho_min, rho_max in ((0.0055, 0.025), (0.005, 0.022), (0.006, 0.024), (0.005, 0.025)):
-                t0 = time.perf_counter()
-                optimizer.optimize(demo, OptimizationConfig(rho_min=rho_min, rho_max=rho_max, constraint=kind))
-                live.append(time.perf_counter() - t0)
-            print(
-                f"  n={n:>6} {kind.value:>9}: from scratch {scratch * 1e3:7.0f} ms; "
-                f"limits changed: median {statistics.median(live) * 1e3:6.1f} ms, max {max(live) * 1e3:6.1f} ms "
-                f"(ratio to scratch {statistics.median(live) / scratch:.3f})"
+            scratch, _, _ = timed(lambda o=optimizer, k=kind: o.optimize(demo, OptimizationConfig(constraint=k)))
+            live = [
+                timed(lambda o=optimizer, k=kind, a=a, b=b: o.optimize(
+                    demo, OptimizationConfig(rho_min=a, rho_max=b, constraint=k)))[0]
+                for a, b in LIMITS
+            ]  # fmt: skip
+            line = (
+                f"  n={n:>6} {kind.value:>9}: from scratch {scratch * 1e3:7.0f} ms; limits changed: median "
+                f"{statistics.median(live) * 1e3:6.1f} ms, max {max(live) * 1e3:6.1f} ms"
             )
+            if base:
+                boptimizer = base.TrajectoryOptimizer()
+                bdemo = base.Demonstration(demo.t, demo.position, stiffness=demo.stiffness)
+                bconfig = base.OptimizationConfig
+                bscratch, _, _ = timed(lambda: boptimizer.optimize(bdemo, bconfig(constraint=kind.value)))
+                blive = [
+                    timed(lambda a=a, b=b: boptimizer.optimize(
+                        bdemo, bconfig(rho_min=a, rho_max=b, constraint=kind.value)))[0]
+                    for a, b in LIMITS
+                ]  # fmt: skip
+                line += (
+                    f" | baseline (paper tangent): scratch {bscratch * 1e3:7.0f} ms, live median "
+                    f"{statistics.median(blive) * 1e3:6.1f} ms; live x {statistics.median(blive) / statistics.median(live):.1f}"
+                )
+            print(line, flush=True)
+
+    print("\n4. control_points = minimal: the smallest N whose constrained problem is feasible (every N below Alg. 1's")
+    print("   decided); search = the minimal-N search after Alg. 1, pipeline = the whole optimization from scratch")
+    for n in args.minimal_sizes:
+        demo = demonstration(n)
+        for kind in ConstraintType:
+            config = OptimizationConfig(constraint=kind, control_points="minimal")
+            pipeline, _, result = timed(lambda c=config: TrajectoryOptimizer().optimize(demo, c))
+            pos = result.position
+            print(
+                f"  n={n:>6} {kind.value:>9}: N+1 {pos.spline.n_control_points:>4} (Alg. 1: {pos.n_control_points_paper:>4}), "
+                f"{pos.n_decided} N decided, search {pos.minimal_seconds:6.2f} s, pipeline {pipeline:6.2f} s; "
+                f"J2 {pos.J2:.3g} (Alg. 1: {pos.paper.J2:.3g})",
+                flush=True,
+            )
+    print(f"\nload average at the end: {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":
