@@ -16,6 +16,7 @@ measured in this run. Figures are printed, never asserted.
 
 from __future__ import annotations
 
+# ruff: noqa: B023 (the lambdas of the timing loops are called at once, inside their iteration)
 import argparse
 import importlib
 import os
@@ -42,7 +43,6 @@ from app.splines import (  # noqa: E402
     SampleConstraints,
     TrajectoryOptimizer,
     cylinder_frames,
-    minimal_control_points,
     minimum_control_points,
     solve_constrained,
     tolerance_from_stiffness,
@@ -76,7 +76,9 @@ def load_baseline():
         (folder / "app").rename(package)
         for path in package.rglob("*.py"):
             text = path.read_text(encoding="utf-8")
-            path.write_text(re.sub(r"\bapp\.", "baseline_app.", text).replace("from app import", "from baseline_app import"))
+            path.write_text(
+                re.sub(r"\bapp\.", "baseline_app.", text).replace("from app import", "from baseline_app import")
+            )
     sys.path.insert(0, str(folder))
     return importlib.import_module("baseline_app.splines")
 
@@ -219,12 +221,15 @@ def main() -> None:
             diff = abs(ipopt_objective(problem, out) - solution.objective) / solution.objective
             print(
                 f"{n:>6} {kind.value:>9} {first * 1e3:>11.2f} {ipopt_first:>11.3f} {ipopt_first / first:>5.0f}x "
-                f"{ours_warm * 1e3:>12.2f} {ipopt_warm:>12.3f} {ipopt_warm / ours_warm:>5.0f}x {build:>13.2f} {diff:>12.2e}",
+                f"{ours_warm * 1e3:>12.2f} {ipopt_warm:>12.3f} {ipopt_warm / ours_warm:>5.0f}x "
+                f"{build:>13.2f} {diff:>12.2e}",
                 flush=True,
             )
 
     print("\n3. Whole pipeline (TrajectoryOptimizer.optimize: Alg. 1 + second stage + result), default settings")
-    print("   (smooth tangent for the cylinder): from scratch, and the live case of only the limits changed (median of 4)")
+    print(
+        "   (smooth tangent for the cylinder): from scratch, and the live case of only the limits changed (median of 4)"
+    )
     for n in [s for s in args.sizes if s >= 6000]:
         demo = demonstration(n)
         for kind in ConstraintType:
@@ -251,7 +256,8 @@ def main() -> None:
                 ]  # fmt: skip
                 line += (
                     f" | baseline (paper tangent): scratch {bscratch * 1e3:7.0f} ms, live median "
-                    f"{statistics.median(blive) * 1e3:6.1f} ms; live x {statistics.median(blive) / statistics.median(live):.1f}"
+                    f"{statistics.median(blive) * 1e3:6.1f} ms; "
+                    f"live x {statistics.median(blive) / statistics.median(live):.1f}"
                 )
             print(line, flush=True)
 
@@ -264,7 +270,8 @@ def main() -> None:
             pipeline, _, result = timed(lambda c=config: TrajectoryOptimizer().optimize(demo, c))
             pos = result.position
             print(
-                f"  n={n:>6} {kind.value:>9}: N+1 {pos.spline.n_control_points:>4} (Alg. 1: {pos.n_control_points_paper:>4}), "
+                f"  n={n:>6} {kind.value:>9}: N+1 {pos.spline.n_control_points:>4} "
+                f"(Alg. 1: {pos.n_control_points_paper:>4}), "
                 f"{pos.n_decided} N decided, search {pos.minimal_seconds:6.2f} s, pipeline {pipeline:6.2f} s; "
                 f"J2 {pos.J2:.3g} (Alg. 1: {pos.paper.J2:.3g})",
                 flush=True,

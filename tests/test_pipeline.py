@@ -201,7 +201,9 @@ def test_minimal_control_points_are_feasible_and_no_more_than_the_papers(course_
 
 def test_minimal_needs_far_fewer_control_points_on_a_corner_with_a_pause():
     """With a corner, a pause and a jerk, the constrained problem is feasible with a fraction of Alg. 1's N."""
-    result = optimize_demonstration(_corner_pause_demo(), OptimizationConfig(constraint="ball", control_points="minimal"))
+    result = optimize_demonstration(
+        _corner_pause_demo(), OptimizationConfig(constraint="ball", control_points="minimal")
+    )
     report = result.report()
     assert report["n_control_points"] < 0.7 * report["n_control_points_paper"]
     assert result.position.max_violation_ratio <= 1 + 1e-6
@@ -233,8 +235,10 @@ def test_per_axis_box_tolerances_and_weights_come_from_the_csv():
     [
         ("t,x,y,z,tolerance_x,tolerance_y\n0,0,0,0,1,1\n", "a per-axis tolerance needs all of tolerance_x"),
         ("t,x,y,z,weight\n0,0,0,0,1\n1,1,0,0,0\n2,2,0,0,1\n3,3,0,0,1\n", "weight must be > 0"),
-        ("t,x,y,z,tolerance_x,tolerance_y,tolerance_z\n" + "".join(f"{k},{k},0,0,0.01,-1,0.01\n" for k in range(4)),
-         "tolerance_y must be > 0 m"),
+        (
+            "t,x,y,z,tolerance_x,tolerance_y,tolerance_z\n" + "".join(f"{k},{k},0,0,0.01,-1,0.01\n" for k in range(4)),
+            "tolerance_y must be > 0 m",
+        ),
     ],
 )
 def test_bad_axis_tolerances_and_weights_are_explained(text, message):

@@ -114,7 +114,9 @@ def _lag_of_peak_correlation(estimate, truth, max_lag=30):
     """The lag (samples) maximizing the correlation of estimate[k] with truth[k - lag]."""
     e, g = estimate - estimate.mean(), truth - truth.mean()
     lags = np.arange(-max_lag, max_lag + 1)
-    scores = [np.dot(e[max(0, L) : len(e) + min(0, L)], g[max(0, -L) : len(g) - max(0, L)]) / (len(e) - abs(L)) for L in lags]
+    scores = [
+        np.dot(e[max(0, L) : len(e) + min(0, L)], g[max(0, -L) : len(g) - max(0, L)]) / (len(e) - abs(L)) for L in lags
+    ]
     return int(lags[int(np.argmax(scores))])
 
 

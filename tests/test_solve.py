@@ -264,7 +264,7 @@ def test_feasibility_decisions_match_clarabel_for_every_n(flipping_course, kind)
             assert ours[n].margin > 0 and len(ours[n].certificate) > 0
     if kind is ConstraintType.BOX:
         feasible = [margins[n] <= 0 for n in sorted(margins)]
-        assert any(a and not b for a, b in zip(feasible, feasible[1:])), "the fixture must flip back"
+        assert any(a and not b for a, b in zip(feasible, feasible[1:], strict=False)), "the fixture must flip back"
     smallest = min(n for n, m in margins.items() if m <= 0)
     assert all(_clarabel_margin(u, q, rho, n, kind, frames) > 0 for n in range(4, 16))
     minimal = minimal_control_points(cache, constraints, LAM, paper.n_control_points)

@@ -121,9 +121,13 @@ class TrajectoryOptimizer:
         search = minimum_control_points(cache, constraints, describe, config.n_start, deadline)
         problem = cache.problem(search.n_control_points)
         start = time.perf_counter()
-        solution = solve_constrained(problem, config.lam, constraints, warm_start=search.control_points, deadline=deadline)
+        solution = solve_constrained(
+            problem, config.lam, constraints, warm_start=search.control_points, deadline=deadline
+        )
         solve_seconds = time.perf_counter() - start
-        paper = _spline_result(cache, problem, solution, search.control_points, constraints, config, search, solve_seconds)
+        paper = _spline_result(
+            cache, problem, solution, search.control_points, constraints, config, search, solve_seconds
+        )
         if config.control_points != "minimal":
             return paper
         minimal = minimal_control_points(

@@ -28,8 +28,8 @@ import numpy as np
 import scipy.linalg
 
 from app.errors import BudgetExceededError, InfeasibleError
-from app.splines.constraints import SampleConstraints
 from app.splines.bspline import clamped_uniform_knots
+from app.splines.constraints import SampleConstraints
 from app.splines.smoothing import SplineFitProblem, basis_rows
 
 __all__ = ["FitCache", "SearchResult", "minimum_control_points"]
@@ -230,50 +230,49 @@ def minimum_control_points(
     candidates = range(max(n_start, cache.degree), n_max + 1)
     stride = np.arange(0, cache.n_samples, _STRIDE)
     hint: tuple[np.ndarray, ...] = (stride,)
-    with ThreadPoolExecutor(workers) if workers > 1 else _Inline() as pool:
-        position = 0
-        while position < len(candidates):
-            if isinstance(ratios, SampleConstraints):
-                # Every N from here whose kept witnesses still violate is refuted in one vectorized step.
-                skipped, witness_best = _refuted_run(cache, ratios, candidates[position:])
-                if skipped:
-                    n_tried += skipped
-                    position += skipped
-                    if witness_best is not None and (best is None or witness_best[0] < best[0]):
-                        best = witness_best
-                    kept = cache.witnesses(candidates[position - 1] + 1)
-                    hint = (stride, kept[0])
-                    if position >= len(candidates):
-                        break
-            n = candidates[position]
-            problems: dict[int, SplineFitProblem] = {}
-            if not cache.is_fitted(n + 1):
-                # Fit `workers` consecutive values of N at once, then read them in increasing order:
-                # the first feasible one is the answer, exactly as in a sequential scan.
-                batch = [m for m in candidates[position : position + workers] if not cache.is_fitted(m + 1)]
-                problems = dict(zip(batch, pool.map(lambda m: cache.fit(m + 1), batch), strict=True))
-            outcome = _check(cache, ratios, n, problems.get(n), hint)
-            n_tried += 1
-            position += 1
-            if outcome is not None:
-                ratio, worst, full = outcome
-                if ratio <= 1.0 and full:
-                    return SearchResult(n + 1, cache.approximating(n + 1), ratio, n_tried, time.perf_counter() - start)
-                if best is None or ratio < best[0]:
-                    best = (ratio, n, worst)
-                kept = cache.witnesses(n + 1)
-                hint = (stride,) if kept is None else (stride, kept[0])  # for the next N
-            if deadline is not None and time.perf_counter() > deadline:
-                where = (
-                    f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} "
-                    f"({tolerance_of(best[2])})"
-                    if best
-                    else ""
-                )
-                raise BudgetExceededError(
-                    f"the minimum-N search ran out of its time budget after N = {n} of at most {n_max}"
-                    f"{where}; raise the tolerances or the time budget"
-                )
+    pool = _pool() if workers > 1 else _Inline()
+    position = 0
+    while position < len(candidates):
+        if isinstance(ratios, SampleConstraints):
+            # Every N from here whose kept witnesses still violate is refuted in one vectorized step.
+            skipped, witness_best = _refuted_run(cache, ratios, candidates[position:])
+            if skipped:
+                n_tried += skipped
+                position += skipped
+                if witness_best is not None and (best is None or witness_best[0] < best[0]):
+                    best = witness_best
+                kept = cache.witnesses(candidates[position - 1] + 1)
+                hint = (stride, kept[0])
+                if position >= len(candidates):
+                    break
+        n = candidates[position]
+        problems: dict[int, SplineFitProblem] = {}
+        if not cache.is_fitted(n + 1):
+            # Fit `workers` consecutive values of N at once, then read them in increasing order:
+            # the first feasible one is the answer, exactly as in a sequential scan.
+            batch = [m for m in candidates[position : position + workers] if not cache.is_fitted(m + 1)]
+            problems = dict(zip(batch, pool.map(lambda m: cache.fit(m + 1), batch), strict=True))
+        outcome = _check(cache, ratios, n, problems.get(n), hint)
+        n_tried += 1
+        position += 1
+        if outcome is not None:
+            ratio, worst, full = outcome
+            if ratio <= 1.0 and full:
+                return SearchResult(n + 1, cache.approximating(n + 1), ratio, n_tried, time.perf_counter() - start)
+            if best is None or ratio < best[0]:
+                best = (ratio, n, worst)
+            kept = cache.witnesses(n + 1)
+            hint = (stride,) if kept is None else (stride, kept[0])  # for the next N
+        if deadline is not None and time.perf_counter() > deadline:
+            where = (
+                f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} ({tolerance_of(best[2])})"
+                if best
+                else ""
+            )
+            raise BudgetExceededError(
+                f"the minimum-N search ran out of its time budget after N = {n} of at most {n_max}"
+                f"{where}; raise the tolerances or the time budget"
+            )
     if best is None:
         raise InfeasibleError("no number of control points gives a well-posed fit of these samples")
     ratio, n, worst = best
@@ -285,6 +284,17 @@ def minimum_control_points(
 
 
 _WORKERS = min(2, os.cpu_count() or 1)
+_POOL: ThreadPoolExecutor | None = None
+_POOL_LOCK = threading.Lock()
+
+
+def _pool() -> ThreadPoolExecutor:
+    """One executor for every search, kept alive: starting threads on a busy machine costs a lot."""
+    global _POOL
+    with _POOL_LOCK:
+        if _POOL is None:
+            _POOL = ThreadPoolExecutor(_WORKERS, thread_name_prefix="spline-fit")
+        return _POOL
 
 
 def _check(

@@ -33,8 +33,8 @@ import scipy.optimize
 import scipy.sparse as sp
 
 from app.errors import BudgetExceededError, InfeasibleError, SolverError
-from app.splines.constraints import ConstraintType, SampleConstraints
 from app.splines.bspline import clamped_uniform_knots
+from app.splines.constraints import ConstraintType, SampleConstraints
 from app.splines.smoothing import SplineFitProblem, basis_rows
 
 __all__ = [
@@ -115,7 +115,7 @@ class FeasibilityDecision:
     rounds: int
 
 
-class _Infeasible(Exception):
+class _InfeasibleSignal(Exception):  # noqa: N818 (control flow, never raised to callers)
     def __init__(self, margin: float, samples: np.ndarray, rounds: int) -> None:
         super().__init__(margin)
         self.margin, self.samples, self.rounds = margin, samples, rounds
@@ -157,7 +157,7 @@ def solve_constrained(
     qp = _WorkingSetQP(problem, lam, constraints)
     try:
         return _working_set_solve(qp, problem, lam, warm_start, deadline, max_rounds)
-    except _Infeasible as proof:
+    except _InfeasibleSignal as proof:
         worst = ", ".join(str(int(j)) for j in proof.samples[:5])
         raise InfeasibleError(
             f"no spline with {problem.n_control_points} control points meets every tolerance: the solver's "
@@ -215,7 +215,7 @@ def decide_feasibility(
             return FeasibilityDecision(False, None, np.unique(certificate[0]), certificate, margin, solves)
         try:
             control_points = qp.solve(control_points)
-        except _QPFailed as failure:
+        except _QPFailedSignal as failure:
             raise SolverError(
                 f"the QP solver stopped with status {failure.status!r} on {failure.rows} rows at "
                 f"N + 1 = {problem.n_control_points}, although the phase-1 LP finds those rows feasible"
@@ -281,10 +281,10 @@ def _working_set_solve(
         extended = False
         try:
             control_points = qp.solve(control_points)
-        except _QPFailed as failure:
+        except _QPFailedSignal as failure:
             margin, certificate = qp.phase_one(*qp.center_and_radius())
             if certificate is not None:
-                raise _Infeasible(margin, np.unique(certificate[0]), rounds + 1) from None
+                raise _InfeasibleSignal(margin, np.unique(certificate[0]), rounds + 1) from None
             raise SolverError(
                 f"the QP solver stopped with status {failure.status!r} on {failure.rows} rows, "
                 "although the phase-1 LP finds those rows feasible"
@@ -325,7 +325,7 @@ def _working_set_solve(
     )
 
 
-class _QPFailed(Exception):
+class _QPFailedSignal(Exception):  # noqa: N818 (control flow, never raised to callers)
     def __init__(self, status: str, rows: int) -> None:
         super().__init__(status)
         self.status, self.rows = status, rows
@@ -525,7 +525,7 @@ class _WorkingSetQP:
             raise SolverError(f"the QP solver failed on {n_rows} constraint rows: {error}") from error
         stats = solver.stats()
         if not stats.get("success", False):
-            raise _QPFailed(str(stats.get("return_status")), n_rows)
+            raise _QPFailedSignal(str(stats.get("return_status")), n_rows)
         interior = np.asarray(out["x"]).reshape(self.dim, self.n_interior).T
         return self._full(interior)
 
@@ -767,7 +767,9 @@ def _phase_one_highs(
     cost[-1] = 1.0
     box = min(radius, 1e6)
     bounds = [(-box, box)] * n_x + [(-1.0, None)]
-    result = scipy.optimize.linprog(cost, A_ub=a_ub, b_ub=np.r_[offset + 1.0, 1.0 - offset], bounds=bounds, method="highs")
+    result = scipy.optimize.linprog(
+        cost, A_ub=a_ub, b_ub=np.r_[offset + 1.0, 1.0 - offset], bounds=bounds, method="highs"
+    )
     if result.status != 0:
         return None
     marginals = -np.asarray(result.ineqlin.marginals)  # >= 0 for a minimization
