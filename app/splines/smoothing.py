@@ -9,6 +9,7 @@ p), so the closed form (23) is a banded Cholesky solve, linear in the number of 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -117,7 +118,7 @@ class SplineFitProblem:
     def gram(self) -> np.ndarray:
         """Shape (N + 1, N + 1), the exact roughness Gram matrix (J2 = tr(P^T G P))."""
         if self._gram is None:
-            self._gram = roughness_matrix(clamped_uniform_knots(self.n_control_points, self.degree), self.degree)
+            self._gram = _uniform_gram(self.n_control_points, self.degree)
         return self._gram
 
     @property
@@ -218,6 +219,14 @@ class SplineFitProblem:
             mx[:-k] += band[p - k, k:][:, None] * x[k:]
             mx[k:] += band[p - k, k:][:, None] * x[:-k]
         return float(np.sum(x * mx) - 2.0 * np.sum(rhs * x) + self.memo[key])
+
+
+@functools.lru_cache(maxsize=64)
+def _uniform_gram(n_control_points: int, degree: int) -> np.ndarray:
+    """The roughness Gram matrix on clamped uniform knots: it depends on N and p only (kept, read-only)."""
+    gram = roughness_matrix(clamped_uniform_knots(n_control_points, degree), degree)
+    gram.flags.writeable = False
+    return gram
 
 
 def basis_rows(knots: np.ndarray, u: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:

@@ -234,6 +234,7 @@ def decide_feasibility(
                 f"deciding whether {problem.n_control_points} control points can meet every tolerance ran out "
                 "of the time budget; raise the time budget or use control_points = paper"
             )
+        cap *= 2  # few rows while a certificate is likely, then quickly all the active samples
         qp.extend(control_points, ratios, cap=cap)
     raise SolverError(
         f"deciding whether {problem.n_control_points} control points can meet every tolerance took more "
