@@ -50,6 +50,7 @@ __all__ = [
 FEASIBILITY_TOLERANCE = 1e-6  # the contract: every sample within (1 + 1e-6) rho_j
 _SHRINK = 1e-8  # the QP aims slightly inside the tolerance, so rounding never leaves it
 _CONVERGED = 1e-7  # a relaxation this close to feasible is accepted as the optimum
+_NEARLY = 1.05  # a QP spline this close to feasible: skip the next round's LP (it runs if the QP fails)
 _NEAR = 0.95  # samples above this ratio join the working set before they are violated
 SOLVER_NAME = "casadi/piqp (working set)"
 
@@ -206,22 +207,32 @@ def decide_feasibility(
     qp.extend(control_points, ratios, cap=cap)
     qp.add_rows(prior_rows)
     solves = 0
+    near = False  # the last QP solution was within _NEARLY of feasible
     for rounds in range(1, max_rounds + 1):
         # The LP first: an infeasible working set is proven so at once, and the QP, which an
-        # infeasible QP would run to its iteration limit, only ever sees feasible rows.
-        margin, certificate = qp.phase_one(*qp.center_and_radius())
-        solves += 1
-        if certificate is not None:
-            return FeasibilityDecision(False, None, np.unique(certificate[0]), certificate, margin, solves)
-        try:
-            control_points = qp.solve(control_points)
-        except _QPFailedSignal as failure:
-            raise SolverError(
-                f"the QP solver stopped with status {failure.status!r} on {failure.rows} rows at "
-                f"N + 1 = {problem.n_control_points}, although the phase-1 LP finds those rows feasible"
-            ) from None
+        # infeasible QP would run to its iteration limit, only sees rows the LP found feasible. Once
+        # the QP's spline is nearly feasible the N most likely is, and the LP runs only if the QP fails.
+        failed = None
+        if near:
+            try:
+                control_points = qp.solve(control_points)
+            except _QPFailedSignal as failure:
+                failed = failure
+        if not near or failed is not None:
+            margin, certificate = qp.phase_one(*qp.center_and_radius())
+            solves += 1
+            if certificate is not None:
+                return FeasibilityDecision(False, None, np.unique(certificate[0]), certificate, margin, solves)
+            try:
+                control_points = qp.solve(control_points)
+            except _QPFailedSignal as failure:
+                raise SolverError(
+                    f"the QP solver stopped with status {failure.status!r} on {failure.rows} rows at "
+                    f"N + 1 = {problem.n_control_points}, although the phase-1 LP finds those rows feasible"
+                ) from None
         solves += 1
         ratios = qp.ratios(control_points)
+        near = ratios.max() <= _NEARLY
         if ratios.max() <= 1.0 + _CONVERGED:
             objective = problem.quadratic_cost(control_points, lam)
             solution = ConstrainedSolution(
