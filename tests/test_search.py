@@ -1,4 +1,4 @@
-"""The minimum-N search finds exactly the smallest feasible N."""
+"""Alg. 1's search returns exactly the first N whose least-squares spline is feasible (a sequential scan's answer)."""
 
 import numpy as np
 import pytest

@@ -1,8 +1,8 @@
 """The whole optimization of a demonstration: tolerances, minimum-N search, constrained solve.
 
-With ``control_points = "minimal"`` the minimal-N search (app.splines.minimal) follows Alg. 1
-and the constrained spline is the one at the smallest feasible N; Alg. 1's result is kept
-alongside (``SplineResult.paper``) so that the report can compare the two.
+With ``control_points = "minimal"`` the minimal-N search (app.splines.minimal) follows Alg. 1,
+and the constrained spline is the one at the smallest N whose constrained problem is feasible;
+Alg. 1's result is kept alongside (``SplineResult.paper``) so that the report can compare the two.
 
 This is the one entry point that the command line, the HTTP API and the GUI call. A
 :class:`TrajectoryOptimizer` keeps the least-squares fits of the demonstrations it has seen, so

@@ -1,4 +1,4 @@
-"""The first stage of paper 000 Alg. 1: the smallest N whose least-squares spline is feasible.
+"""The first stage of paper 000 Alg. 1: the first N whose least-squares spline meets every constraint.
 
 Feasibility of the lambda = 0 spline is not monotone in N (paper 000 Fig. 5), so the search scans
 N upwards from the start value and stops at the first N whose least-squares fit meets every
@@ -187,7 +187,7 @@ class SearchResult:
     """Outcome of the minimum-N search.
 
     Attributes:
-        n_control_points: N + 1 of the smallest feasible approximating spline.
+        n_control_points: N + 1 of the first N whose approximating (least-squares) spline is feasible.
         control_points: Shape (N + 1, d), that spline (the warm start of the second stage).
         max_violation_ratio: its largest deviation / rho, <= 1.
         n_tried: how many values of N were checked.
