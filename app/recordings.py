@@ -82,6 +82,13 @@ def _storage_error(error: OSError, what: str) -> StorageError:
     return StorageError(f"cannot {what}: {reason} ({error.filename or ''})", full=full)
 
 
+def _mtime(path: Path, recording_id: str) -> int:
+    try:
+        return path.stat().st_mtime_ns
+    except FileNotFoundError:  # deleted since it was listed
+        raise NotFoundError(f"no recording {recording_id!r}") from None
+
+
 class RecordingStore:
     """The recordings folder, and optionally a read-only folder of bundled samples.
 
@@ -150,10 +157,7 @@ class RecordingStore:
     def demonstration(self, recording_id: str) -> Demonstration:
         """The demonstration of a recording (parsed once per file version)."""
         path = self._path(recording_id, folder=self._folder(recording_id))
-        try:
-            mtime = path.stat().st_mtime_ns
-        except FileNotFoundError:
-            raise NotFoundError(f"no recording {recording_id!r}") from None
+        mtime = _mtime(path, recording_id)
         with self._lock:
             cached = self._cache.get(recording_id)
             if cached and cached[0] == mtime:
@@ -175,11 +179,7 @@ class RecordingStore:
     def entry(self, recording_id: str) -> Recording:
         """The listing entry, from the metadata written at save time (parsing only when it lacks figures)."""
         folder = self._folder(recording_id)
-        path = self._path(recording_id, folder=folder)
-        try:
-            mtime = path.stat().st_mtime_ns
-        except FileNotFoundError:
-            raise NotFoundError(f"no recording {recording_id!r}") from None
+        mtime = _mtime(self._path(recording_id, folder=folder), recording_id)
         with self._lock:
             cached = self._entries.get(recording_id)
             if cached and cached[0] == mtime:
@@ -235,9 +235,15 @@ class RecordingStore:
                 log.warning("not listing recording %r: %s", recording_id, error)
         return out
 
-    def add(self, demonstration_csv: str, name: str | None = None, semg_csv: str | None = None) -> Recording:
-        """Store a new recording; the text must already have been validated by the caller."""
-        demo = parse_demonstration_csv(demonstration_csv)
+    def add(
+        self,
+        demonstration_csv: str,
+        name: str | None = None,
+        semg_csv: str | None = None,
+        demonstration: Demonstration | None = None,
+    ) -> Recording:
+        """Store a new recording (demonstration: the text already parsed, to skip parsing it again)."""
+        demo = demonstration if demonstration is not None else parse_demonstration_csv(demonstration_csv)
         label = (name or "recording").strip()[:60] or "recording"
         slug = re.sub(r"[^A-Za-z0-9_-]+", "-", label).strip("-_")[:40] or "recording"
         with self._lock:

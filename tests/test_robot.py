@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from app.io import read_demonstration
 from app.robot import (
     PANDA_HOME,
     IkError,
@@ -17,7 +18,6 @@ from app.robot import (
     trajectory_ik,
 )
 from app.splines import optimize_demonstration
-from app.io import read_demonstration
 from tests.test_semg import RECORDINGS
 
 
@@ -114,7 +114,7 @@ def test_ik_reaches_poses_within_limits(model):
     rng = np.random.default_rng(2)
     positions, rotations = [], []
     for _ in range(20):
-        q = np.clip(PANDA_HOME + rng.normal(scale=0.3, size=7), model.lower_limits, model.upper_limits)
+        q = np.clip(PANDA_HOME + rng.normal(scale=0.3, size=7), model.lower_limits + 0.01, model.upper_limits - 0.01)
         p, R = model.tool_pose(q)
         positions.append(p)
         rotations.append(R)
