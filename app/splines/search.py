@@ -320,7 +320,7 @@ def _check(
         if r[worst] > 1.0:
             return float(r[worst]), int(kept[0][worst]), False
         hint = (*hint, kept[0])
-    hint = np.unique(np.concatenate(hint))
+    hint = np.concatenate(hint)  # a repeated sample does no harm: any violation refutes
     control_points = cache.approximating(n_cp)
     if control_points is None:
         return None

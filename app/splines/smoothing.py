@@ -44,7 +44,7 @@ class SplineFitProblem:
     n_control_points: int
     degree: int = 3
     spans: np.ndarray = field(init=False, repr=False)
-    basis_t: np.ndarray = field(init=False, repr=False)
+    _basis_t: np.ndarray | None = field(init=False, repr=False, default=None)
     _design: sp.csr_matrix | None = field(init=False, repr=False, default=None)
     _normal_band: np.ndarray = field(init=False, repr=False)
     _moment: np.ndarray = field(init=False, repr=False)
@@ -55,29 +55,44 @@ class SplineFitProblem:
         p = self.degree
         n_cp = self.n_control_points
         knots = clamped_uniform_knots(n_cp, p)
-        self.spans, self.basis_t = basis_rows(knots, self.u, p)
-        first = self.spans - p
-        weighted = self.basis_t * self.weights
-        # Upper banded storage of B^T W B: band[p + i - j, j] = (B^T W B)[i, j] for i <= j, and the
-        # moment B^T W q, both as sums over the samples of each knot span (one pass each).
-        pairs = [(a, b) for a in range(p + 1) for b in range(a, p + 1)]
-        dim = self.points.shape[1]
-        points_t = np.ascontiguousarray(self.points.T)
-        rows = np.empty((len(pairs) + (p + 1) * dim, self.u.shape[0]))
-        for k, (a, b) in enumerate(pairs):
-            np.multiply(weighted[a], self.basis_t[b], out=rows[k])
-        for a in range(p + 1):
-            for c in range(dim):
-                np.multiply(weighted[a], points_t[c], out=rows[len(pairs) + a * dim + c])
-        present, sums = _span_sums(first, rows, n_cp)
+        n_spans = n_cp - p
+        uniform = p == 3 and n_cp >= 8 and self.u.shape[0] > 1 and bool(np.all(np.diff(self.u) >= 0))
+        if not uniform:
+            self.spans, self._basis_t = basis_rows(knots, self.u, p)
+            self._normal_band, self._moment = _normal_equations(self.spans - p, self._basis_t, self.weights,
+                                                                self.points, n_cp, p)  # fmt: skip
+            return
+        local = self.u * n_spans
+        index = np.clip(local.astype(np.int64), 0, n_spans - 1)  # as in basis_rows
+        self.spans = index + p
+        # The uniform spans (all but two at each end) from power sums of the local parameter t: the
+        # uniform cubic basis is a fixed polynomial in t, so sum_j w_j B_a(t_j) B_b(t_j) over a span is
+        # a fixed combination of sum_j w_j t_j^m (m <= 6), and likewise for the moments; the end
+        # spans from the basis values themselves.
+        lo, hi = np.searchsorted(index, 2), np.searchsorted(index, n_spans - 2)
         band = np.zeros((p + 1, n_cp))
-        for k, (a, b) in enumerate(pairs):
-            band[p - (b - a), present + b] += sums[k]
-        moment = np.zeros((n_cp, dim))
-        for a in range(p + 1):
-            moment[present + a] += sums[len(pairs) + a * dim : len(pairs) + (a + 1) * dim].T
+        moment = np.zeros((n_cp, self.points.shape[1]))
+        if hi > lo:
+            _uniform_normal_equations(index[lo:hi], local[lo:hi] - index[lo:hi], self.weights[lo:hi],
+                                      self.points[lo:hi], band, moment)  # fmt: skip
+        for part in (slice(0, lo), slice(hi, None)):
+            if len(self.u[part]):
+                spans, rows = basis_rows(knots, self.u[part], p)
+                end_band, end_moment = _normal_equations(
+                    spans - p, rows, self.weights[part], self.points[part], n_cp, p
+                )
+                band += end_band
+                moment += end_moment
         self._normal_band = band
         self._moment = moment
+
+    @property
+    def basis_t(self) -> np.ndarray:
+        """Shape (p + 1, n + 1): basis_t[a, j] = B_{spans[j] - p + a}(u_j) (computed when first needed)."""
+        if self._basis_t is None:
+            knots = clamped_uniform_knots(self.n_control_points, self.degree)
+            _, self._basis_t = basis_rows(knots, self.u, self.degree)
+        return self._basis_t
 
     @property
     def basis(self) -> np.ndarray:
@@ -108,10 +123,15 @@ class SplineFitProblem:
     def evaluate_at(self, samples: np.ndarray, control_points: np.ndarray) -> np.ndarray:
         """Shape (k, d), s(u_j) at the given sample indices only (cheap for a few samples)."""
         p = self.degree
-        first = self.spans[samples] - p
-        out = self.basis_t[0, samples, None] * control_points[first]
+        if self._basis_t is None:  # the basis at those samples only
+            knots = clamped_uniform_knots(self.n_control_points, p)
+            spans, rows = basis_rows(knots, self.u[samples], p)
+        else:
+            spans, rows = self.spans[samples], self._basis_t[:, samples]
+        first = spans - p
+        out = rows[0, :, None] * control_points[first]
         for a in range(1, p + 1):
-            out += self.basis_t[a, samples, None] * control_points[first + a]
+            out += rows[a, :, None] * control_points[first + a]
         return out
 
     @property
@@ -219,6 +239,69 @@ class SplineFitProblem:
             mx[:-k] += band[p - k, k:][:, None] * x[k:]
             mx[k:] += band[p - k, k:][:, None] * x[:-k]
         return float(np.sum(x * mx) - 2.0 * np.sum(rhs * x) + self.memo[key])
+
+
+# The uniform cubic B-spline basis as polynomials in the span's local parameter t:
+# B_a(t) = sum_k _CUBIC[a, k] t^k (B_0 = (1 - t)^3 / 6, ..., B_3 = t^3 / 6).
+_CUBIC = np.array([[1, -3, 3, -1], [4, 0, -6, 3], [1, 3, 3, -3], [0, 0, 0, 1]], dtype=float) / 6.0
+_PAIRS = [(a, b) for a in range(4) for b in range(a, 4)]
+# B_a B_b = sum_m _PRODUCTS[pair, m] t^m, m = 0..6.
+_PRODUCTS = np.array([np.convolve(_CUBIC[a], _CUBIC[b]) for a, b in _PAIRS])
+
+
+def _uniform_normal_equations(
+    index: np.ndarray, t: np.ndarray, weights: np.ndarray, points: np.ndarray, band: np.ndarray, moment: np.ndarray
+) -> None:
+    """Add the uniform spans' share of B^T W B (banded) and B^T W q from power sums of t.
+
+    Args:
+        index: Shape (k,), sorted span indices (first control point of each sample's span).
+        t: Shape (k,), the local parameter in [0, 1].
+        weights, points: Shapes (k,) and (k, d).
+        band, moment: the accumulators, shapes (4, N + 1) and (N + 1, d).
+    """
+    dim = points.shape[1]
+    rows = np.empty((7 + 4 * dim, t.shape[0]))
+    rows[0] = weights
+    for m in range(1, 7):
+        np.multiply(rows[m - 1], t, out=rows[m])  # w t^m
+    for c in range(dim):
+        for k in range(4):
+            np.multiply(rows[k], points[:, c], out=rows[7 + 4 * c + k])  # w t^k q_c
+    starts = np.flatnonzero(np.r_[True, index[1:] != index[:-1]])
+    present = index[starts]
+    sums = np.add.reduceat(rows, starts, axis=1)
+    pair_sums = _PRODUCTS @ sums[:7]
+    for k, (a, b) in enumerate(_PAIRS):
+        band[3 - (b - a), present + b] += pair_sums[k]
+    for c in range(dim):
+        basis_moments = _CUBIC @ sums[7 + 4 * c : 7 + 4 * c + 4]  # (4, spans)
+        for a in range(4):
+            moment[present + a, c] += basis_moments[a]
+
+
+def _normal_equations(
+    first: np.ndarray, basis_t: np.ndarray, weights: np.ndarray, points: np.ndarray, n_cp: int, p: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """B^T W B in upper banded storage, shape (p + 1, N + 1), and B^T W q, shape (N + 1, d), from basis values."""
+    weighted = basis_t * weights
+    pairs = [(a, b) for a in range(p + 1) for b in range(a, p + 1)]
+    dim = points.shape[1]
+    points_t = np.ascontiguousarray(points.T)
+    rows = np.empty((len(pairs) + (p + 1) * dim, weights.shape[0]))
+    for k, (a, b) in enumerate(pairs):
+        np.multiply(weighted[a], basis_t[b], out=rows[k])
+    for a in range(p + 1):
+        for c in range(dim):
+            np.multiply(weighted[a], points_t[c], out=rows[len(pairs) + a * dim + c])
+    present, sums = _span_sums(first, rows, n_cp)
+    band = np.zeros((p + 1, n_cp))
+    for k, (a, b) in enumerate(pairs):
+        band[p - (b - a), present + b] += sums[k]
+    moment = np.zeros((n_cp, dim))
+    for a in range(p + 1):
+        moment[present + a] += sums[len(pairs) + a * dim : len(pairs) + (a + 1) * dim].T
+    return band, moment
 
 
 @functools.lru_cache(maxsize=64)
