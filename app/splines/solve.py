@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import casadi
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 import scipy.sparse as sp
 
 from app.errors import BudgetExceededError, InfeasibleError, SolverError
