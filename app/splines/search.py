@@ -1,11 +1,16 @@
-"""The first stage of paper 000 Alg. 1: the smallest N whose approximating spline is feasible.
+"""The first stage of paper 000 Alg. 1: the first N whose least-squares spline meets every constraint.
 
 Feasibility of the lambda = 0 spline is not monotone in N (paper 000 Fig. 5), so the search scans
-N upwards from the start value and stops at the first feasible one: the smallest N whose
-least-squares fit is feasible (the constrained problem itself may be feasible with fewer).
-The least-squares fits depend on the samples only, not on rho or lambda, so a
-:class:`FitCache` keeps them: when only the tolerance limits move (the live sliders), the scan
-re-reads cached deviations instead of refitting.
+N upwards from the start value and stops at the first N whose least-squares fit meets every
+constraint. That is Alg. 1's N, a sufficient size: the constrained problem itself is often
+feasible with far fewer control points (see :mod:`app.splines.minimal`).
+
+The least-squares fits depend on the samples only, not on rho or lambda, so a :class:`FitCache`
+keeps them with, per N, a few *witness* samples where the fit came closest to (or beyond) its
+tolerance. Every N below the answer must be shown infeasible, and one violated sample suffices:
+the witnesses are checked first (a few ratios instead of 57,000), then a sparse subset of the
+samples, and only an N that passes both is evaluated at every sample. The answer is exactly the
+sequential scan's; moving a slider re-reads the witnesses instead of refitting.
 """
 
 from __future__ import annotations
@@ -20,13 +25,18 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from app.errors import BudgetExceededError, InfeasibleError
-from app.splines.smoothing import SplineFitProblem
+from app.splines.bspline import clamped_uniform_knots
+from app.splines.constraints import SampleConstraints
+from app.splines.smoothing import SplineFitProblem, basis_rows
 
 __all__ = ["FitCache", "SearchResult", "minimum_control_points"]
 
 _SINGULAR = object()
+_WITNESSES = 16  # samples kept per N: the fit's worst under the last constraints checked
+_STRIDE = 16  # the sparse subset checked before a full evaluation: every 16th sample
 
 
 class FitCache:
@@ -37,8 +47,7 @@ class FitCache:
         points: Shape (n + 1, d), samples q_j.
         weights: Shape (n + 1,), w_j.
         degree: p.
-        memory_limit_bytes: deviations are kept per N up to this many bytes; beyond it only the
-            control points are kept and the deviations are re-evaluated when needed.
+        kept_problems: how many built :class:`SplineFitProblem` (basis at every sample) to keep.
     """
 
     def __init__(
@@ -47,17 +56,20 @@ class FitCache:
         points: np.ndarray,
         weights: np.ndarray,
         degree: int = 3,
-        memory_limit_bytes: int = 256 * 2**20,
+        kept_problems: int = 4,
     ) -> None:
         self.u, self.points, self.weights, self.degree = u, points, weights, degree
         self.key = fit_key(u, points, weights, degree)
         self._control_points: dict[int, object] = {}
-        self._deviations: dict[int, np.ndarray] = {}
+        self._eigenvalues: dict[int, float] = {}  # N + 1 -> mu_min of the interior normal matrix
+        self._bands: dict[int, np.ndarray] = {}  # N + 1 -> that matrix, (p + 1, N - 1) banded
+        self._witnesses: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # N + 1 -> (samples, deviations)
+        self._stack: dict | None = None  # witness_stack's results until the witnesses change
         self._problems: OrderedDict[int, SplineFitProblem] = OrderedDict()
-        self._memory_limit = memory_limit_bytes
-        self._memory = 0
+        self._kept = kept_problems
         self._lock = threading.Lock()
         self.lock = threading.RLock()  # held by the optimization using these fits (optimizer.py)
+        self.memo: dict = {}  # data derived from the samples alone (tangents), kept with the fits
 
     @property
     def n_samples(self) -> int:
@@ -72,49 +84,93 @@ class FitCache:
                 self._problems.move_to_end(n_control_points)
                 return problem
         problem = SplineFitProblem(self.u, self.points, self.weights, n_control_points, self.degree)
-        with self._lock:
-            self._problems[n_control_points] = problem
-            while len(self._problems) > 3:
-                self._problems.popitem(last=False)
+        self._keep_problem(problem)
         return problem
+
+    def _keep_problem(self, problem: SplineFitProblem) -> None:
+        with self._lock:
+            self._problems[problem.n_control_points] = problem
+            self._problems.move_to_end(problem.n_control_points)
+            while len(self._problems) > self._kept:
+                self._problems.popitem(last=False)
 
     def approximating(self, n_control_points: int) -> np.ndarray | None:
         """Shape (N + 1, d), the lambda = 0 control points, or None if the fit is singular."""
         cached = self._control_points.get(n_control_points)
         if cached is None:
-            self._fit(n_control_points)
+            self.fit(n_control_points)
             cached = self._control_points[n_control_points]
         return None if cached is _SINGULAR else cached
 
+    def is_fitted(self, n_control_points: int) -> bool:
+        """The least-squares fit at this N is known (possibly singular)."""
+        return n_control_points in self._control_points
+
+    def fit(self, n_control_points: int) -> SplineFitProblem:
+        """Fit at this N (thread-safe: the search fits two values of N at once) and return its data."""
+        problem = self.problem(n_control_points)
+        if n_control_points not in self._control_points:
+            try:
+                control_points = problem.solve(0.0)
+            except np.linalg.LinAlgError:
+                control_points = _SINGULAR
+            with self._lock:
+                self._control_points[n_control_points] = control_points
+                self._bands[n_control_points] = problem.interior_system(0.0)[0]
+        return problem
+
+    def smallest_eigenvalue(self, n_control_points: int) -> float:
+        """mu_min of B_I^T W B_I at this N (kept: the minimal search needs it for every N)."""
+        value = self._eigenvalues.get(n_control_points)
+        if value is None:
+            band = self._bands.get(n_control_points)
+            if band is None:
+                self.fit(n_control_points)
+                band = self._bands.get(n_control_points, self.problem(n_control_points).interior_system(0.0)[0])
+            try:
+                value = float(scipy.linalg.eigvals_banded(band, select="i", select_range=(0, 0), check_finite=False)[0])
+            except np.linalg.LinAlgError:
+                value = 0.0
+            self._eigenvalues[n_control_points] = value
+        return value
+
     def deviations(self, n_control_points: int) -> np.ndarray | None:
-        """Shape (n + 1, d), s(u_j) - q_j of the approximating spline, or None if singular."""
-        dev = self._deviations.get(n_control_points)
-        if dev is not None:
-            return dev
-        cached = self._control_points.get(n_control_points)
-        if cached is None:
-            return self._fit(n_control_points)
-        if cached is _SINGULAR:
+        """Shape (n + 1, d), s(u_j) - q_j of the approximating spline at every sample, or None if singular."""
+        control_points = self.approximating(n_control_points)
+        if control_points is None:
             return None
-        return self._keep(n_control_points, self.problem(n_control_points).deviations(cached))
+        return self.problem(n_control_points).deviations(control_points)
 
-    def _fit(self, n_control_points: int) -> np.ndarray | None:
-        # Thread-safe: the search fits two values of N at once (numpy releases the GIL).
-        problem = SplineFitProblem(self.u, self.points, self.weights, n_control_points, self.degree)
-        try:
-            control_points = problem.solve(0.0)
-        except np.linalg.LinAlgError:
-            self._control_points[n_control_points] = _SINGULAR
-            return None
-        self._control_points[n_control_points] = control_points
-        return self._keep(n_control_points, problem.deviations(control_points))
+    def witnesses(self, n_control_points: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """(samples, shape (k,); their deviations, shape (k, d)) kept for this N, or None."""
+        return self._witnesses.get(n_control_points)
 
-    def _keep(self, n_control_points: int, dev: np.ndarray) -> np.ndarray:
+    def keep_witnesses(self, n_control_points: int, samples: np.ndarray, deviations: np.ndarray) -> None:
+        """Remember where the fit at this N was worst (the constraints' view at the time)."""
         with self._lock:
-            if self._memory + dev.nbytes <= self._memory_limit and n_control_points not in self._deviations:
-                self._deviations[n_control_points] = dev
-                self._memory += dev.nbytes
-        return dev
+            self._witnesses[n_control_points] = (samples, deviations)
+            self._stack = None
+
+    def witness_stack(self, candidates: range) -> tuple[np.ndarray, np.ndarray] | None:
+        """Witnesses of the leading run of candidates (values of N) that have _WITNESSES of them, stacked:
+        samples, shape (m, k), and deviations, shape (m, k, d); None if the first has none."""
+        with self._lock:
+            if self._stack is None:
+                self._stack = {}
+            first = candidates[0] if len(candidates) else None
+            if first in self._stack:
+                return self._stack[first]
+            rows = []
+            for n in candidates:
+                kept = self._witnesses.get(n + 1)
+                if kept is None or len(kept[0]) != _WITNESSES:
+                    break
+                rows.append(kept)
+            stack = None
+            if rows:
+                stack = (np.stack([r[0] for r in rows]), np.stack([r[1] for r in rows]))
+            self._stack[first] = stack
+            return stack
 
 
 def fit_key(u: np.ndarray, points: np.ndarray, weights: np.ndarray, degree: int) -> str:
@@ -131,7 +187,7 @@ class SearchResult:
     """Outcome of the minimum-N search.
 
     Attributes:
-        n_control_points: N + 1 of the smallest feasible approximating spline.
+        n_control_points: N + 1 of the first N whose approximating (least-squares) spline is feasible.
         control_points: Shape (N + 1, d), that spline (the warm start of the second stage).
         max_violation_ratio: its largest deviation / rho, <= 1.
         n_tried: how many values of N were checked.
@@ -147,7 +203,7 @@ class SearchResult:
 
 def minimum_control_points(
     cache: FitCache,
-    ratios: Callable[[np.ndarray], np.ndarray],
+    ratios: SampleConstraints | Callable[[np.ndarray], np.ndarray],
     tolerance_of: Callable[[int], str],
     n_start: int = 3,
     deadline: float | None = None,
@@ -156,7 +212,8 @@ def minimum_control_points(
 
     Args:
         cache: the least-squares fits of the samples.
-        ratios: maps deviations, shape (n + 1, d), to violation ratios, shape (n + 1,).
+        ratios: the samples' constraints, or any map from deviations, shape (n + 1, d), to
+            violation ratios, shape (n + 1,) (then every N is evaluated at every sample).
         tolerance_of: describes sample j's tolerance for error messages.
         n_start: the first N (N + 1 control points), at least the degree.
         deadline: time.perf_counter() value after which the search gives up.
@@ -167,56 +224,162 @@ def minimum_control_points(
     """
     start = time.perf_counter()
     n_max = cache.n_samples - 1
-    best: tuple[float, int, int] | None = None  # (max ratio, N, worst sample)
+    best: tuple[float, int, int] | None = None  # (max ratio found, N, worst sample)
     n_tried = 0
     workers = max(1, min(_WORKERS, n_max))
     candidates = range(max(n_start, cache.degree), n_max + 1)
-    with ThreadPoolExecutor(workers) if workers > 1 else _Inline() as pool:
-        # Fit `workers` consecutive values of N at once, then read them in increasing order: the
-        # first feasible one is the answer, exactly as in a sequential scan.
-        for first in range(0, len(candidates), workers):
-            batch = candidates[first : first + workers]
-            results = list(pool.map(lambda n: _check(cache, ratios, n), batch))
-            for n, outcome in zip(batch, results, strict=True):
-                n_tried += 1
-                if outcome is None:
-                    continue
-                ratio, worst = outcome
-                if ratio <= 1.0:
-                    return SearchResult(n + 1, cache.approximating(n + 1), ratio, n_tried, time.perf_counter() - start)
-                if best is None or ratio < best[0]:
-                    best = (ratio, n, worst)
-            if deadline is not None and time.perf_counter() > deadline:
-                where = (
-                    f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} "
-                    f"({tolerance_of(best[2])})"
-                    if best
-                    else ""
-                )
-                raise BudgetExceededError(
-                    f"the minimum-N search ran out of its time budget after N = {batch[-1]} of at most {n_max}"
-                    f"{where}; raise the tolerances or the time budget"
-                )
+    stride = np.arange(0, cache.n_samples, _STRIDE)
+    hint: tuple[np.ndarray, ...] = (stride,)
+    pool = _pool() if workers > 1 else _Inline()
+    position = 0
+    while position < len(candidates):
+        if isinstance(ratios, SampleConstraints):
+            # Every N from here whose kept witnesses still violate is refuted in one vectorized step.
+            skipped, witness_best = _refuted_run(cache, ratios, candidates[position:])
+            if skipped:
+                n_tried += skipped
+                position += skipped
+                if witness_best is not None and (best is None or witness_best[0] < best[0]):
+                    best = witness_best
+                kept = cache.witnesses(candidates[position - 1] + 1)
+                hint = (stride, kept[0])
+                if position >= len(candidates):
+                    break
+        n = candidates[position]
+        problems: dict[int, SplineFitProblem] = {}
+        if not cache.is_fitted(n + 1):
+            # Fit `workers` consecutive values of N at once, then read them in increasing order:
+            # the first feasible one is the answer, exactly as in a sequential scan.
+            batch = [m for m in candidates[position : position + workers] if not cache.is_fitted(m + 1)]
+            problems = dict(zip(batch, pool.map(lambda m: cache.fit(m + 1), batch), strict=True))
+        outcome = _check(cache, ratios, n, problems.get(n), hint)
+        n_tried += 1
+        position += 1
+        if outcome is not None:
+            ratio, worst, full = outcome
+            if ratio <= 1.0 and full:
+                return SearchResult(n + 1, cache.approximating(n + 1), ratio, n_tried, time.perf_counter() - start)
+            if best is None or ratio < best[0]:
+                best = (ratio, n, worst)
+            kept = cache.witnesses(n + 1)
+            hint = (stride,) if kept is None else (stride, kept[0])  # for the next N
+        if deadline is not None and time.perf_counter() > deadline:
+            where = (
+                f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} ({tolerance_of(best[2])})"
+                if best
+                else ""
+            )
+            raise BudgetExceededError(
+                f"the minimum-N search ran out of its time budget after N = {n} of at most {n_max}"
+                f"{where}; raise the tolerances or the time budget"
+            )
     if best is None:
         raise InfeasibleError("no number of control points gives a well-posed fit of these samples")
     ratio, n, worst = best
     raise InfeasibleError(
         f"no spline with up to {n_max + 1} control points meets every tolerance: the closest "
-        f"(N = {n}) misses sample {worst} ({tolerance_of(worst)}) by a factor {ratio:.3g}; "
+        f"(N = {n}) misses sample {worst} ({tolerance_of(worst)}) by a factor of at least {ratio:.3g}; "
         "raise rho_min or check that sample"
     )
 
 
 _WORKERS = min(2, os.cpu_count() or 1)
+_POOL: ThreadPoolExecutor | None = None
+_POOL_LOCK = threading.Lock()
 
 
-def _check(cache: FitCache, ratios: Callable[[np.ndarray], np.ndarray], n: int) -> tuple[float, int] | None:
-    dev = cache.deviations(n + 1)
-    if dev is None:
+def _pool() -> ThreadPoolExecutor:
+    """One executor for every search, kept alive: starting threads on a busy machine costs a lot."""
+    global _POOL
+    with _POOL_LOCK:
+        if _POOL is None:
+            _POOL = ThreadPoolExecutor(_WORKERS, thread_name_prefix="spline-fit")
+        return _POOL
+
+
+def _check(
+    cache: FitCache,
+    constraints: SampleConstraints | Callable[[np.ndarray], np.ndarray],
+    n: int,
+    problem: SplineFitProblem | None,
+    hint: tuple[np.ndarray, ...],
+) -> tuple[float, int, bool] | None:
+    """(largest ratio found, its sample, whether every sample was evaluated), None if singular.
+
+    A ratio above 1 at any sample proves the fit infeasible, so the cheap checks come first: the
+    witnesses kept for this N, then the hint samples (the previous N's witnesses and a sparse
+    subset, evaluated from their own basis values); only a fit that passes both is evaluated at
+    every sample.
+    """
+    n_cp = n + 1
+    subsets = isinstance(constraints, SampleConstraints)
+    kept = cache.witnesses(n_cp)
+    if subsets and kept is not None:
+        r = constraints.ratios(kept[1], kept[0])
+        worst = int(np.argmax(r))
+        if r[worst] > 1.0:
+            return float(r[worst]), int(kept[0][worst]), False
+        hint = (*hint, kept[0])
+    hint = np.concatenate(hint)  # a repeated sample does no harm: any violation refutes
+    control_points = cache.approximating(n_cp)
+    if control_points is None:
         return None
-    r = ratios(dev)
+    if subsets:
+        if problem is not None:
+            dev = problem.evaluate_at(hint, control_points) - cache.points[hint]
+        else:
+            dev = _evaluate_at(cache, n_cp, hint, control_points) - cache.points[hint]
+        r = constraints.ratios(dev, hint)
+        if r.max() > 1.0:
+            return _remember(cache, n_cp, hint, dev, r)
+    problem = problem or cache.problem(n_cp)
+    dev = problem.deviations(control_points)
+    r = constraints.ratios(dev) if subsets else constraints(dev)
+    return _remember(cache, n_cp, None, dev, r)
+
+
+def _refuted_run(
+    cache: FitCache, constraints: SampleConstraints, candidates: range
+) -> tuple[int, tuple[float, int, int] | None]:
+    """How many leading candidates their kept witnesses refute, and the closest of those.
+
+    The witnesses of consecutive N are stacked and their ratios computed at once, so that a live
+    re-run over a few hundred refuted N costs one numpy pass instead of a few hundred.
+    """
+    stack = cache.witness_stack(candidates)
+    if stack is None:
+        return 0, None
+    samples, deviations = stack
+    m, k = samples.shape
+    r = constraints.ratios(deviations.reshape(m * k, -1), samples.ravel()).reshape(m, k)
+    worst = np.argmax(r, axis=1)
+    peak = r[np.arange(m), worst]
+    held = np.flatnonzero(peak <= 1.0)
+    count = int(held[0]) if len(held) else m
+    if count == 0:
+        return 0, None
+    closest = int(np.argmin(peak[:count]))
+    return count, (float(peak[closest]), candidates[closest], int(samples[closest, worst[closest]]))
+
+
+def _evaluate_at(cache: FitCache, n_cp: int, samples: np.ndarray, control_points: np.ndarray) -> np.ndarray:
+    """s(u_j) at a few samples from their own basis values (no basis at every sample needed)."""
+    p = cache.degree
+    spans, rows = basis_rows(clamped_uniform_knots(n_cp, p), cache.u[samples], p)
+    first = spans - p
+    out = rows[0, :, None] * control_points[first]
+    for a in range(1, p + 1):
+        out += rows[a, :, None] * control_points[first + a]
+    return out
+
+
+def _remember(cache, n_cp, samples, dev, r) -> tuple[float, int, bool]:
+    k = min(_WITNESSES, len(r))
+    top = np.argpartition(r, len(r) - k)[len(r) - k :]
+    chosen = top if samples is None else samples[top]
+    cache.keep_witnesses(n_cp, chosen, dev[top].copy())
     worst = int(np.argmax(r))
-    return float(r[worst]), worst
+    return float(r[worst]), int(worst if samples is None else samples[worst]), samples is None
 
 
 class _Inline:
