@@ -224,7 +224,7 @@ class Studio:
             self._exports = {k: v for k, v in self._exports.items() if k[0] != recording_id}
         self._notify("deleted", recording_id)
 
-    def demonstration(self, recording_id: str) -> Demonstration:
+    def demonstration(self, recording_id: str, semg_alignment: str = "centred") -> Demonstration:
         """The demonstration, with stiffness from its sEMG when it has one and a calibration exists."""
         demo = self.store.demonstration(recording_id)
         semg = self.store.semg_text(recording_id)
@@ -234,7 +234,7 @@ class Studio:
                 raise SignalError(
                     f"recording {recording_id!r} takes its stiffness from sEMG: upload an MVC calibration first"
                 )
-            demo = semg_stiffness_for_demonstration(demo, parse_semg_csv(semg), calibration)
+            demo = semg_stiffness_for_demonstration(demo, parse_semg_csv(semg), calibration, semg_alignment)
         return demo
 
     # Optimizations ---------------------------------------------------------------------------
@@ -259,7 +259,7 @@ class Studio:
         start = time.perf_counter()
         with self._lock:
             generation = self._generation.get(recording_id, 0)
-        demo = self.demonstration(recording_id)
+        demo = self.demonstration(recording_id, config.semg_alignment)
         if place is not None:
             self.set_placement(recording_id, place)
         if not self._admitted.acquire(blocking=False):

@@ -275,3 +275,18 @@ def test_low_rates_cannot_carry_the_notch():
     """A rate too low for the 50 Hz notch is refused with the valid range."""
     with pytest.raises(InvalidParameterError, match="must be above"):
         EmgChainConfig(rate_hz=90.0)
+
+
+def test_semg_alignment_reaches_the_stiffness_of_a_recording(tmp_path):
+    """causal and centred differ by the RMS window's half-width in time: the causal stiffness lags ~100 ms."""
+    from app.io import read_demonstration
+    from app.semg import semg_stiffness_for_demonstration
+
+    demo = read_demonstration(RECORDINGS / "obstacle_course_synthetic.csv")
+    recording = read_semg(RECORDINGS / "obstacle_course_synthetic_semg.csv")
+    calibration = calibrate(read_semg(RECORDINGS / "mvc_calibration_synthetic_semg.csv").signal, RATE).calibration
+    centred = semg_stiffness_for_demonstration(demo, recording, calibration, "centred").stiffness
+    causal = semg_stiffness_for_demonstration(demo, recording, calibration, "causal").stiffness
+    lags = np.arange(-30, 31)
+    scores = [np.corrcoef(centred[30:-30], np.roll(causal, -lag)[30:-30])[0, 1] for lag in lags]
+    assert lags[int(np.argmax(scores))] in (9, 10, 11)  # 100 ms at 100 Hz

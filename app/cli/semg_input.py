@@ -17,6 +17,7 @@ def with_semg_stiffness(demo: Demonstration, args: argparse.Namespace) -> Demons
 
     if not (args.semg and args.calibration):
         raise InvalidParameterError("--semg and --calibration go together: give both files")
+    alignment = getattr(args, "semg_alignment", None) or "centred"
     return semg_stiffness_for_demonstration(
-        demo, read_semg(args.semg, args.semg_rate), read_calibration(args.calibration)
+        demo, read_semg(args.semg, args.semg_rate), read_calibration(args.calibration), alignment
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from app.cli.options import positive_float
+from app.semg.filters import ALIGNMENTS
 
 __all__ = ["register"]
 
@@ -21,6 +22,12 @@ def register(sub) -> None:
     stiff.add_argument("--out", required=True, metavar="STIFF.csv", help="write t,sigma here")
     stiff.add_argument("--rate", type=positive_float, metavar="HZ", help="output rate (default: the sEMG rate)")
     stiff.add_argument("--semg-rate", type=positive_float, metavar="HZ", help="rate of a file without a t column")
+    stiff.add_argument(
+        "--semg-alignment",
+        choices=ALIGNMENTS,
+        default="centred",
+        help="centred: the RMS window centred on each sample (no lag, offline); causal: as a live stream (centred)",
+    )
     stiff.set_defaults(handler=run)
 
 
@@ -32,7 +39,7 @@ def run(args: argparse.Namespace) -> None:
 
     recording = read_semg(args.semg, args.semg_rate)
     calibration = read_calibration(args.calibration)
-    sigma = stiffness_from_semg(recording.signal, recording.rate_hz, calibration)
+    sigma = stiffness_from_semg(recording.signal, recording.rate_hz, calibration, args.semg_alignment)
     t = recording.t
     if args.rate:
         times = sample_times(t[0], t[-1] - t[0], args.rate)

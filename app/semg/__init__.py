@@ -3,7 +3,7 @@
 from app.semg.calibration import Calibration, CalibrationResult, calibrate, stiffness, stiffness_at
 from app.semg.filters import EmgChain, EmgChainConfig, envelope
 from app.semg.join import SemgRecording, semg_stiffness_for_demonstration
-from app.semg.stiffness import stiffness_from_semg
+from app.semg.estimate import stiffness_from_semg
 from app.semg.synthetic import SyntheticSemg, calibration_recording, semg_for_stiffness
 
 __all__ = [

@@ -8,7 +8,7 @@ import numpy as np
 
 from app.demonstration import Demonstration
 from app.semg.calibration import Calibration, stiffness_at
-from app.semg.stiffness import stiffness_from_semg
+from app.semg.estimate import stiffness_from_semg
 
 __all__ = ["SemgRecording", "semg_stiffness_for_demonstration"]
 
@@ -31,9 +31,12 @@ class SemgRecording:
 
 
 def semg_stiffness_for_demonstration(
-    demo: Demonstration, recording: SemgRecording, calibration: Calibration
+    demo: Demonstration, recording: SemgRecording, calibration: Calibration, alignment: str = "centred"
 ) -> Demonstration:
-    """The demonstration with its stiffness taken from an sEMG recording on the same clock."""
-    sigma = stiffness_from_semg(recording.signal, recording.rate_hz, calibration)
-    at_samples = stiffness_at(recording.t, sigma, demo.t)
-    return Demonstration(demo.t, demo.position, demo.quaternion, stiffness=at_samples)
+    """The demonstration with its stiffness taken from an sEMG recording on the same clock.
+
+    Every other column (tolerances, weights, orientation) is kept; alignment is that of
+    :func:`stiffness_from_semg`.
+    """
+    sigma = stiffness_from_semg(recording.signal, recording.rate_hz, calibration, alignment)
+    return demo.with_stiffness(stiffness_at(recording.t, sigma, demo.t))
