@@ -1,0 +1,46 @@
+"""Live sEMG over Lab Streaming Layer (LSL): discovery, a live stiffness inlet, outlets, guided MVC capture.
+
+pylsl is reached only through :func:`app.lsl.scope.lsl`, which keeps discovery on this machine unless
+:func:`set_scope` was called first with another scope. Nothing here imports a web or GUI framework.
+"""
+
+from app.lsl.capture import CapturePrompt, CaptureProtocol, MvcCapture
+from app.lsl.discovery import StreamDescription, StreamSelector, discover, resolve
+from app.lsl.errors import StreamError, StreamFormatError, StreamLostError, StreamNotFoundError, StreamScopeError
+from app.lsl.inlet import Gap, LiveConfig, LiveSemg, LiveStatus, check_stream
+from app.lsl.outlet import STIFFNESS_RATE_HZ, StiffnessOutlet, semg_outlet, stream_file
+from app.lsl.recording import PREROLL_S, take_semg
+from app.lsl.ring import SampleRing, SemgSegment
+from app.lsl.scope import SCOPES, applied_scope, lsl, set_scope
+
+__all__ = [
+    "PREROLL_S",
+    "SCOPES",
+    "STIFFNESS_RATE_HZ",
+    "CapturePrompt",
+    "CaptureProtocol",
+    "Gap",
+    "LiveConfig",
+    "LiveSemg",
+    "LiveStatus",
+    "MvcCapture",
+    "SampleRing",
+    "SemgSegment",
+    "StiffnessOutlet",
+    "StreamDescription",
+    "StreamError",
+    "StreamFormatError",
+    "StreamLostError",
+    "StreamNotFoundError",
+    "StreamScopeError",
+    "StreamSelector",
+    "applied_scope",
+    "check_stream",
+    "discover",
+    "lsl",
+    "resolve",
+    "semg_outlet",
+    "set_scope",
+    "stream_file",
+    "take_semg",
+]

@@ -1,0 +1,563 @@
+"""A live sEMG stream: LSL samples in, the paper's stiffness out, as they arrive.
+
+:class:`LiveSemg` owns one LSL inlet and one thread that pulls chunks from it. Each chunk goes through
+the same causal chain as a file (:class:`app.semg.EmgChain`: notch, high-pass, RMS, paper 000
+Sec. IV-A) and eq. (1) with the current calibration, so the live stiffness of a stream equals the
+offline stiffness of the same samples. Timestamps carry liblsl's time correction (``proc_clocksync``),
+so they are on this machine's ``local_clock`` whatever machine the device streams from.
+
+The raw samples and their timestamps are kept in a bounded ring for recordings. A stall or a
+drop-out is recorded as a gap (a jump in ``t``, never invented samples); the stream is *stale* after
+``stale_s`` without data and *lost* when its outlet vanishes, after which the inlet looks for it
+every ``reconnect_every_s`` and carries on when it is back.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.errors import InvalidParameterError
+from app.lsl.discovery import StreamDescription, StreamSelector, resolve
+from app.lsl.errors import StreamError, StreamFormatError, StreamLostError
+from app.lsl.ring import SampleRing, SemgSegment
+from app.lsl.scope import lsl
+from app.semg import Calibration, EmgChain, EmgChainConfig
+from app.semg import stiffness as stiffness_eq1
+from app.semg import stiffness_at as resample_stiffness
+
+__all__ = ["Gap", "LiveConfig", "LiveSemg", "LiveStatus", "StiffnessListener"]
+
+StiffnessListener = Callable[[np.ndarray, "np.ndarray | None", np.ndarray], None]
+"""Called in the pull thread with t (k,) [s], sigma (k,) or None without calibration, envelope sum (k,)."""
+
+_TEXT_FORMATS = ("string", "undefined")
+_WARNING_S = 5.0  # a warning about samples (NaN dropped, slow irregular rate) stays in the status this long
+
+
+@dataclass(frozen=True)
+class LiveConfig:
+    """How a live stream is used.
+
+    Attributes:
+        channels: channel numbers to use, 1 = the first (as ``ch1`` of an sEMG CSV); all when None.
+        mains_hz: mains frequency of the notch, 50 or 60 [Hz] (a calibration's own value wins).
+        min_rate_hz: lowest accepted sampling rate [Hz] (the 20 Hz high-pass and the 200 ms RMS
+            window of Sec. IV-A need the sEMG band, which reaches a few hundred Hz).
+        stale_s: the stream is stale after this long without data [s].
+        buffer_s: raw history kept for recordings [s] at the stream's rate.
+        gap_factor: a step between timestamps longer than this many sample periods is a gap.
+        reconnect_every_s: how often a lost stream is looked for [s].
+        resolve_wait_s: how long each look waits for answers [s].
+        rate_estimate_s: for irregular-rate streams, the span of timestamps the rate is measured
+            on before processing starts [s].
+    """
+
+    channels: tuple[int, ...] | None = None
+    mains_hz: float = 50.0
+    min_rate_hz: float = 500.0
+    stale_s: float = 0.5
+    buffer_s: float = 600.0
+    gap_factor: float = 1.5
+    reconnect_every_s: float = 0.5
+    resolve_wait_s: float = 0.5
+    rate_estimate_s: float = 0.25
+
+    def __post_init__(self) -> None:
+        if self.channels is not None:
+            channels = tuple(int(c) for c in self.channels)
+            if not channels or min(channels) < 1 or len(set(channels)) != len(channels):
+                raise InvalidParameterError(
+                    f"channels must be distinct channel numbers >= 1 (1 = the first channel), got {list(self.channels)}"
+                )
+            object.__setattr__(self, "channels", channels)
+        if self.mains_hz not in (50.0, 60.0):
+            raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
+        for name in ("min_rate_hz", "stale_s", "buffer_s", "reconnect_every_s", "resolve_wait_s", "rate_estimate_s"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise InvalidParameterError(f"{name} must be a finite number > 0, got {value}")
+        if not self.gap_factor > 1:
+            raise InvalidParameterError(f"gap_factor must be > 1 sample period, got {self.gap_factor}")
+
+
+@dataclass(frozen=True)
+class Gap:
+    """Samples that never arrived.
+
+    Attributes:
+        t_before: timestamp of the last sample before the gap [s].
+        t_after: timestamp of the first sample after it [s].
+        missing: about how many samples are missing at the stream's rate.
+    """
+
+    t_before: float
+    t_after: float
+    missing: int
+
+    def to_dict(self) -> dict:
+        return {"t_before": self.t_before, "t_after": self.t_after, "missing": self.missing}
+
+
+@dataclass(frozen=True)
+class LiveStatus:
+    """A snapshot of a live stream for the GUI, the API and the command line.
+
+    Attributes:
+        state: ``connected``, ``stale`` (no data for ``stale_s``), ``lost`` (the outlet vanished,
+            looking for it) or ``closed``.
+        stream: the stream's description.
+        channels: the channel numbers used (1-based).
+        rate_hz: the rate the chain runs at [Hz] (measured for irregular streams; None before).
+        samples: samples received and used.
+        dropped: samples dropped because they held NaN or inf, or went back in time.
+        gaps: number of gaps recorded.
+        t_last: timestamp of the newest sample on the local LSL clock [s], None before the first.
+        age_s: time since the newest data arrived [s].
+        sigma: the newest stiffness (eq. 1), None without calibration or before data.
+        envelope_sum: the newest sum over channels of the RMS envelopes.
+        calibrated: whether a calibration is set.
+        reconnects: how many times the stream came back after being lost.
+        time_correction_s: the clock offset liblsl applies to the stream's timestamps [s].
+        message: what the user should know ('' when all is well).
+    """
+
+    state: str
+    stream: StreamDescription
+    channels: tuple[int, ...]
+    rate_hz: float | None
+    samples: int
+    dropped: int
+    gaps: int
+    t_last: float | None
+    age_s: float | None
+    sigma: float | None
+    envelope_sum: float | None
+    calibrated: bool
+    reconnects: int
+    time_correction_s: float | None
+    message: str
+
+    @property
+    def stale(self) -> bool:
+        return self.state in ("stale", "lost")
+
+    def to_dict(self) -> dict:
+        return {
+            "state": self.state,
+            "stale": self.stale,
+            "stream": self.stream.to_dict(),
+            "channels": list(self.channels),
+            "rate_hz": self.rate_hz,
+            "samples": self.samples,
+            "dropped": self.dropped,
+            "gaps": self.gaps,
+            "t_last": self.t_last,
+            "age_s": self.age_s,
+            "sigma": self.sigma,
+            "envelope_sum": self.envelope_sum,
+            "calibrated": self.calibrated,
+            "reconnects": self.reconnects,
+            "time_correction_s": self.time_correction_s,
+            "message": self.message,
+        }
+
+
+def _pick(stream: StreamDescription, config: LiveConfig, calibration: Calibration | None) -> tuple[int, ...]:
+    """The 0-based channel indices to use, after checking the stream can carry them."""
+    if config.channels is None:
+        if calibration is not None and calibration.channels > stream.channels:
+            raise StreamFormatError(
+                f"stream {stream.name!r} has too few channels: {stream.channels}, where the calibration "
+                f"needs {calibration.channels}; connect the armband it was made with or calibrate again"
+            )
+        if calibration is not None and calibration.channels < stream.channels:
+            raise StreamFormatError(
+                f"stream {stream.name!r} has {stream.channels} channels and the calibration {calibration.channels}: "
+                f"pick {calibration.channels} of them (channels 1..{stream.channels})"
+            )
+        return tuple(range(stream.channels))
+    beyond = [c for c in config.channels if c > stream.channels]
+    if beyond:
+        raise StreamFormatError(
+            f"stream {stream.name!r} has too few channels for channel(s) {beyond}: it has {stream.channels} "
+            f"(valid channel numbers are 1..{stream.channels})"
+        )
+    if calibration is not None and calibration.channels != len(config.channels):
+        raise StreamFormatError(
+            f"{len(config.channels)} channel(s) are picked but the calibration was made with "
+            f"{calibration.channels}; pick {calibration.channels} channels or calibrate with these"
+        )
+    return tuple(c - 1 for c in config.channels)
+
+
+def check_stream(stream: StreamDescription, selector: StreamSelector, config: LiveConfig) -> None:
+    """Refuse streams that cannot carry sEMG, with a message that says what would work.
+
+    Raises:
+        StreamFormatError: text samples, a type other than the selector's (``EMG`` by default) or a
+            nominal rate below ``config.min_rate_hz``.
+    """
+    if stream.channel_format in _TEXT_FORMATS:
+        raise StreamFormatError(
+            f"stream {stream.name!r} (type {stream.type}) carries {stream.channel_format} samples, not numbers; "
+            "an sEMG stream has float or integer samples"
+        )
+    wanted = selector.type or "EMG"
+    if stream.type.lower() != wanted.lower():
+        raise StreamFormatError(
+            f"stream {stream.name!r} has the wrong type {stream.type!r}, not {wanted}; if it really carries sEMG "
+            f"select it with type={stream.type},name={stream.name}"
+        )
+    if 0 < stream.rate_hz < config.min_rate_hz:
+        raise StreamFormatError(
+            f"stream {stream.name!r} runs at {stream.rate_hz:g} Hz, below the {config.min_rate_hz:g} Hz the sEMG "
+            "chain needs (1000 Hz is usual); raise the device's sampling rate"
+        )
+
+
+class LiveSemg:
+    """One connected live sEMG stream (see the module docstring).
+
+    Args:
+        selector: which stream (``StreamSelector.parse("type=EMG")``).
+        calibration: the MVC calibration for eq. (1); None gives envelopes without stiffness until
+            :meth:`set_calibration`.
+        config: channel picking and timing.
+
+    Raises:
+        StreamNotFoundError: nothing matches the selector.
+        StreamFormatError: the stream cannot carry sEMG (see :func:`check_stream`) or does not fit the
+            calibration.
+    """
+
+    def __init__(
+        self, selector: StreamSelector, calibration: Calibration | None = None, config: LiveConfig | None = None
+    ) -> None:
+        self.selector = selector
+        self.config = config or LiveConfig()
+        pylsl = lsl()
+        self._pylsl = pylsl
+        info, stream = resolve(selector, self.config.resolve_wait_s * 2)
+        check_stream(stream, selector, self.config)
+        self.stream = stream
+        self._picks = _pick(stream, self.config, calibration)
+        self._calibration = calibration
+        self._lock = threading.Lock()
+        self._arrived = threading.Condition(self._lock)
+        self._listeners: list[StiffnessListener] = []
+        self._gaps: deque[Gap] = deque(maxlen=10_000)
+        self._gap_count = 0
+        self._samples = 0
+        self._dropped = 0
+        self._reconnects = 0
+        self._message = ""  # the condition of the stream (lost, came back different)
+        self._warning = ""  # the newest warning about its samples, shown for _WARNING_S
+        self._warning_at = -np.inf
+        self._state = "connected"
+        self._t_last: float | None = None
+        self._ready_t: float | None = None  # newest timestamp whose chunk every listener has seen
+        self._sigma_last: float | None = None
+        self._env_last: float | None = None
+        self._arrival_last = pylsl.local_clock()
+        self._time_correction: float | None = None
+        self._pending_t: list[np.ndarray] = []
+        self._pending_x: list[np.ndarray] = []
+        self._rate: float | None = stream.rate_hz if stream.rate_hz > 0 else None
+        self._chain: EmgChain | None = None
+        self._ring: SampleRing | None = None
+        if self._rate is not None:
+            self._start_chain(self._rate)
+        self._inlet = self._open(info)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=f"lsl-inlet-{stream.name}", daemon=True)
+        self._thread.start()
+
+    # ----------------------------------------------------------------- public
+    @property
+    def channels(self) -> tuple[int, ...]:
+        """The channel numbers used, 1-based."""
+        return tuple(i + 1 for i in self._picks)
+
+    @property
+    def rate_hz(self) -> float | None:
+        """The rate the chain runs at [Hz]; None while an irregular stream's rate is being measured."""
+        return self._rate
+
+    @property
+    def calibration(self) -> Calibration | None:
+        return self._calibration
+
+    def set_calibration(self, calibration: Calibration | None) -> None:
+        """Use another calibration from the next chunk on (its mains frequency restarts the chain)."""
+        if calibration is not None and calibration.channels != len(self._picks):
+            raise StreamFormatError(
+                f"the calibration was made with {calibration.channels} channel(s) but {len(self._picks)} are used "
+                f"from stream {self.stream.name!r}; calibrate with these channels or pick {calibration.channels}"
+            )
+        with self._lock:
+            self._calibration = calibration
+            if self._chain is not None and calibration is not None and calibration.mains_hz != self._mains():
+                self._start_chain(self._rate)
+
+    def add_listener(self, listener: StiffnessListener) -> None:
+        """Call ``listener(t, sigma, envelope_sum)`` in the pull thread after every processed chunk."""
+        with self._lock:
+            self._listeners.append(listener)
+
+    def remove_listener(self, listener: StiffnessListener) -> None:
+        with self._lock:
+            if listener in self._listeners:
+                self._listeners.remove(listener)
+
+    def status(self) -> LiveStatus:
+        """The current state (stale is decided here, from the time since data last arrived)."""
+        now = self._pylsl.local_clock()
+        with self._lock:
+            age = now - self._arrival_last
+            state, message = self._state, self._message
+            if state == "connected" and age > self.config.stale_s:
+                state = "stale"
+                message = message or f"no data from stream {self.stream.name!r} for {age:.1f} s"
+            if not message and now - self._warning_at < _WARNING_S:
+                message = self._warning
+            return LiveStatus(
+                state=state,
+                stream=self.stream,
+                channels=self.channels,
+                rate_hz=self._rate,
+                samples=self._samples,
+                dropped=self._dropped,
+                gaps=self._gap_count,
+                t_last=self._t_last,
+                age_s=age,
+                sigma=self._sigma_last,
+                envelope_sum=self._env_last,
+                calibrated=self._calibration is not None,
+                reconnects=self._reconnects,
+                time_correction_s=self._time_correction,
+                message=message,
+            )
+
+    def current(self) -> tuple[float, float] | None:
+        """The newest (t [s], sigma) with the current calibration; None before data or calibration."""
+        with self._lock:
+            if self._t_last is None or self._sigma_last is None:
+                return None
+            return self._t_last, self._sigma_last
+
+    def gaps(self) -> list[Gap]:
+        """The gaps recorded so far (the newest 10,000)."""
+        with self._lock:
+            return list(self._gaps)
+
+    def segment(self, t_start: float, t_end: float) -> SemgSegment:
+        """The raw samples with t_start <= t <= t_end (local LSL clock), as they arrived."""
+        if self._ring is None:
+            return SemgSegment(np.zeros(0), np.zeros((0, len(self._picks))), np.zeros(0))
+        return self._ring.between(t_start, t_end)
+
+    def span(self) -> tuple[float, float] | None:
+        """Timestamps of the oldest and newest samples still held."""
+        return None if self._ring is None else self._ring.span()
+
+    def stiffness_at(self, t_query: np.ndarray) -> np.ndarray:
+        """Stiffness at given times from the samples held, by linear interpolation (as a file replay).
+
+        Args:
+            t_query: Shape (m,), times on the local LSL clock [s], within the samples held.
+
+        Raises:
+            StreamError: no calibration yet.
+            SignalError: the times reach outside the samples held.
+        """
+        calibration = self._calibration
+        if calibration is None:
+            raise StreamError("no calibration yet: calibrate (guided capture or a file) before asking for stiffness")
+        t_query = np.asarray(t_query, dtype=float)
+        seg = self.segment(float(t_query.min()) - 1.0, float(t_query.max()) + 1.0)
+        sigma = np.clip(seg.envelope_sum / calibration.e_max, 0.0, 1.0)  # eq. (1)
+        return resample_stiffness(seg.t, sigma, t_query)
+
+    def wait_for(self, t: float, timeout: float) -> bool:
+        """Block until a sample with timestamp >= t was processed (True) or ``timeout`` [s] passed (False).
+
+        "Processed" means in the ring and handed to every listener.
+        """
+        with self._arrived:
+            return self._arrived.wait_for(lambda: self._ready_t is not None and self._ready_t >= t, timeout)
+
+    def close(self) -> None:
+        """Stop pulling and release the inlet (idempotent)."""
+        self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=self.config.resolve_wait_s + 2.0)
+        with self._lock:
+            self._inlet = None
+            self._state = "closed"
+
+    def __enter__(self) -> LiveSemg:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ---------------------------------------------------------------- private
+    def _mains(self) -> float:
+        return self._calibration.mains_hz if self._calibration is not None else self.config.mains_hz
+
+    def _start_chain(self, rate: float) -> None:
+        self._chain = EmgChain(EmgChainConfig(rate_hz=rate, mains_hz=self._mains()), len(self._picks))
+        if self._ring is None:
+            self._ring = SampleRing(max(1, int(self.config.buffer_s * rate)), len(self._picks))
+
+    def _open(self, info):
+        pylsl = self._pylsl
+        inlet = pylsl.StreamInlet(info, max_buflen=60, recover=False, processing_flags=pylsl.proc_clocksync)
+        try:
+            inlet.open_stream(timeout=2.0)
+            self._time_correction = float(inlet.time_correction(timeout=2.0))
+        except Exception as error:  # liblsl's TimeoutError / LostError: the outlet went away meanwhile
+            raise StreamLostError(f"stream {self.stream.name!r} did not answer when connecting: {error}") from error
+        return inlet
+
+    def _run(self) -> None:
+        lost_error = self._pylsl.util.LostError
+        while not self._stop.is_set():
+            inlet = self._inlet
+            if inlet is None:
+                self._reconnect()
+                continue
+            try:
+                x, t = inlet.pull_chunk(timeout=0.05, max_samples=4096, min_samples=1, as_numpy=True)
+            except lost_error:
+                self._lost()
+                continue
+            if len(t):
+                try:
+                    self._ingest(np.asarray(x), np.asarray(t, dtype=float))
+                except Exception as error:  # a bug must not kill the thread silently
+                    with self._lock:
+                        self._warning, self._warning_at = f"processing failed: {error}", self._pylsl.local_clock()
+
+    def _lost(self) -> None:
+        with self._lock:
+            self._inlet = None
+            self._state = "lost"
+            last = f" after t = {self._t_last:.3f} s" if self._t_last is not None else ""
+            self._message = f"stream {self.stream.name!r} vanished{last}; waiting for it to come back"
+
+    def _reconnect(self) -> None:
+        if self._stop.wait(self.config.reconnect_every_s):
+            return
+        s = self.stream
+        same = StreamSelector(type=s.type, name=s.name, source_id=s.source_id or None)
+        try:
+            info, stream = resolve(same, self.config.resolve_wait_s, uid=s.uid)
+        except StreamError:
+            return
+        if (stream.channels, stream.rate_hz, stream.channel_format) != (s.channels, s.rate_hz, s.channel_format):
+            with self._lock:
+                self._message = (
+                    f"stream {s.name!r} came back as {stream.label()} where it was {s.label()}; "
+                    "disconnect and connect again to use it"
+                )
+            return
+        try:
+            inlet = self._open(info)
+        except StreamLostError:
+            return
+        with self._lock:
+            self.stream = stream
+            self._inlet = inlet
+            self._state = "connected"
+            self._message = ""
+            self._reconnects += 1
+            self._arrival_last = self._pylsl.local_clock()
+
+    def _ingest(self, x: np.ndarray, t: np.ndarray) -> None:
+        x = x[:, self._picks].astype(float)
+        notes = []
+        finite = np.isfinite(x).all(axis=1)
+        if not finite.all():
+            bad_row = int(np.argmax(~finite))
+            bad_channel = self._picks[int(np.argmax(~np.isfinite(x[bad_row])))] + 1
+            notes.append(
+                f"stream {self.stream.name!r} sent non-finite samples (NaN or inf, first on channel {bad_channel} "
+                f"at t = {t[bad_row]:.3f} s); {int((~finite).sum())} sample(s) dropped and recorded as a gap"
+            )
+            self._dropped += int((~finite).sum())
+            x, t = x[finite], t[finite]
+        last = self._t_last if self._t_last is not None else -np.inf
+        increasing = t > np.maximum.accumulate(np.r_[last, t[:-1]])
+        if not increasing.all():
+            notes.append(
+                f"stream {self.stream.name!r} sent {int((~increasing).sum())} sample(s) with timestamps not after "
+                "the previous ones; they were dropped"
+            )
+            self._dropped += int((~increasing).sum())
+            x, t = x[increasing], t[increasing]
+        if self._rate is None:
+            x, t = self._measure_rate(x, t)
+        if len(t) == 0:
+            if notes:
+                with self._lock:
+                    self._warning, self._warning_at = notes[-1], self._pylsl.local_clock()
+            return
+        arrival = self._pylsl.local_clock()
+        with self._lock:
+            steps = np.diff(np.r_[last if np.isfinite(last) else t[0], t])
+            for k in np.flatnonzero(steps > self.config.gap_factor / self._rate):
+                before = float(t[k - 1]) if k > 0 else float(last)
+                self._gaps.append(Gap(before, float(t[k]), max(1, int(round(steps[k] * self._rate)) - 1)))
+                self._gap_count += 1
+            env = self._chain.process(x)  # the chunked chain of app.semg (chunked == whole)
+            env_sum = np.sum(env, axis=1)
+            calibration = self._calibration
+            sigma = None if calibration is None else stiffness_eq1(env, calibration.e_max)  # eq. (1)
+            self._ring.append(t, x, env_sum)
+            self._samples += len(t)
+            self._t_last = float(t[-1])
+            self._env_last = float(env_sum[-1])
+            self._sigma_last = None if sigma is None else float(sigma[-1])
+            self._arrival_last = arrival
+            if notes:
+                self._warning, self._warning_at = notes[-1], arrival
+            listeners = list(self._listeners)
+        try:
+            for listener in listeners:
+                listener(t, sigma, env_sum)
+        finally:
+            with self._arrived:  # waiters see the chunk after every listener had it
+                self._ready_t = self._t_last
+                self._arrived.notify_all()
+
+    def _measure_rate(self, x: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Irregular streams: hold samples until their timestamps span ``rate_estimate_s``, then fix the rate."""
+        self._pending_x.append(x)
+        self._pending_t.append(t)
+        t_all = np.concatenate(self._pending_t)
+        if len(t_all) < 3 or t_all[-1] - t_all[0] < self.config.rate_estimate_s:
+            return x[:0], t[:0]
+        rate = 1.0 / float(np.median(np.diff(t_all)))
+        if rate < self.config.min_rate_hz:
+            self._pending_t.clear()
+            self._pending_x.clear()
+            with self._lock:
+                self._warning_at = self._pylsl.local_clock()
+                self._warning = (
+                    f"stream {self.stream.name!r} sends samples at about {rate:.0f} Hz (irregular rate), below the "
+                    f"{self.config.min_rate_hz:g} Hz the sEMG chain needs; its samples are not used"
+                )
+            return x[:0], t[:0]
+        with self._lock:
+            self._rate = rate
+            self._start_chain(rate)
+        x_all = np.concatenate(self._pending_x)
+        self._pending_t.clear()
+        self._pending_x.clear()
+        return x_all, t_all
