@@ -459,3 +459,41 @@ def test_stream_file_loops_the_recording_unchanged_at_its_rate(course, opened):
     assert live.stream.rate_hz == 1000.0 and done["n"] >= k0 + len(seg.t)
     with pytest.raises(SignalError, match="shape"):
         stream_file(np.zeros(1), np.zeros((1, 8)))
+
+
+# ------------------------------------------------------------------------------ the studio's link
+def test_link_owns_one_connection_and_calibrates_from_the_stream(mvc, course, opened):
+    """Connect, calibrate by guided capture, see the stiffness, disconnect: one owner throughout."""
+    from app.lsl import LiveLink
+
+    results = []
+    link = LiveLink(on_calibration=results.append, publish=False, config=FAST)
+    name = unique()
+    out = outlet(name)
+    assert link.status() == {"connected": False} and link.stiffness() is None
+    status = link.connect(StreamSelector(name=name), channels=[1, 2, 3, 4, 5, 6, 7, 8])
+    assert status["connected"] and status["channels"] == [1, 2, 3, 4, 5, 6, 7, 8] and not status["calibrated"]
+    opened.append(link.live)
+    link.start_capture(CaptureProtocol(lead_in_s=1.5, contract_s=2.0, relax_s=3.5))
+    with pytest.raises(InvalidParameterError, match="already running"):
+        link.start_capture()
+    t = lsl().local_clock() + np.arange(len(mvc.signal)) / 1000.0
+    push(out, mvc.signal, t)
+    for _ in range(200):
+        if link.capture_status()["state"] != "running":
+            break
+        threading.Event().wait(0.05)
+    capture = link.capture_status()
+    assert capture["state"] == "done" and capture["prompt"]["phase"] == "done", capture
+    assert results and results[0].calibration.to_dict() == capture["calibration"]
+    t2 = t[-1] + np.arange(1, 2001) / 1000.0
+    push(out, course[:2000], t2)
+    drain(link.live, t2[-1])
+    assert link.status()["calibrated"]
+    expected = stiffness_from_semg(np.vstack([mvc.signal, course[:2000]]), 1000.0, results[0].calibration)[
+        -1
+    ]  # the chain ran over the whole stream
+    assert link.stiffness() == pytest.approx(expected, abs=1e-9)
+    assert link.disconnect() and not link.disconnect()
+    assert link.status() == {"connected": False}
+    del out

@@ -7,7 +7,8 @@ pylsl is reached only through :func:`app.lsl.scope.lsl`, which keeps discovery o
 from app.lsl.capture import CapturePrompt, CaptureProtocol, MvcCapture
 from app.lsl.discovery import StreamDescription, StreamSelector, discover, resolve
 from app.lsl.errors import StreamError, StreamFormatError, StreamLostError, StreamNotFoundError, StreamScopeError
-from app.lsl.inlet import Gap, LiveConfig, LiveSemg, LiveStatus, check_stream
+from app.lsl.inlet import Gap, LiveConfig, LiveSemg, LiveStatus, check_stream, parse_channels
+from app.lsl.link import LiveLink
 from app.lsl.outlet import STIFFNESS_RATE_HZ, StiffnessOutlet, semg_outlet, stream_file
 from app.lsl.recording import PREROLL_S, take_semg
 from app.lsl.ring import SampleRing, SemgSegment
@@ -21,6 +22,7 @@ __all__ = [
     "CaptureProtocol",
     "Gap",
     "LiveConfig",
+    "LiveLink",
     "LiveSemg",
     "LiveStatus",
     "MvcCapture",
@@ -38,6 +40,7 @@ __all__ = [
     "check_stream",
     "discover",
     "lsl",
+    "parse_channels",
     "resolve",
     "semg_outlet",
     "set_scope",

@@ -30,7 +30,7 @@ from app.semg import Calibration, EmgChain, EmgChainConfig
 from app.semg import stiffness as stiffness_eq1
 from app.semg import stiffness_at as resample_stiffness
 
-__all__ = ["Gap", "LiveConfig", "LiveSemg", "LiveStatus", "StiffnessListener"]
+__all__ = ["Gap", "LiveConfig", "LiveSemg", "LiveStatus", "StiffnessListener", "check_stream", "parse_channels"]
 
 StiffnessListener = Callable[[np.ndarray, "np.ndarray | None", np.ndarray], None]
 """Called in the pull thread with t (k,) [s], sigma (k,) or None without calibration, envelope sum (k,)."""
@@ -83,6 +83,22 @@ class LiveConfig:
                 raise InvalidParameterError(f"{name} must be a finite number > 0, got {value}")
         if not self.gap_factor > 1:
             raise InvalidParameterError(f"gap_factor must be > 1 sample period, got {self.gap_factor}")
+
+
+def parse_channels(text: str | None) -> tuple[int, ...] | None:
+    """Channel numbers from text such as ``1-4,7`` (1 = the first channel); None for ``''`` or ``all``."""
+    if text is None or str(text).strip().lower() in ("", "all"):
+        return None
+    channels: list[int] = []
+    try:
+        for part in str(text).split(","):
+            first, sep, last = part.strip().partition("-")
+            channels += list(range(int(first), int(last) + 1)) if sep else [int(first)]
+    except ValueError:
+        raise InvalidParameterError(
+            f"cannot read the channels {text!r}; write channel numbers from 1, e.g. 1-4,7 (or all)"
+        ) from None
+    return LiveConfig(channels=tuple(channels)).channels  # checks they are distinct and >= 1
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,180 @@
+"""Stiffness > Live: pick an LSL stream, connect it, watch its stiffness, calibrate from it.
+
+``build_live_panel`` builds the widgets inside the caller's folder and binds the buttons to the
+studio's live link (``studio.live``, one owner of the connection). Widgets are only written by
+``LivePanel.refresh``, which the GUI's fixed-rate loop calls every tick (it redraws at most
+``refresh_hz`` times a second), so the panel never races the loop.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+
+from app.errors import TeachingError
+from app.lsl import StreamDescription, StreamSelector, parse_channels
+
+__all__ = ["LivePanel", "build_live_panel"]
+
+_NONE = "(no stream found: press Refresh)"
+_STATE_MARK = {"connected": "🟢 live", "stale": "🟠 stale", "lost": "🔴 lost", "closed": "⚪ closed"}
+
+
+@dataclass
+class LivePanel:
+    """The live panel's handles, and the one method the GUI loop calls."""
+
+    gui_api: object
+    studio: object
+    stream_dropdown: object
+    channels: object
+    connect_button: object
+    disconnect_button: object
+    refresh_button: object
+    calibrate_button: object
+    state_text: object
+    prompt_text: object
+    gauge: object
+    refresh_hz: float = 10.0
+    _streams: dict[str, StreamDescription] = field(default_factory=dict)
+    _note: str = ""
+    _options: list[str] | None = None
+    _last_draw: float = 0.0
+    _lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def stiffness(self) -> float | None:
+        """The live stiffness for teaching, None when it should not be used (no stream, stale)."""
+        return self.studio.live.stiffness()
+
+    def list_streams(self) -> None:
+        """Discover streams (EMG first) and offer them in the dropdown."""
+        try:
+            found = self.studio.live.streams(wait_s=0.5)
+        except TeachingError as error:
+            self._say(str(error))
+            return
+        found.sort(key=lambda d: (d.type.lower() != "emg", d.name))
+        with self._lock:
+            self._streams = {d.label(): d for d in found}
+            self._options = list(self._streams) or [_NONE]  # drawn by refresh()
+        self._say(f"{len(found)} stream(s) on this machine" if found else "no LSL stream on this machine")
+
+    def connect(self) -> None:
+        with self._lock:
+            stream = self._streams.get(self.stream_dropdown.value)
+        if stream is None:
+            self._say("choose a stream first (Refresh lists them)")
+            return
+        selector = StreamSelector(type=stream.type, name=stream.name, source_id=stream.source_id or None)
+        try:
+            channels = parse_channels(self.channels.value)
+            self.studio.live.connect(selector, self.studio.calibration, channels)
+            self._say(f"connected to {stream.label()}")
+        except TeachingError as error:
+            self._say(str(error))
+
+    def disconnect(self) -> None:
+        self._say("disconnected" if self.studio.live.disconnect() else "no stream was connected")
+
+    def calibrate(self) -> None:
+        try:
+            self.studio.live.start_capture()
+            self._say("guided calibration: follow the prompts")
+        except TeachingError as error:
+            self._say(str(error))
+
+    def _say(self, text: str) -> None:
+        with self._lock:
+            self._note = text
+
+    def refresh(self, now: float | None = None) -> None:
+        """Redraw from the studio's state (call it from the GUI loop; cheap when not due)."""
+        now = time.perf_counter() if now is None else now
+        if now - self._last_draw < 1.0 / self.refresh_hz:
+            return
+        self._last_draw = now
+        status = self.studio.live.status()
+        with self._lock:
+            note, options, self._options = self._note, self._options, None
+        if options is not None:
+            self.stream_dropdown.options = options
+        if not status["connected"]:
+            self.state_text.content = f"**Not connected.** {note}"
+            self.gauge.value = 0.0
+            self.prompt_text.content = ""
+            return
+        mark = _STATE_MARK.get(status["state"], status["state"])
+        stream = status["stream"]
+        rate = f"{status['rate_hz']:g} Hz" if status["rate_hz"] else "measuring rate"
+        lines = [
+            f"**{mark}** {stream['name']} ({stream['type']}), channels {status['channels'][0]}-{status['channels'][-1]}"
+            f" of {stream['channels']}, {rate}",
+            f"{status['samples']} samples, {status['gaps']} gap(s), {status['dropped']} dropped",
+        ]
+        if not status["calibrated"]:
+            lines.append("No calibration: calibrate (guided) or upload an MVC recording.")
+        if status["message"] or note:
+            lines.append(status["message"] or note)
+        self.state_text.content = "  \n".join(lines)
+        sigma = status["sigma"]
+        self.gauge.value = 0.0 if sigma is None or status["stale"] else 100.0 * sigma
+        capture = self.studio.live.capture_status()
+        prompt = capture.get("prompt")
+        if capture["state"] == "running" and prompt is not None:
+            progress = 100.0 * prompt["elapsed_s"] / prompt["total_s"]
+            self.prompt_text.content = f"### {prompt['message']}\n{progress:.0f}% of the capture"
+        elif capture["state"] == "done":
+            e_max = capture["calibration"]["e_max"]
+            warnings = " ".join(capture.get("warnings", []))
+            self.prompt_text.content = f"Calibrated: e_max = {e_max:.4g}. {warnings}"
+        elif capture["state"] == "failed":
+            self.prompt_text.content = f"Calibration failed: {capture['error']}"
+        else:
+            self.prompt_text.content = ""
+
+
+def build_live_panel(gui_api, studio, refresh_hz: float = 10.0) -> LivePanel:
+    """Build the Live panel in the current GUI container (e.g. inside ``gui.add_folder("Live")``).
+
+    Args:
+        gui_api: ``server.gui`` (shared by every browser tab) or a client's ``client.gui``.
+        studio: the studio; the panel uses ``studio.live`` (a :class:`app.lsl.LiveLink`) and
+            ``studio.calibration``.
+        refresh_hz: how often :meth:`LivePanel.refresh` redraws.
+
+    Returns:
+        The panel; call ``panel.refresh()`` from the GUI loop and use ``panel.stiffness()`` as the
+        teaching stiffness when the live source is chosen.
+    """
+    gui = gui_api
+    gui.add_markdown("Live sEMG from an LSL stream on this machine (an armband's LSL app, or `semg-stream`).")
+    dropdown = gui.add_dropdown("Stream", [_NONE])
+    refresh_button = gui.add_button("Refresh")
+    channels = gui.add_text("Channels", "all", hint="channel numbers from 1, e.g. 1-8 or 1,3,5 (all: every channel)")
+    connect_button = gui.add_button("Connect", color="green")
+    disconnect_button = gui.add_button("Disconnect")
+    state_text = gui.add_markdown("**Not connected.**")
+    gauge = gui.add_progress_bar(0.0, color="red")
+    calibrate_button = gui.add_button("Calibrate (guided)", hint="three maximum contractions, with a countdown")
+    prompt_text = gui.add_markdown("")
+    panel = LivePanel(
+        gui_api,
+        studio,
+        dropdown,
+        channels,
+        connect_button,
+        disconnect_button,
+        refresh_button,
+        calibrate_button,
+        state_text,
+        prompt_text,
+        gauge,
+        refresh_hz,
+    )
+    # viser runs these in its thread pool: they call the studio (its own lock), never the widgets' loop
+    refresh_button.on_click(lambda _event: panel.list_streams())
+    connect_button.on_click(lambda _event: panel.connect())
+    disconnect_button.on_click(lambda _event: panel.disconnect())
+    calibrate_button.on_click(lambda _event: panel.calibrate())
+    return panel

@@ -1,0 +1,187 @@
+"""The studio's one live stream: connect, disconnect, publish its stiffness, calibrate from it.
+
+One :class:`LiveLink` belongs to the studio; the HTTP API, the GUI and the command line all go
+through it, so they see the same connection. It holds no web or GUI code: callers poll
+:meth:`status` and :meth:`capture_status`, or read :meth:`stiffness` in their own loop.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from collections.abc import Callable, Sequence
+
+from app.errors import InvalidParameterError
+from app.lsl.capture import CaptureProtocol, MvcCapture
+from app.lsl.discovery import StreamDescription, StreamSelector, discover
+from app.lsl.errors import StreamError
+from app.lsl.inlet import LiveConfig, LiveSemg
+from app.lsl.outlet import StiffnessOutlet
+from app.lsl.recording import take_semg
+from app.lsl.ring import SemgSegment
+from app.semg import Calibration, CalibrationResult
+
+__all__ = ["LiveLink"]
+
+
+class LiveLink:
+    """Owner of the connected stream (at most one), its stiffness outlet and the guided capture.
+
+    Args:
+        on_calibration: called with the result of a finished guided capture (the studio makes it
+            the current calibration).
+        publish: publish the live stiffness as an LSL ``Stiffness`` stream while connected.
+        config: defaults for connections (channel picks given to :meth:`connect` override them).
+    """
+
+    def __init__(
+        self,
+        on_calibration: Callable[[CalibrationResult], None] | None = None,
+        publish: bool = True,
+        config: LiveConfig | None = None,
+    ) -> None:
+        self.on_calibration = on_calibration
+        self.publish = publish
+        self.config = config or LiveConfig()
+        self._lock = threading.RLock()
+        self._live: LiveSemg | None = None
+        self._outlet: StiffnessOutlet | None = None
+        self._capture: MvcCapture | None = None
+        self._capture_thread: threading.Thread | None = None
+        self._capture_state = {"state": "idle"}
+
+    # ------------------------------------------------------------------ streams
+    def streams(self, selector: StreamSelector | None = None, wait_s: float = 1.0) -> list[StreamDescription]:
+        """The streams on the discovery scope, optionally only those a selector matches."""
+        return discover(selector, wait_s)
+
+    @property
+    def live(self) -> LiveSemg | None:
+        """The connected stream, None when disconnected."""
+        return self._live
+
+    def connect(
+        self,
+        selector: StreamSelector,
+        calibration: Calibration | None = None,
+        channels: Sequence[int] | None = None,
+    ) -> dict:
+        """Connect a stream (replacing the connected one); returns :meth:`status`.
+
+        Args:
+            selector: which stream.
+            calibration: the current calibration, for eq. (1); None gives envelopes only.
+            channels: channel numbers to use (1-based); all when None.
+
+        Raises:
+            StreamNotFoundError, StreamFormatError: see :class:`LiveSemg`.
+        """
+        config = self.config
+        if channels is not None:
+            config = dataclasses.replace(config, channels=tuple(channels))
+        live = LiveSemg(selector, calibration, config)  # raises before the old one is dropped
+        with self._lock:
+            self._close_locked()
+            self._live = live
+            if self.publish:
+                if self._outlet is None:
+                    self._outlet = StiffnessOutlet()
+                live.add_listener(self._outlet)
+        return self.status()
+
+    def disconnect(self) -> bool:
+        """Close the connected stream; False when there was none."""
+        with self._lock:
+            was = self._live is not None
+            self._close_locked()
+            return was
+
+    def _close_locked(self) -> None:
+        if self._capture is not None:
+            self._capture.cancel()
+        if self._live is not None:
+            self._live.close()
+            self._live = None
+
+    def close(self) -> None:
+        """Disconnect and stop publishing (at shutdown)."""
+        with self._lock:
+            self._close_locked()
+            self._outlet = None
+
+    def status(self) -> dict:
+        """``{"connected": False}``, or the stream's :class:`LiveStatus` as a dict with ``connected``."""
+        live = self._live
+        if live is None:
+            return {"connected": False}
+        return {"connected": True, **live.status().to_dict()}
+
+    def set_calibration(self, calibration: Calibration | None) -> None:
+        """Use a new calibration for the live stiffness (no-op while disconnected)."""
+        live = self._live
+        if live is not None:
+            live.set_calibration(calibration)
+
+    def stiffness(self) -> float | None:
+        """The newest live stiffness sigma, or None when disconnected, stale, lost or uncalibrated."""
+        live = self._live
+        if live is None:
+            return None
+        status = live.status()
+        return None if status.stale or status.sigma is None else status.sigma
+
+    def take_semg(self, t_first: float, t_last: float) -> SemgSegment:
+        """The raw sEMG of a take (with its pre-roll), see :func:`app.lsl.recording.take_semg`."""
+        live = self._require()
+        return take_semg(live, t_first, t_last)
+
+    def _require(self) -> LiveSemg:
+        live = self._live
+        if live is None:
+            raise StreamError("no stream is connected: connect one first (POST /api/stream, or Stiffness > Live)")
+        return live
+
+    # ------------------------------------------------------------------ capture
+    def start_capture(self, protocol: CaptureProtocol | None = None) -> dict:
+        """Start the guided MVC capture in a thread; returns :meth:`capture_status`."""
+        live = self._require()
+        with self._lock:
+            if self._capture_thread is not None and self._capture_thread.is_alive():
+                raise InvalidParameterError("a calibration capture is already running; wait for it or cancel it")
+            capture = MvcCapture(live, protocol)
+            self._capture = capture
+            self._capture_state = {"state": "running"}
+            self._capture_thread = threading.Thread(target=self._run_capture, args=(capture,), daemon=True)
+            self._capture_thread.start()
+        return self.capture_status()
+
+    def _run_capture(self, capture: MvcCapture) -> None:
+        try:
+            result = capture.run()
+        except Exception as error:  # shown to the user; a bug shows too rather than dying silently
+            with self._lock:
+                self._capture_state = {"state": "failed", "error": str(error)}
+            return
+        if self.on_calibration is not None:
+            self.on_calibration(result)
+        self.set_calibration(result.calibration)
+        with self._lock:
+            self._capture_state = {
+                "state": "done",
+                "calibration": result.calibration.to_dict(),
+                "warnings": list(result.warnings),
+            }
+
+    def cancel_capture(self) -> None:
+        with self._lock:
+            if self._capture is not None:
+                self._capture.cancel()
+
+    def capture_status(self) -> dict:
+        """``state`` (idle, running, done, failed), the current ``prompt``, and the result or ``error``."""
+        with self._lock:
+            body = dict(self._capture_state)
+            capture = self._capture
+        if capture is not None and capture.prompt is not None:
+            body["prompt"] = capture.prompt.to_dict()
+        return body
