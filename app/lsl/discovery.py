@@ -69,6 +69,13 @@ class StreamSelector:
         """Whether a stream has every field this selector gives."""
         return all(getattr(self, key) in (None, getattr(stream, key)) for key in _KEYS)
 
+    def xpath(self) -> str | None:
+        """The selector as an LSL resolve predicate, None when a value holds a quote (XPath 1.0 cannot escape it)."""
+        values = {key: getattr(self, key) for key in _KEYS if getattr(self, key) is not None}
+        if any("'" in value for value in values.values()):
+            return None
+        return " and ".join(f"{key}='{value}'" for key, value in values.items())
+
     def __str__(self) -> str:
         return ",".join(f"{key}={getattr(self, key)}" for key in _KEYS if getattr(self, key) is not None)
 
@@ -156,10 +163,16 @@ def resolve(selector: StreamSelector, wait_s: float = 1.0, uid: str | None = Non
     Raises:
         StreamNotFoundError: no stream matches; the message lists the streams that were seen.
     """
-    infos = _resolved(wait_s)
+    predicate = selector.xpath()
+    if predicate is not None and uid is None:  # returns as soon as a stream answers
+        infos = list(lsl().resolve_bypred(predicate, 1, float(wait_s)))
+    else:
+        infos = _resolved(wait_s)
     pairs = [(info, describe(info)) for info in infos]
     matching = [(info, d) for info, d in pairs if selector.matches(d)]
     if not matching:
+        if predicate is not None:
+            pairs = [(info, describe(info)) for info in _resolved(min(wait_s, 0.5))]
         seen = "; ".join(d.label() for _, d in pairs) or "none"
         raise StreamNotFoundError(
             f"no LSL stream matches {selector} on the discovery scope (streams seen: {seen}); "

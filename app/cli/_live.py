@@ -1,0 +1,116 @@
+"""Command-line pieces shared by the live (LSL) options of calibrate, stiffness and semg-stream."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from app.errors import InvalidParameterError
+
+__all__ = ["add_scope_option", "add_stream_options", "calibrate_from_stream", "stiffness_from_stream", "use_scope"]
+
+
+def positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    return value
+
+
+def add_scope_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--lsl-scope",
+        default="machine",
+        metavar="SCOPE",
+        help="where LSL discovery looks: machine (default: this computer only), link, site, organization, "
+        "global, or the path of an lsl_api.cfg",
+    )
+
+
+def add_stream_options(parser: argparse.ArgumentParser) -> None:
+    """``--stream SELECTOR``, ``--channels`` and ``--lsl-scope`` on a subcommand that also reads files."""
+    parser.add_argument(
+        "--stream",
+        metavar="SELECTOR",
+        help="use a live LSL stream instead of a file: type=EMG, name=NAME or source_id=ID (joined by commas)",
+    )
+    parser.add_argument(
+        "--channels", metavar="LIST", help="with --stream: channel numbers to use from 1, e.g. 1-8 (default all)"
+    )
+    add_scope_option(parser)
+
+
+def use_scope(args: argparse.Namespace) -> None:
+    """Fix the LSL scope from ``--lsl-scope`` before anything touches LSL."""
+    from app.lsl import set_scope
+
+    set_scope(args.lsl_scope)
+
+
+def _connect(args: argparse.Namespace, calibration=None):
+    use_scope(args)
+    from app.lsl import LiveConfig, LiveSemg, StreamSelector, parse_channels
+
+    config = LiveConfig(channels=parse_channels(args.channels), mains_hz=float(getattr(args, "mains", 50.0)))
+    live = LiveSemg(StreamSelector.parse(args.stream), calibration, config)
+    print(f"connected to {live.stream.label()} on {live.stream.hostname}", file=sys.stderr, flush=True)
+    return live
+
+
+def calibrate_from_stream(args: argparse.Namespace, write_json) -> None:
+    """``calibrate --stream``: the guided capture in the terminal, then the calibration JSON (atomic)."""
+    from app.lsl import MvcCapture
+
+    live = _connect(args)
+    try:
+
+        def show(prompt) -> None:
+            end = "\n" if prompt.phase == "done" or prompt.seconds_left <= 1 else ""
+            print(f"\r{prompt.message:<60}", end=end, file=sys.stderr, flush=True)
+
+        result = MvcCapture(live, on_prompt=show).run()
+    finally:
+        live.close()
+    write_json(args.out, result.calibration.to_dict())
+    for warning in result.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    windows = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in result.calibration.windows)
+    print(f"e_max = {result.calibration.e_max:.6g} from {len(result.calibration.windows)} contractions ({windows})")
+
+
+def stiffness_from_stream(args: argparse.Namespace, calibration, write_text, table_csv) -> None:
+    """``stiffness --stream``: the live stiffness for ``--duration`` s, ``t`` on the LSL clock."""
+    from app.semg import stiffness_at
+
+    if args.duration is None:
+        raise InvalidParameterError("stiffness --stream needs --duration S (how long to record)")
+    live = _connect(args, calibration)
+    chunks: list[tuple[np.ndarray, np.ndarray]] = []
+    live.add_listener(lambda t, sigma, env: chunks.append((t.copy(), sigma.copy())))
+    try:
+        if not live.wait_for(-math.inf, 5.0):
+            raise InvalidParameterError(f"stream {live.stream.name!r} sent no data within 5 s: is it streaming?")
+        t_first = chunks[0][0][0]
+        print(f"recording {args.duration:g} s of live stiffness...", file=sys.stderr, flush=True)
+        while not live.wait_for(t_first + args.duration, 1.0):
+            status = live.status()
+            if status.state != "connected":
+                print(f"\r{status.state}: {status.message:<70}", end="", file=sys.stderr, flush=True)
+    finally:
+        live.close()
+    t = np.concatenate([c[0] for c in chunks])
+    sigma = np.concatenate([c[1] for c in chunks])
+    keep = t <= t_first + args.duration
+    t, sigma = t[keep], sigma[keep]
+    if args.rate:
+        times = np.arange(t[0], t[-1] + 1e-12, 1.0 / args.rate)
+        sigma, t = stiffness_at(t, sigma, times), times
+    write_text(args.out, table_csv({"t": t, "sigma": sigma}))
+    gaps = len(live.gaps())
+    print(f"{len(t)} stiffness samples on the LSL clock, mean {sigma.mean():.3f}, max {sigma.max():.3f}, {gaps} gap(s)")
