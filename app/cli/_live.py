@@ -110,6 +110,10 @@ def stiffness_from_stream(args: argparse.Namespace, calibration, write_text, tab
     t, sigma = t[keep], sigma[keep]
     if args.rate:
         times = np.arange(t[0], t[-1] + 1e-12, 1.0 / args.rate)
+        inside_gap = np.zeros(len(times), dtype=bool)
+        for gap in live.gaps():  # a gap stays a gap: no stiffness is made up inside it
+            inside_gap |= (times > gap.t_before) & (times < gap.t_after)
+        times = times[~inside_gap]
         sigma, t = stiffness_at(t, sigma, times), times
     write_text(args.out, table_csv({"t": t, "sigma": sigma}))
     gaps = len(live.gaps())

@@ -19,6 +19,7 @@ from app.lsl.inlet import LiveConfig, LiveSemg
 from app.lsl.outlet import StiffnessOutlet
 from app.lsl.recording import take_semg
 from app.lsl.ring import SemgSegment
+from app.lsl.scope import lsl
 from app.semg import Calibration, CalibrationResult
 
 __all__ = ["LiveLink"]
@@ -129,6 +130,10 @@ class LiveLink:
             return None
         status = live.status()
         return None if status.stale or status.sigma is None else status.sigma
+
+    def clock(self) -> float:
+        """Now on the LSL clock (``local_clock``) [s]: the clock of live samples, for stamping a take."""
+        return lsl().local_clock()
 
     def take_semg(self, t_first: float, t_last: float) -> SemgSegment:
         """The raw sEMG of a take (with its pre-roll), see :func:`app.lsl.recording.take_semg`."""
