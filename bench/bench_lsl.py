@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 PLAYER = """
 import sys
 from app.lsl import set_scope, stream_file
-from app.store import read_semg
+from app.io import read_semg
 set_scope("machine")
 rec = read_semg(sys.argv[1])
 stream_file(rec.t, rec.signal, loop=True, name=sys.argv[2], chunk_s=float(sys.argv[3]))
@@ -63,7 +63,7 @@ def main() -> None:
     args = parser.parse_args()
     set_scope("machine")
     from app.semg import calibrate
-    from app.store import read_semg
+    from app.io import read_semg
 
     mvc = read_semg(ROOT / "recordings" / "mvc_calibration_synthetic_semg.csv")
     calibration = calibrate(mvc.signal, mvc.rate_hz).calibration

@@ -18,7 +18,7 @@ set_scope("machine")  # before any LSL use in this process: nothing leaves the m
 from app.gui.live_panel import build_live_panel  # noqa: E402
 from app.lsl import LiveConfig, LiveLink, lsl  # noqa: E402
 from app.semg import calibrate  # noqa: E402
-from app.store import read_semg  # noqa: E402
+from app.io import read_semg  # noqa: E402
 
 RECORDINGS = Path(__file__).resolve().parent.parent / "recordings"
 

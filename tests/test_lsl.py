@@ -32,7 +32,7 @@ from app.lsl import (  # noqa: E402
     take_semg,
 )
 from app.semg import calibrate, stiffness_at, stiffness_from_semg  # noqa: E402
-from app.store import read_semg  # noqa: E402
+from app.io import read_semg  # noqa: E402
 
 RECORDINGS = Path(__file__).resolve().parent.parent / "recordings"
 FAST = LiveConfig(resolve_wait_s=0.2, reconnect_every_s=0.1)  # quick discovery, same behaviour

@@ -15,7 +15,7 @@ from app.errors import TeachingError
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
-COMMANDS = ("optimize", "execute", "calibrate", "stiffness", "guide", "serve")
+COMMANDS = ("optimize", "execute", "calibrate", "stiffness", "semg-stream", "guide", "serve")
 
 
 class _Parser(argparse.ArgumentParser):

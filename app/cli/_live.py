@@ -10,17 +10,14 @@ import numpy as np
 
 from app.errors import InvalidParameterError
 
-__all__ = ["add_scope_option", "add_stream_options", "calibrate_from_stream", "stiffness_from_stream", "use_scope"]
-
-
-def positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
-    return value
+__all__ = [
+    "add_scope_option",
+    "add_stream_options",
+    "calibrate_from_stream",
+    "check_source",
+    "stiffness_from_stream",
+    "use_scope",
+]
 
 
 def add_scope_option(parser: argparse.ArgumentParser) -> None:
@@ -87,6 +84,7 @@ def calibrate_from_stream(args: argparse.Namespace, write_json) -> None:
 def stiffness_from_stream(args: argparse.Namespace, calibration, write_text, table_csv) -> None:
     """``stiffness --stream``: the live stiffness for ``--duration`` s, ``t`` on the LSL clock."""
     from app.semg import stiffness_at
+    from app.splines import sample_times
 
     if args.duration is None:
         raise InvalidParameterError("stiffness --stream needs --duration S (how long to record)")
@@ -109,7 +107,7 @@ def stiffness_from_stream(args: argparse.Namespace, calibration, write_text, tab
     keep = t <= t_first + args.duration
     t, sigma = t[keep], sigma[keep]
     if args.rate:
-        times = np.arange(t[0], t[-1] + 1e-12, 1.0 / args.rate)
+        times = sample_times(t[0], t[-1] - t[0], args.rate)
         inside_gap = np.zeros(len(times), dtype=bool)
         for gap in live.gaps():  # a gap stays a gap: no stiffness is made up inside it
             inside_gap |= (times > gap.t_before) & (times < gap.t_after)
@@ -118,3 +116,15 @@ def stiffness_from_stream(args: argparse.Namespace, calibration, write_text, tab
     write_text(args.out, table_csv({"t": t, "sigma": sigma}))
     gaps = len(live.gaps())
     print(f"{len(t)} stiffness samples on the LSL clock, mean {sigma.mean():.3f}, max {sigma.max():.3f}, {gaps} gap(s)")
+
+
+def check_source(args: argparse.Namespace) -> str:
+    """``"file"`` or ``"stream"``: exactly one of SEMG.csv and --stream must be given."""
+    if (args.semg is None) == (args.stream is None):
+        raise InvalidParameterError(
+            f"{args.command} reads an sEMG recording or a live stream: give SEMG.csv or --stream SELECTOR "
+            "(e.g. --stream type=EMG), not both or neither"
+        )
+    if args.stream is None and args.channels is not None:
+        raise InvalidParameterError("--channels picks channels of a --stream; a file uses all its channels")
+    return "stream" if args.stream is not None else "file"

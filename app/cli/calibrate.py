@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from app.cli._live import add_stream_options, calibrate_from_stream, check_source
 from app.cli.options import positive_float
 
 __all__ = ["register"]
@@ -14,13 +15,17 @@ def register(sub) -> None:
     """Add the calibrate subcommand."""
     cal = sub.add_parser(
         "calibrate",
-        help="MVC calibration from an sEMG recording",
-        description="Detect the maximum voluntary contractions (three expected) and compute e_max (paper 000 eq. 2).",
+        help="MVC calibration from an sEMG recording or a live LSL stream",
+        description="Detect the maximum voluntary contractions (three expected) and compute e_max (paper 000 eq. 2), "
+        "from a recording, or from a live stream with --stream (a guided capture: three prompted contractions).",
     )
-    cal.add_argument("semg", metavar="SEMG.csv", help="sEMG recording (t, ch1..chN; header and t column optional)")
+    cal.add_argument(
+        "semg", nargs="?", metavar="SEMG.csv", help="sEMG recording (t, ch1..chN; header and t column optional)"
+    )
     cal.add_argument("--out", required=True, metavar="CAL.json", help="write the calibration JSON here")
     cal.add_argument("--semg-rate", type=positive_float, metavar="HZ", help="rate of a file without a t column")
     cal.add_argument("--mains", type=float, choices=(50.0, 60.0), default=50.0, help="mains frequency to notch (50)")
+    add_stream_options(cal)
     cal.set_defaults(handler=run)
 
 
@@ -29,6 +34,9 @@ def run(args: argparse.Namespace) -> None:
     from app.io import read_semg, write_json
     from app.semg import calibrate
 
+    if check_source(args) == "stream":
+        calibrate_from_stream(args, write_json)
+        return
     recording = read_semg(args.semg, args.semg_rate)
     result = calibrate(recording.signal, recording.rate_hz, args.mains)
     write_json(args.out, result.calibration.to_dict())

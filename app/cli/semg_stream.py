@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from app.cli._live import add_scope_option, positive_float, use_scope
+from app.cli._live import add_scope_option, use_scope
+from app.cli.options import positive_float
+
+__all__ = ["register"]
 
 NAME = "semg-stream"
 
@@ -29,8 +32,8 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> None:
     use_scope(args)
+    from app.io import read_semg
     from app.lsl import stream_file
-    from app.store import read_semg
 
     recording = read_semg(args.semg, args.semg_rate)
     rate = args.rate or recording.rate_hz
