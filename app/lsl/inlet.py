@@ -27,8 +27,8 @@ from app.lsl.errors import StreamError, StreamFormatError, StreamLostError
 from app.lsl.ring import SampleRing, SemgSegment
 from app.lsl.scope import lsl
 from app.semg import Calibration, EmgChain, EmgChainConfig
-from app.semg import stiffness as stiffness_eq1
 from app.semg import stiffness_at as resample_stiffness
+from app.semg.calibration import stiffness as stiffness_eq1  # app.semg.stiffness is also a module name
 
 __all__ = ["Gap", "LiveConfig", "LiveSemg", "LiveStatus", "StiffnessListener", "check_stream", "parse_channels"]
 
@@ -339,8 +339,8 @@ class LiveSemg:
             if state == "connected" and age > self.config.stale_s:
                 state = "stale"
                 message = message or f"no data from stream {self.stream.name!r} for {age:.1f} s"
-            if not message and now - self._warning_at < _WARNING_S:
-                message = self._warning
+            if now - self._warning_at < _WARNING_S:
+                message = f"{message}; {self._warning}" if message else self._warning
             return LiveStatus(
                 state=state,
                 stream=self.stream,
