@@ -31,6 +31,7 @@ import numpy as np
 
 from app.errors import BudgetExceededError, BusyError, SignalError, StorageError, TeachingError
 from app.io import parse_demonstration_csv, parse_semg_csv, trajectory_csv, write_json
+from app.lsl import LiveLink
 from app.recordings import NotFoundError, Recording, RecordingStore
 from app.semg import Calibration, CalibrationResult, calibrate, semg_stiffness_for_demonstration
 from app.splines import Demonstration, OptimizationConfig, OptimizationResult, TrajectoryOptimizer, sample_times
@@ -103,6 +104,7 @@ class Studio:
         self._generation: dict[str, int] = {}  # bumped on delete: late results of a deleted recording are dropped
         self._slots = threading.BoundedSemaphore(max_running)
         self._admitted = threading.BoundedSemaphore(max_running + max_waiting)
+        self.live = LiveLink(on_calibration=self.set_calibration_result)  # the one live sEMG stream (LSL)
         self._load_calibration()
 
     @classmethod
@@ -173,9 +175,14 @@ class Studio:
         """
         recording = parse_semg_csv(text, rate_hz)
         result = calibrate(recording.signal, recording.rate_hz, mains_hz)
+        return self.set_calibration_result(result, persist)
+
+    def set_calibration_result(self, result: CalibrationResult, persist: bool = True) -> CalibrationResult:
+        """Make a calibration (from a file or the live guided capture) the current one, also for the live stream."""
         with self._lock:
             self._calibration = result
             self._saved_body = None
+        self.live.set_calibration(result.calibration)
         if persist:
             body = self.calibration_body()
             try:
@@ -206,6 +213,31 @@ class Studio:
         from app.io import demonstration_csv
 
         entry = self.store.add(demonstration_csv(demo), name)
+        self._notify("recording", entry.id)
+        return entry
+
+    def save_live_take(self, demo: Demonstration, name: str) -> Recording:
+        """Store a demonstration taught with the live stream connected, with the raw sEMG of the take.
+
+        Args:
+            demo: the take, ``t`` on the LSL clock (``self.live.clock()`` at its start plus k * 0.01 s).
+            name: the recording's name.
+
+        Both files are saved on that clock with its origin at the take's first sample (the sEMG starts
+        a few seconds before, at negative t, so that the filters settle on replay); with a calibration,
+        the demonstration's stiffness is the saved sEMG's at its samples, which replay and
+        ``optimize --semg`` reproduce exactly.
+        """
+        from app.io import demonstration_csv, semg_csv
+
+        segment = self.live.take_semg(float(demo.t[0]), float(demo.t[-1]))
+        origin = float(demo.t[0])
+        semg_text = semg_csv(segment.t - origin, segment.signal)
+        take = Demonstration(demo.t - origin, demo.position, demo.quaternion, demo.stiffness, demo.tolerance)
+        calibration = self.calibration
+        if calibration is not None:
+            take = semg_stiffness_for_demonstration(take, parse_semg_csv(semg_text), calibration)
+        entry = self.store.add(demonstration_csv(take), name, semg_text)
         self._notify("recording", entry.id)
         return entry
 

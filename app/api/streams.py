@@ -8,13 +8,14 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, HTTPException, Query
+from fastapi import APIRouter, HTTPException, Query, Request
+from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 
 from app.errors import InvalidParameterError
 from app.lsl import CaptureProtocol, StreamNotFoundError, StreamSelector, parse_channels
 
-__all__ = ["streams_router"]
+__all__ = ["router"]
 
 _SELECTOR_HELP = 'a selector: "type=EMG", "name=NAME", "source_id=ID", or {"type": ..., "name": ..., "source_id": ...}'
 
@@ -51,56 +52,70 @@ class CaptureRequest(BaseModel):
     relax_s: float = Field(4.0, gt=0, le=60)
 
 
-def streams_router(studio) -> APIRouter:
-    """The routes of the live stream, bound to one studio."""
-    router = APIRouter(tags=["live sEMG (LSL)"])
+router = APIRouter(tags=["live sEMG (LSL)"])
 
-    @router.get("/api/streams")
-    def list_streams(
-        type: Annotated[str, Query(description="stream type to list; * lists every type")] = "EMG",
-        name: Annotated[str | None, Query()] = None,
-        source_id: Annotated[str | None, Query()] = None,
-        wait_s: Annotated[float, Query(gt=0, le=5, description="how long to listen for streams [s]")] = 1.0,
-    ) -> list[dict]:
-        """The LSL streams on the discovery scope (this machine unless the studio was started otherwise)."""
-        fields = {"type": None if type in ("*", "") else type, "name": name, "source_id": source_id}
-        selector = StreamSelector(**fields) if any(fields.values()) else None
-        return [d.to_dict() for d in studio.live.streams(selector, wait_s)]
 
-    @router.get("/api/stream")
-    def get_stream() -> dict:
-        """The connected stream's state (``connected: false`` when none), with the calibration capture."""
-        return {**studio.live.status(), "capture": studio.live.capture_status()}
+@router.get("/api/streams")
+async def list_streams(
+    request: Request,
+    type: Annotated[str, Query(description="stream type to list; * lists every type")] = "EMG",
+    name: Annotated[str | None, Query()] = None,
+    source_id: Annotated[str | None, Query()] = None,
+    wait_s: Annotated[float, Query(gt=0, le=5, description="how long to listen for streams [s]")] = 1.0,
+) -> list[dict]:
+    """The LSL streams on the discovery scope (this machine unless the studio was started otherwise)."""
+    fields = {"type": None if type in ("*", "") else type, "name": name, "source_id": source_id}
+    selector = StreamSelector(**fields) if any(fields.values()) else None
+    found = await run_in_threadpool(request.app.state.studio.live.streams, selector, wait_s)
+    return [d.to_dict() for d in found]
 
-    @router.post("/api/stream")
-    def connect_stream(request: StreamRequest | None = None) -> dict:
-        """Connect a stream (replacing the connected one) with the current calibration."""
-        request = request or StreamRequest()
-        try:
-            return studio.live.connect(_selector(request.selector), studio.calibration, _channels(request.channels))
-        except StreamNotFoundError as error:
-            raise HTTPException(status_code=404, detail=str(error)) from None
 
-    @router.delete("/api/stream")
-    def disconnect_stream() -> dict:
-        """Disconnect the stream; ``disconnected`` says whether one was connected."""
-        return {"connected": False, "disconnected": studio.live.disconnect()}
+@router.get("/api/stream")
+async def get_stream(request: Request) -> dict:
+    """The connected stream's state (``connected: false`` when none), with the calibration capture."""
+    live = request.app.state.studio.live
+    return {**live.status(), "capture": live.capture_status()}
 
-    @router.post("/api/stream/calibration")
-    def start_calibration(request: CaptureRequest | None = None) -> dict:
-        """Start the guided MVC capture on the connected stream; poll ``GET /api/stream/calibration``."""
-        r = request or CaptureRequest()
-        return studio.live.start_capture(CaptureProtocol(r.contractions, r.lead_in_s, r.contract_s, r.relax_s))
 
-    @router.get("/api/stream/calibration")
-    def calibration_status() -> dict:
-        """The capture's state (idle, running, done, failed), its current prompt, and its result."""
-        return studio.live.capture_status()
+@router.post("/api/stream")
+async def connect_stream(request: Request, body: StreamRequest | None = None) -> dict:
+    """Connect a stream (replacing the connected one) with the current calibration."""
+    studio = request.app.state.studio
+    body = body or StreamRequest()
+    selector, channels = _selector(body.selector), _channels(body.channels)
+    try:
+        return await run_in_threadpool(studio.live.connect, selector, studio.calibration, channels)
+    except StreamNotFoundError as error:
+        raise HTTPException(status_code=404, detail=str(error)) from None
 
-    @router.delete("/api/stream/calibration")
-    def cancel_calibration() -> dict:
-        """Cancel a running capture."""
-        studio.live.cancel_capture()
-        return studio.live.capture_status()
 
-    return router
+@router.delete("/api/stream")
+async def disconnect_stream(request: Request) -> dict:
+    """Disconnect the stream; ``disconnected`` says whether one was connected."""
+    was = await run_in_threadpool(request.app.state.studio.live.disconnect)
+    return {"connected": False, "disconnected": was}
+
+
+@router.post("/api/stream/calibration")
+async def start_calibration(request: Request, body: CaptureRequest | None = None) -> dict:
+    """Start the guided MVC capture on the connected stream; poll ``GET /api/stream/calibration``.
+
+    When it is done its calibration is the studio's current calibration (``GET /api/calibration``).
+    """
+    b = body or CaptureRequest()
+    protocol = CaptureProtocol(b.contractions, b.lead_in_s, b.contract_s, b.relax_s)
+    return request.app.state.studio.live.start_capture(protocol)
+
+
+@router.get("/api/stream/calibration")
+async def calibration_status(request: Request) -> dict:
+    """The capture's state (idle, running, done, failed), its current prompt, and its result."""
+    return request.app.state.studio.live.capture_status()
+
+
+@router.delete("/api/stream/calibration")
+async def cancel_calibration(request: Request) -> dict:
+    """Cancel a running capture."""
+    live = request.app.state.studio.live
+    live.cancel_capture()
+    return live.capture_status()

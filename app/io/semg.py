@@ -19,7 +19,9 @@ _TIME_NAMES = ("t", "time", "timestamp", "time_s")
 def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
     """An sEMG recording from CSV text: with or without header, with or without a time column.
 
-    Without a time column the rate must be given. Any number of channels >= 1 is accepted.
+    Without a time column the rate must be given. Any number of channels >= 1 is accepted. The rate
+    is read from the median step of ``t``; steps longer than 1.5 periods are gaps (no sample is
+    invented for them).
     """
     try:
         header, body = numeric_table(text, "sEMG", header_optional=True)
@@ -41,8 +43,14 @@ def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
             j = int(np.argmax(steps <= 0)) + 1
             raise SignalError(f"sEMG times must increase, but row {j + 1} has t = {t[j]:g} after {t[j - 1]:g}")
         step = float(np.median(steps))
-        if np.max(np.abs(steps - step)) > 0.5 * step:
-            raise SignalError("the sEMG samples are not evenly spaced in time; resample the recording to a fixed rate")
+        # Longer steps are gaps (samples that never arrived, e.g. a live stream that stalled): kept as
+        # they are, the chain runs over the samples in order. Shorter ones mean an uneven rate.
+        if np.any(steps < 0.5 * step):
+            j = int(np.argmax(steps < 0.5 * step)) + 1
+            raise SignalError(
+                f"the sEMG samples are not evenly spaced in time (row {j + 1} comes {steps[j - 1]:.3g} s after the "
+                f"previous one, at a rate of {1 / step:.6g} Hz); resample the recording to a fixed rate"
+            )
         measured = float(np.round(1.0 / step, 6))  # the rate as written, without rounding noise
         rate = measured if rate_hz is None else float(rate_hz)
     else:

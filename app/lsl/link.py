@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 from app.errors import InvalidParameterError
 from app.lsl.capture import CaptureProtocol, MvcCapture
 from app.lsl.discovery import StreamDescription, StreamSelector, discover
-from app.lsl.errors import StreamError
+from app.lsl.errors import StreamError, StreamFormatError
 from app.lsl.inlet import LiveConfig, LiveSemg
 from app.lsl.outlet import StiffnessOutlet
 from app.lsl.recording import take_semg
@@ -50,6 +50,7 @@ class LiveLink:
         self._capture: MvcCapture | None = None
         self._capture_thread: threading.Thread | None = None
         self._capture_state = {"state": "idle"}
+        self._calibration_note = ""  # why the connected stream has no calibration, if it should have one
 
     # ------------------------------------------------------------------ streams
     def streams(self, selector: StreamSelector | None = None, wait_s: float = 1.0) -> list[StreamDescription]:
@@ -81,6 +82,7 @@ class LiveLink:
         if channels is not None:
             config = dataclasses.replace(config, channels=tuple(channels))
         live = LiveSemg(selector, calibration, config)  # raises before the old one is dropped
+        self._calibration_note = ""
         with self._lock:
             self._close_locked()
             self._live = live
@@ -115,13 +117,26 @@ class LiveLink:
         live = self._live
         if live is None:
             return {"connected": False}
-        return {"connected": True, **live.status().to_dict()}
+        body = {"connected": True, **live.status().to_dict()}
+        if self._calibration_note:
+            body["message"] = "; ".join(m for m in (body["message"], self._calibration_note) if m)
+        return body
 
     def set_calibration(self, calibration: Calibration | None) -> None:
-        """Use a new calibration for the live stiffness (no-op while disconnected)."""
+        """Use a new calibration for the live stiffness (no-op while disconnected).
+
+        A calibration made with another channel count than the stream's leaves the stream without
+        one (no stiffness), and :meth:`status` says why, rather than refusing the calibration.
+        """
         live = self._live
-        if live is not None:
+        if live is None:
+            return
+        try:
             live.set_calibration(calibration)
+            self._calibration_note = ""
+        except StreamFormatError as error:
+            live.set_calibration(None)
+            self._calibration_note = str(error)
 
     def stiffness(self) -> float | None:
         """The newest live stiffness sigma, or None when disconnected, stale, lost or uncalibrated."""
