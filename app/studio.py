@@ -104,7 +104,8 @@ class Studio:
         self._generation: dict[str, int] = {}  # bumped on delete: late results of a deleted recording are dropped
         self._slots = threading.BoundedSemaphore(max_running)
         self._admitted = threading.BoundedSemaphore(max_running + max_waiting)
-        self.live = LiveLink(on_calibration=self.set_calibration_result)  # the one live sEMG stream (LSL)
+        # the one live sEMG stream (LSL), which starts with the current calibration
+        self.live = LiveLink(on_calibration=self.set_calibration_result, current_calibration=lambda: self.calibration)
         self._load_calibration()
 
     @classmethod
@@ -232,7 +233,7 @@ class Studio:
 
         segment = self.live.take_semg(float(demo.t[0]), float(demo.t[-1]))
         origin = float(demo.t[0])
-        semg_text = semg_csv(segment.t - origin, segment.signal)
+        semg_text = semg_csv(segment.t - origin, segment.signal, exact=True)
         take = Demonstration(demo.t - origin, demo.position, demo.quaternion, demo.stiffness, demo.tolerance)
         calibration = self.calibration
         if calibration is not None:

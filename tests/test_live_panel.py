@@ -16,9 +16,9 @@ from app.lsl import set_scope
 set_scope("machine")  # before any LSL use in this process: nothing leaves the machine
 
 from app.gui.live_panel import build_live_panel  # noqa: E402
+from app.io import read_semg  # noqa: E402
 from app.lsl import LiveConfig, LiveLink, lsl  # noqa: E402
 from app.semg import calibrate  # noqa: E402
-from app.io import read_semg  # noqa: E402
 
 RECORDINGS = Path(__file__).resolve().parent.parent / "recordings"
 
@@ -34,10 +34,9 @@ def panel():
     import viser
 
     mvc = read_semg(RECORDINGS / "mvc_calibration_synthetic_semg.csv")
-    studio = types.SimpleNamespace(
-        live=LiveLink(publish=False, config=LiveConfig(resolve_wait_s=0.2)),
-        calibration=calibrate(mvc.signal, mvc.rate_hz).calibration,
-    )
+    calibration = calibrate(mvc.signal, mvc.rate_hz).calibration
+    live = LiveLink(publish=False, config=LiveConfig(resolve_wait_s=0.2), current_calibration=lambda: calibration)
+    studio = types.SimpleNamespace(live=live)
     server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
     with server.gui.add_folder("Live"):
         built = build_live_panel(server.gui, studio, refresh_hz=1e6)

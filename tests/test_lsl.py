@@ -16,6 +16,7 @@ from app.lsl import set_scope
 SCOPE_FILE = set_scope("machine")  # before any LSL use in this process: nothing leaves the machine
 
 from app.errors import InvalidParameterError, SignalError  # noqa: E402
+from app.io import read_semg  # noqa: E402
 from app.lsl import (  # noqa: E402
     CaptureProtocol,
     LiveConfig,
@@ -32,7 +33,6 @@ from app.lsl import (  # noqa: E402
     take_semg,
 )
 from app.semg import calibrate, stiffness_at, stiffness_from_semg  # noqa: E402
-from app.io import read_semg  # noqa: E402
 
 RECORDINGS = Path(__file__).resolve().parent.parent / "recordings"
 FAST = LiveConfig(resolve_wait_s=0.2, reconnect_every_s=0.1)  # quick discovery, same behaviour
@@ -497,3 +497,47 @@ def test_link_owns_one_connection_and_calibrates_from_the_stream(mvc, course, op
     assert link.disconnect() and not link.disconnect()
     assert link.status() == {"connected": False}
     del out
+
+
+# ------------------------------------------------------------------- a take recorded in the studio
+def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path):
+    """A take saved with its raw sEMG (a gap inside) replays with the stiffness seen live, to 1e-9."""
+    from app.io import parse_semg_csv, semg_csv
+    from app.semg import semg_stiffness_for_demonstration
+    from app.splines import Demonstration
+    from app.studio import Studio
+
+    studio = Studio.open(tmp_path / "recordings")
+    studio.set_calibration_from_semg(semg_csv(mvc.t, mvc.signal))
+    name = unique()
+    out = outlet(name)
+    try:
+        studio.live.connect(StreamSelector(name=name))
+        live = studio.live.live
+        t = studio.live.clock() + np.arange(len(course)) / 1000.0
+        kept = np.r_[0:11_000, 11_300:len(course)]  # 0.3 s that never arrive, inside the take
+        push(out, course[kept], t[kept])
+        drain(live, t[-1])
+        t_demo = t[9_000] + 0.01 * np.arange(600)  # the recorder's stamps: t_start + k * 0.01 s
+        position = np.c_[np.cos(t_demo), np.sin(t_demo), 0.1 * (t_demo - t_demo[0])] * 0.3
+        seen_live = live.stiffness_at(t_demo)
+        correction = live.status().time_correction_s
+        entry = studio.save_live_take(Demonstration(t_demo, position, stiffness=seen_live), "live take")
+    finally:
+        studio.live.close()
+        del out
+    saved_semg = parse_semg_csv(studio.store.semg_text(entry.id))
+    stored = studio.store.demonstration(entry.id)
+    replayed = studio.demonstration(entry.id)  # what the studio's replay and optimize use
+    offline = semg_stiffness_for_demonstration(stored, saved_semg, studio.calibration)  # = optimize --semg
+    np.testing.assert_allclose(stored.stiffness, offline.stiffness, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(replayed.stiffness, offline.stiffness, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(offline.stiffness, seen_live, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(stored.t, t_demo - t_demo[0], atol=1e-9)
+    # the gap is in the saved sEMG as a jump in t, with no sample invented
+    steps = np.diff(saved_semg.t)
+    assert np.count_nonzero(steps > 1.5e-3) == 1 and steps.max() == pytest.approx(0.301, abs=1e-6)
+    t_local = t[kept] + correction  # the pushed stamps as the inlet sees them
+    inside = (t_local >= t_demo[0] - 5.0) & (t_local <= t_demo[-1] + 1.5e-3)
+    assert len(saved_semg.t) == np.count_nonzero(inside)
+    assert saved_semg.t[0] == pytest.approx(-5.0, abs=2e-3)

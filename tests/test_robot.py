@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from app.io import read_demonstration
 from app.robot import (
     PANDA_HOME,
     IkError,
@@ -17,7 +18,6 @@ from app.robot import (
     trajectory_ik,
 )
 from app.splines import optimize_demonstration
-from app.io import read_demonstration
 from tests.test_semg import RECORDINGS
 
 

@@ -84,7 +84,7 @@ async def connect_stream(request: Request, body: StreamRequest | None = None) ->
     body = body or StreamRequest()
     selector, channels = _selector(body.selector), _channels(body.channels)
     try:
-        return await run_in_threadpool(studio.live.connect, selector, studio.calibration, channels)
+        return await run_in_threadpool(studio.live.connect, selector, channels)
     except StreamNotFoundError as error:
         raise HTTPException(status_code=404, detail=str(error)) from None
 

@@ -69,7 +69,7 @@ class LivePanel:
         selector = StreamSelector(type=stream.type, name=stream.name, source_id=stream.source_id or None)
         try:
             channels = parse_channels(self.channels.value)
-            self.studio.live.connect(selector, self.studio.calibration, channels)
+            self.studio.live.connect(selector, channels)  # with the studio's current calibration
             self._say(f"connected to {stream.label()}")
         except TeachingError as error:
             self._say(str(error))
@@ -139,8 +139,7 @@ def build_live_panel(gui_api, studio, refresh_hz: float = 10.0) -> LivePanel:
 
     Args:
         gui_api: ``server.gui`` (shared by every browser tab) or a client's ``client.gui``.
-        studio: the studio; the panel uses ``studio.live`` (a :class:`app.lsl.LiveLink`) and
-            ``studio.calibration``.
+        studio: the studio; the panel uses ``studio.live`` (a :class:`app.lsl.LiveLink`).
         refresh_hz: how often :meth:`LivePanel.refresh` redraws.
 
     Returns:

@@ -68,10 +68,18 @@ def read_semg(path: str | os.PathLike, rate_hz: float | None = None) -> SemgReco
     return parse_semg_csv(read_text(path, "an sEMG recording"), rate_hz)
 
 
-def semg_csv(t: np.ndarray, signal: np.ndarray) -> str:
-    """The sEMG CSV text (t, ch1..chN) of a recording, at 6 significant digits."""
+def semg_csv(t: np.ndarray, signal: np.ndarray, exact: bool = False) -> str:
+    """The sEMG CSV text (t, ch1..chN) of a recording, at 6 significant digits.
+
+    Args:
+        t: Shape (n,), sample times [s].
+        signal: Shape (n, channels), raw values.
+        exact: write t to 17 and the values to 9 significant digits instead, so that a live take's
+            timestamps and float32 / 24-bit samples read back unchanged (short values stay short).
+    """
     columns = {"t": t} | {f"ch{k + 1}": signal[:, k] for k in range(signal.shape[1])}
-    return csv_text(columns, ["%.10g"] + ["%.6g"] * signal.shape[1])
+    digits = ["%.17g"] + ["%.9g"] * signal.shape[1] if exact else ["%.10g"] + ["%.6g"] * signal.shape[1]
+    return csv_text(columns, digits)
 
 
 def parse_calibration_json(text: str, where: str = "the calibration") -> Calibration:

@@ -31,6 +31,7 @@ class LiveLink:
     Args:
         on_calibration: called with the result of a finished guided capture (the studio makes it
             the current calibration).
+        current_calibration: returns the calibration a new connection starts with (the studio's).
         publish: publish the live stiffness as an LSL ``Stiffness`` stream while connected.
         config: defaults for connections (channel picks given to :meth:`connect` override them).
     """
@@ -40,8 +41,10 @@ class LiveLink:
         on_calibration: Callable[[CalibrationResult], None] | None = None,
         publish: bool = True,
         config: LiveConfig | None = None,
+        current_calibration: Callable[[], Calibration | None] | None = None,
     ) -> None:
         self.on_calibration = on_calibration
+        self.current_calibration = current_calibration
         self.publish = publish
         self.config = config or LiveConfig()
         self._lock = threading.RLock()
@@ -65,15 +68,16 @@ class LiveLink:
     def connect(
         self,
         selector: StreamSelector,
-        calibration: Calibration | None = None,
         channels: Sequence[int] | None = None,
+        calibration: Calibration | None = None,
     ) -> dict:
         """Connect a stream (replacing the connected one); returns :meth:`status`.
 
         Args:
             selector: which stream.
-            calibration: the current calibration, for eq. (1); None gives envelopes only.
             channels: channel numbers to use (1-based); all when None.
+            calibration: the calibration for eq. (1); None takes ``current_calibration()`` (when
+                there is none either, the stream gives envelopes without stiffness).
 
         Raises:
             StreamNotFoundError, StreamFormatError: see :class:`LiveSemg`.
@@ -81,6 +85,8 @@ class LiveLink:
         config = self.config
         if channels is not None:
             config = dataclasses.replace(config, channels=tuple(channels))
+        if calibration is None and self.current_calibration is not None:
+            calibration = self.current_calibration()
         live = LiveSemg(selector, calibration, config)  # raises before the old one is dropped
         self._calibration_note = ""
         with self._lock:
