@@ -85,6 +85,10 @@ def set_scope(scope: str = DEFAULT_SCOPE) -> Path:
             was configured (it reads its configuration only once per process).
     """
     global _applied
+    if scope not in SCOPES and not Path(scope).expanduser().is_file():
+        raise StreamScopeError(
+            f"the LSL scope {scope!r} is neither a scope name ({', '.join(SCOPES)}) nor an existing .cfg file"
+        )
     with _lock:
         if _applied is not None:
             if _applied != scope:
