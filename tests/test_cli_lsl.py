@@ -24,12 +24,6 @@ from app.lsl import LiveConfig, LiveSemg, StreamSelector, discover, lsl  # noqa:
 from app.semg import calibrate, stiffness_from_semg  # noqa: E402
 
 
-def _cli(*args, timeout=60):
-    return subprocess.run(
-        [sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout
-    )
-
-
 def _outlet(name, channels=8):
     pylsl = lsl()
     return pylsl.StreamOutlet(pylsl.StreamInfo(name, "EMG", channels, 1000.0, pylsl.cf_double64, name))
@@ -137,11 +131,12 @@ def test_calibrate_stream_guides_and_writes_the_calibration_of_the_captured_samp
         (["calibrate", "--stream", "kind=EMG", "--out", "x.json"], "type=EMG, name=NAME or source_id=ID"),
     ],
 )
-def test_live_options_fail_with_one_line(tmp_path, args, message):
+def test_live_options_fail_with_one_line(tmp_path, capsys, args, message):
     """Wrong live options exit 2 with a one-line message saying what would work."""
     mvc = RECORDINGS / "mvc_calibration_synthetic_semg.csv"
     cal = tmp_path / "cal.json"
     cal.write_text(json.dumps(calibrate(read_semg(mvc).signal, 1000.0).calibration.to_dict()))
     args = [str(mvc) if a == "FILE" else str(cal) if a == "CAL" else a for a in args]
-    result = _cli(*args)
-    assert result.returncode == 2 and message in result.stderr and result.stderr.count("\n") == 1, result.stderr
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and err.count("\n") == 1, err
