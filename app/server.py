@@ -53,6 +53,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="write recordings readable by other users too (default: owner only; they are biometric data)",
     )
     parser.add_argument("--no-gui", action="store_true", help="serve the API and page without the 3D scene")
+    parser.add_argument(
+        "--lsl-scope",
+        default="machine",
+        metavar="SCOPE",
+        help="where live sEMG streams (LSL) are discovered: machine (default: this computer only), link, site, "
+        "organization, global, or the path of an lsl_api.cfg",
+    )
     return parser.parse_args(argv)
 
 
@@ -76,6 +83,13 @@ def main(argv: list[str] | None = None) -> int:
     problem = _check_ports(args)
     if problem:
         print(f"error: {problem}", file=sys.stderr)
+        return 2
+    from app.lsl import StreamScopeError, set_scope
+
+    try:
+        set_scope(args.lsl_scope)  # before anything discovers or opens an LSL stream
+    except StreamScopeError as error:
+        print(f"error: {error}", file=sys.stderr)
         return 2
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     import uvicorn
@@ -114,4 +128,5 @@ def main(argv: list[str] | None = None) -> int:
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
     if gui is not None:
         gui.stop()
+    studio.live.close()
     return 0
