@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import signal
+import threading
 
 from app.cli._live import add_scope_option, use_scope
 from app.cli.options import positive_float
@@ -44,9 +46,14 @@ def run(args: argparse.Namespace) -> None:
         f"{duration:.1f} s{again}; Ctrl-C stops",
         flush=True,
     )
+    stop = threading.Event()
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, lambda *_: stop.set())  # `kill` ends it as cleanly as Ctrl-C
     try:
-        pushed = stream_file(recording.t, recording.signal, args.rate, args.loop, args.name, recording.channel_names)
+        pushed = stream_file(
+            recording.t, recording.signal, args.rate, args.loop, args.name, recording.channel_names, stop
+        )
     except KeyboardInterrupt:
         print("stopped")
         return
-    print(f"done: {pushed} samples streamed")
+    print(f"{'stopped' if stop.is_set() else 'done'}: {pushed} samples streamed")

@@ -44,7 +44,9 @@ def config_text(scope: str) -> str:
     text = f"[multicast]\nResolveScope = {scope}\n"
     if scope == "machine":
         text += "[ports]\nIPv6 = disable\n"
-    return text
+    # liblsl's own log (INFO lines at start, an ERR line when an outlet closes) would interleave with
+    # our messages, which already say when a stream is stale, lost or back.
+    return text + "[log]\nlevel = -3\n"
 
 
 def _write_config(scope: str) -> tuple[Path, str]:
