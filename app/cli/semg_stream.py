@@ -33,6 +33,9 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> None:
+    stop = threading.Event()
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, lambda *_: stop.set())  # `kill` ends it as cleanly as Ctrl-C
     use_scope(args)
     from app.io import read_semg
     from app.lsl import stream_file
@@ -46,9 +49,6 @@ def run(args: argparse.Namespace) -> None:
         f"{duration:.1f} s{again}; Ctrl-C stops",
         flush=True,
     )
-    stop = threading.Event()
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, lambda *_: stop.set())  # `kill` ends it as cleanly as Ctrl-C
     try:
         pushed = stream_file(
             recording.t, recording.signal, args.rate, args.loop, args.name, recording.channel_names, stop
