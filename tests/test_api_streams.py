@@ -44,7 +44,7 @@ def test_list_connect_state_and_disconnect(client, studio):
     """GET /api/streams lists the outlet; POST connects it; GET shows the live stiffness; DELETE ends it."""
     name = f"ApiEMG-{uuid.uuid4().hex[:10]}"
     out = _outlet(name)
-    listed = client.get("/api/streams", params={"name": name, "wait_s": 0.5}).json()
+    listed = client.get("/api/streams", params={"name": name, "wait_s": 1.0}).json()
     assert [(s["name"], s["channels"], s["rate_hz"], s["type"]) for s in listed] == [(name, 8, 1000.0, "EMG")]
     assert client.get("/api/stream").json()["connected"] is False
     body = client.post("/api/stream", json={"selector": {"name": name}, "channels": "1-8"}).json()

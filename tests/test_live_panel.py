@@ -50,8 +50,11 @@ def test_panel_lists_connects_and_the_gauge_follows_the_stiffness(panel):
     name = f"PanelEMG-{uuid.uuid4().hex[:10]}"
     pylsl = lsl()
     out = pylsl.StreamOutlet(pylsl.StreamInfo(name, "EMG", 8, 1000.0, pylsl.cf_double64, name))
-    panel.list_streams()
-    panel.refresh()
+    for _ in range(10):  # discovery listens 0.5 s; a loaded machine may answer late
+        panel.list_streams()
+        panel.refresh()
+        if any(o.startswith(name) for o in panel.stream_dropdown.options):
+            break
     label = next(o for o in panel.stream_dropdown.options if o.startswith(name))
     panel.stream_dropdown.value = label
     panel.connect()

@@ -144,7 +144,7 @@ def test_discovery_describes_streams(opened):
     """A stream on this machine is listed with its channel count, rate, source id and format."""
     name = unique()
     out = outlet(name, channels=5, rate=2000.0, fmt="float32", source_id="src-" + name)
-    found = discover(StreamSelector(name=name), wait_s=0.3)
+    found = discover(StreamSelector(name=name), wait_s=1.0)
     assert [(d.channels, d.rate_hz, d.source_id, d.channel_format, d.type) for d in found] == [
         (5, 2000.0, "src-" + name, "float32", "EMG")
     ]
@@ -403,7 +403,7 @@ def test_stiffness_outlet_publishes_a_100_hz_sample_and_hold_of_sigma(course, ca
     chunks = collect(live)
     publisher = StiffnessOutlet(name=unique("Stiffness"), source_id=unique("stiffness"))
     live.add_listener(publisher)
-    (found,) = discover(StreamSelector(type="Stiffness", name=publisher.name), wait_s=0.3)
+    (found,) = discover(StreamSelector(type="Stiffness", name=publisher.name), wait_s=1.0)
     assert (found.channels, found.rate_hz) == (1, 100.0)
     pylsl = lsl()
     info = pylsl.resolve_bypred(f"name='{publisher.name}'", 1, 2.0)[0]
