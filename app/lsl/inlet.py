@@ -36,6 +36,7 @@ StiffnessListener = Callable[[np.ndarray, "np.ndarray | None", np.ndarray], None
 """Called in the pull thread with t (k,) [s], sigma (k,) or None without calibration, envelope sum (k,)."""
 
 _TEXT_FORMATS = ("string", "undefined")
+_RING_BYTES = 256 * 2**20  # the raw history never takes more memory than this (10 min of 8 ch at 1 kHz: 48 MB)
 _WARNING_S = 5.0  # a warning about samples (NaN dropped, slow irregular rate) stays in the status this long
 
 
@@ -49,7 +50,7 @@ class LiveConfig:
         min_rate_hz: lowest accepted sampling rate [Hz] (the 20 Hz high-pass and the 200 ms RMS
             window of Sec. IV-A need the sEMG band, which reaches a few hundred Hz).
         stale_s: the stream is stale after this long without data [s].
-        buffer_s: raw history kept for recordings [s] at the stream's rate.
+        buffer_s: raw history kept for recordings [s] at the stream's rate (at most 256 MB of it).
         gap_factor: a step between timestamps longer than this many sample periods is a gap.
         reconnect_every_s: how often a lost stream is looked for [s].
         resolve_wait_s: how long each look waits for answers [s].
@@ -429,7 +430,9 @@ class LiveSemg:
     def _start_chain(self, rate: float) -> None:
         self._chain = EmgChain(EmgChainConfig(rate_hz=rate, mains_hz=self._mains()), len(self._picks))
         if self._ring is None:
-            self._ring = SampleRing(max(1, int(self.config.buffer_s * rate)), len(self._picks))
+            per_sample = 8 * (len(self._picks) + 2)  # raw channels, t and the envelope sum, float64
+            capacity = min(int(self.config.buffer_s * rate), _RING_BYTES // per_sample)
+            self._ring = SampleRing(max(1, capacity), len(self._picks))
 
     def _open(self, info):
         pylsl = self._pylsl
