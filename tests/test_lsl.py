@@ -39,10 +39,15 @@ FAST = LiveConfig(resolve_wait_s=0.2, reconnect_every_s=0.1)  # quick discovery,
 
 
 @pytest.fixture(scope="module")
-def course():
-    """The first 20 s of the shipped obstacle-course sEMG (8 channels, 1 kHz)."""
-    rec = read_semg(RECORDINGS / "obstacle_course_synthetic_semg.csv")
-    return rec.signal[:20_000]
+def whole_course():
+    """The shipped obstacle-course sEMG, 60 s of 8 channels at 1 kHz."""
+    return read_semg(RECORDINGS / "obstacle_course_synthetic_semg.csv").signal
+
+
+@pytest.fixture(scope="module")
+def course(whole_course):
+    """Its first 20 s."""
+    return whole_course[:20_000]
 
 
 @pytest.fixture(scope="module")
@@ -152,8 +157,9 @@ def test_discovery_describes_streams(opened):
 
 
 # ------------------------------------------------------------------------- live == offline (eq. 1)
-def test_live_stiffness_equals_offline_stiffness_of_the_same_file(course, calibration, opened):
+def test_live_stiffness_equals_offline_stiffness_of_the_same_file(whole_course, calibration, opened):
     """Streamed in chunks, the stiffness of every sample equals the file's offline stiffness to 1e-9."""
+    course = whole_course
     name = unique()
     out = outlet(name)
     live = connect(name, calibration, opened=opened)

@@ -117,9 +117,10 @@ class EmgChain:
         filtered, self._zi = scipy.signal.sosfilt(self._sos, chunk, axis=0, zi=self._zi)
         squares = filtered * filtered
         window = self.config.window_samples
-        # Window sums from cumulative sums carried across chunks: sequential additions in the
-        # same order whatever the chunking, so chunked and whole processing agree.
-        cumulative = self._total + np.cumsum(squares, axis=0)
+        # Window sums from cumulative sums carried across chunks: the carried total is the first
+        # term of the running sum, so the additions are the same, in the same order, whatever the
+        # chunking, and chunked and whole processing agree to the bit (adding it afterwards did not).
+        cumulative = np.cumsum(np.vstack([self._total, squares]), axis=0)[1:]
         extended = np.vstack([self._history, cumulative])  # cumulative sums of the last window + chunk
         lagged = extended[: chunk.shape[0]]
         counts = np.minimum(self._count + np.arange(1, chunk.shape[0] + 1), window)
