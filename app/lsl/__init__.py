@@ -5,14 +5,17 @@ pylsl is reached only through :func:`app.lsl.scope.lsl`, which keeps discovery o
 """
 
 from app.lsl.capture import CapturePrompt, CaptureProtocol, MvcCapture
+from app.lsl.checks import check_stream, pick_channels
+from app.lsl.config import LiveConfig, parse_channels
 from app.lsl.discovery import StreamDescription, StreamSelector, discover, resolve
 from app.lsl.errors import StreamError, StreamFormatError, StreamLostError, StreamNotFoundError, StreamScopeError
-from app.lsl.inlet import Gap, LiveConfig, LiveSemg, LiveStatus, check_stream, parse_channels
+from app.lsl.inlet import LiveSemg, StiffnessListener
 from app.lsl.link import LiveLink
 from app.lsl.outlet import STIFFNESS_RATE_HZ, StiffnessOutlet, semg_outlet, stream_file
 from app.lsl.recording import PREROLL_S, take_semg
 from app.lsl.ring import SampleRing, SemgSegment
 from app.lsl.scope import SCOPES, applied_scope, lsl, set_scope
+from app.lsl.status import Gap, LiveStatus
 
 __all__ = [
     "PREROLL_S",
@@ -28,6 +31,7 @@ __all__ = [
     "MvcCapture",
     "SampleRing",
     "SemgSegment",
+    "StiffnessListener",
     "StiffnessOutlet",
     "StreamDescription",
     "StreamError",
@@ -41,6 +45,7 @@ __all__ = [
     "discover",
     "lsl",
     "parse_channels",
+    "pick_channels",
     "resolve",
     "semg_outlet",
     "set_scope",

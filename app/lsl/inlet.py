@@ -17,224 +17,27 @@ from __future__ import annotations
 import threading
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
-from app.errors import InvalidParameterError
-from app.lsl.discovery import StreamDescription, StreamSelector, resolve
+from app.lsl.checks import check_stream, pick_channels
+from app.lsl.config import LiveConfig
+from app.lsl.discovery import StreamSelector, resolve
 from app.lsl.errors import StreamError, StreamFormatError, StreamLostError
 from app.lsl.ring import SampleRing, SemgSegment
 from app.lsl.scope import lsl
+from app.lsl.status import Gap, LiveStatus
 from app.semg import Calibration, EmgChain, EmgChainConfig
 from app.semg import stiffness_at as resample_stiffness
 from app.semg.calibration import stiffness as stiffness_eq1  # app.semg.stiffness is also a module name
 
-__all__ = ["Gap", "LiveConfig", "LiveSemg", "LiveStatus", "StiffnessListener", "check_stream", "parse_channels"]
+__all__ = ["LiveSemg", "StiffnessListener"]
 
 StiffnessListener = Callable[[np.ndarray, "np.ndarray | None", np.ndarray], None]
 """Called in the pull thread with t (k,) [s], sigma (k,) or None without calibration, envelope sum (k,)."""
 
-_TEXT_FORMATS = ("string", "undefined")
 _RING_BYTES = 256 * 2**20  # the raw history never takes more memory than this (10 min of 8 ch at 1 kHz: 48 MB)
 _WARNING_S = 5.0  # a warning about samples (NaN dropped, slow irregular rate) stays in the status this long
-
-
-@dataclass(frozen=True)
-class LiveConfig:
-    """How a live stream is used.
-
-    Attributes:
-        channels: channel numbers to use, 1 = the first (as ``ch1`` of an sEMG CSV); all when None.
-        mains_hz: mains frequency of the notch, 50 or 60 [Hz] (a calibration's own value wins).
-        min_rate_hz: lowest accepted sampling rate [Hz] (the 20 Hz high-pass and the 200 ms RMS
-            window of Sec. IV-A need the sEMG band, which reaches a few hundred Hz).
-        stale_s: the stream is stale after this long without data [s].
-        buffer_s: raw history kept for recordings [s] at the stream's rate (at most 256 MB of it).
-        gap_factor: a step between timestamps longer than this many sample periods is a gap.
-        reconnect_every_s: how often a lost stream is looked for [s].
-        resolve_wait_s: how long each look waits for answers [s].
-        rate_estimate_s: for irregular-rate streams, the span of timestamps the rate is measured
-            on before processing starts [s].
-    """
-
-    channels: tuple[int, ...] | None = None
-    mains_hz: float = 50.0
-    min_rate_hz: float = 500.0
-    stale_s: float = 0.5
-    buffer_s: float = 600.0
-    gap_factor: float = 1.5
-    reconnect_every_s: float = 0.5
-    resolve_wait_s: float = 0.5
-    rate_estimate_s: float = 0.25
-
-    def __post_init__(self) -> None:
-        if self.channels is not None:
-            channels = tuple(int(c) for c in self.channels)
-            if not channels or min(channels) < 1 or len(set(channels)) != len(channels):
-                raise InvalidParameterError(
-                    f"channels must be distinct channel numbers >= 1 (1 = the first channel), got {list(self.channels)}"
-                )
-            object.__setattr__(self, "channels", channels)
-        if self.mains_hz not in (50.0, 60.0):
-            raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
-        for name in ("min_rate_hz", "stale_s", "buffer_s", "reconnect_every_s", "resolve_wait_s", "rate_estimate_s"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value <= 0:
-                raise InvalidParameterError(f"{name} must be a finite number > 0, got {value}")
-        if not self.gap_factor > 1:
-            raise InvalidParameterError(f"gap_factor must be > 1 sample period, got {self.gap_factor}")
-
-
-def parse_channels(text: str | None) -> tuple[int, ...] | None:
-    """Channel numbers from text such as ``1-4,7`` (1 = the first channel); None for ``''`` or ``all``."""
-    if text is None or str(text).strip().lower() in ("", "all"):
-        return None
-    channels: list[int] = []
-    try:
-        for part in str(text).split(","):
-            first, sep, last = part.strip().partition("-")
-            channels += list(range(int(first), int(last) + 1)) if sep else [int(first)]
-    except ValueError:
-        raise InvalidParameterError(
-            f"cannot read the channels {text!r}; write channel numbers from 1, e.g. 1-4,7 (or all)"
-        ) from None
-    return LiveConfig(channels=tuple(channels)).channels  # checks they are distinct and >= 1
-
-
-@dataclass(frozen=True)
-class Gap:
-    """Samples that never arrived.
-
-    Attributes:
-        t_before: timestamp of the last sample before the gap [s].
-        t_after: timestamp of the first sample after it [s].
-        missing: about how many samples are missing at the stream's rate.
-    """
-
-    t_before: float
-    t_after: float
-    missing: int
-
-    def to_dict(self) -> dict:
-        return {"t_before": self.t_before, "t_after": self.t_after, "missing": self.missing}
-
-
-@dataclass(frozen=True)
-class LiveStatus:
-    """A snapshot of a live stream for the GUI, the API and the command line.
-
-    Attributes:
-        state: ``connected``, ``stale`` (no data for ``stale_s``), ``lost`` (the outlet vanished,
-            looking for it) or ``closed``.
-        stream: the stream's description.
-        channels: the channel numbers used (1-based).
-        rate_hz: the rate the chain runs at [Hz] (measured for irregular streams; None before).
-        samples: samples received and used.
-        dropped: samples dropped because they held NaN or inf, or went back in time.
-        gaps: number of gaps recorded.
-        t_last: timestamp of the newest sample on the local LSL clock [s], None before the first.
-        age_s: time since the newest data arrived [s].
-        sigma: the newest stiffness (eq. 1), None without calibration or before data.
-        envelope_sum: the newest sum over channels of the RMS envelopes.
-        calibrated: whether a calibration is set.
-        reconnects: how many times the stream came back after being lost.
-        time_correction_s: the clock offset liblsl applies to the stream's timestamps [s].
-        message: what the user should know ('' when all is well).
-    """
-
-    state: str
-    stream: StreamDescription
-    channels: tuple[int, ...]
-    rate_hz: float | None
-    samples: int
-    dropped: int
-    gaps: int
-    t_last: float | None
-    age_s: float | None
-    sigma: float | None
-    envelope_sum: float | None
-    calibrated: bool
-    reconnects: int
-    time_correction_s: float | None
-    message: str
-
-    @property
-    def stale(self) -> bool:
-        return self.state in ("stale", "lost")
-
-    def to_dict(self) -> dict:
-        return {
-            "state": self.state,
-            "stale": self.stale,
-            "stream": self.stream.to_dict(),
-            "channels": list(self.channels),
-            "rate_hz": self.rate_hz,
-            "samples": self.samples,
-            "dropped": self.dropped,
-            "gaps": self.gaps,
-            "t_last": self.t_last,
-            "age_s": self.age_s,
-            "sigma": self.sigma,
-            "envelope_sum": self.envelope_sum,
-            "calibrated": self.calibrated,
-            "reconnects": self.reconnects,
-            "time_correction_s": self.time_correction_s,
-            "message": self.message,
-        }
-
-
-def _pick(stream: StreamDescription, config: LiveConfig, calibration: Calibration | None) -> tuple[int, ...]:
-    """The 0-based channel indices to use, after checking the stream can carry them."""
-    if config.channels is None:
-        if calibration is not None and calibration.channels > stream.channels:
-            raise StreamFormatError(
-                f"stream {stream.name!r} has too few channels: {stream.channels}, where the calibration "
-                f"needs {calibration.channels}; connect the armband it was made with or calibrate again"
-            )
-        if calibration is not None and calibration.channels < stream.channels:
-            raise StreamFormatError(
-                f"stream {stream.name!r} has {stream.channels} channels and the calibration {calibration.channels}: "
-                f"pick {calibration.channels} of them (channels 1..{stream.channels})"
-            )
-        return tuple(range(stream.channels))
-    beyond = [c for c in config.channels if c > stream.channels]
-    if beyond:
-        raise StreamFormatError(
-            f"stream {stream.name!r} has too few channels for channel(s) {beyond}: it has {stream.channels} "
-            f"(valid channel numbers are 1..{stream.channels})"
-        )
-    if calibration is not None and calibration.channels != len(config.channels):
-        raise StreamFormatError(
-            f"{len(config.channels)} channel(s) are picked but the calibration was made with "
-            f"{calibration.channels}; pick {calibration.channels} channels or calibrate with these"
-        )
-    return tuple(c - 1 for c in config.channels)
-
-
-def check_stream(stream: StreamDescription, selector: StreamSelector, config: LiveConfig) -> None:
-    """Refuse streams that cannot carry sEMG, with a message that says what would work.
-
-    Raises:
-        StreamFormatError: text samples, a type other than the selector's (``EMG`` by default) or a
-            nominal rate below ``config.min_rate_hz``.
-    """
-    if stream.channel_format in _TEXT_FORMATS:
-        raise StreamFormatError(
-            f"stream {stream.name!r} (type {stream.type}) carries {stream.channel_format} samples, not numbers; "
-            "an sEMG stream has float or integer samples"
-        )
-    wanted = selector.type or "EMG"
-    if stream.type.lower() != wanted.lower():
-        raise StreamFormatError(
-            f"stream {stream.name!r} has the wrong type {stream.type!r}, not {wanted}; if it really carries sEMG "
-            f"select it with type={stream.type},name={stream.name}"
-        )
-    if 0 < stream.rate_hz < config.min_rate_hz:
-        raise StreamFormatError(
-            f"stream {stream.name!r} runs at {stream.rate_hz:g} Hz, below the {config.min_rate_hz:g} Hz the sEMG "
-            "chain needs (1000 Hz is usual); raise the device's sampling rate"
-        )
 
 
 class LiveSemg:
@@ -262,7 +65,7 @@ class LiveSemg:
         info, stream = resolve(selector, max(1.0, self.config.resolve_wait_s * 2))
         check_stream(stream, selector, self.config)
         self.stream = stream
-        self._picks = _pick(stream, self.config, calibration)
+        self._picks = pick_channels(stream, self.config, calibration)
         self._calibration = calibration
         self._lock = threading.Lock()
         self._arrived = threading.Condition(self._lock)

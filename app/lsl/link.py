@@ -13,9 +13,10 @@ from collections.abc import Callable, Sequence
 
 from app.errors import InvalidParameterError
 from app.lsl.capture import CaptureProtocol, MvcCapture
+from app.lsl.config import LiveConfig
 from app.lsl.discovery import StreamDescription, StreamSelector, discover
 from app.lsl.errors import StreamError, StreamFormatError
-from app.lsl.inlet import LiveConfig, LiveSemg
+from app.lsl.inlet import LiveSemg
 from app.lsl.outlet import StiffnessOutlet
 from app.lsl.recording import take_semg
 from app.lsl.ring import SemgSegment

@@ -1,0 +1,73 @@
+"""How a live stream is used: channel picks, the notch, the limits on rate, staleness and history."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.errors import InvalidParameterError
+
+__all__ = ["LiveConfig", "parse_channels"]
+
+
+@dataclass(frozen=True)
+class LiveConfig:
+    """How a live stream is used.
+
+    Attributes:
+        channels: channel numbers to use, 1 = the first (as ``ch1`` of an sEMG CSV); all when None.
+        mains_hz: mains frequency of the notch, 50 or 60 [Hz] (a calibration's own value wins).
+        min_rate_hz: lowest accepted sampling rate [Hz] (the 20 Hz high-pass and the 200 ms RMS
+            window of Sec. IV-A need the sEMG band, which reaches a few hundred Hz).
+        stale_s: the stream is stale after this long without data [s].
+        buffer_s: raw history kept for recordings [s] at the stream's rate (at most 256 MB of it).
+        gap_factor: a step between timestamps longer than this many sample periods is a gap.
+        reconnect_every_s: how often a lost stream is looked for [s].
+        resolve_wait_s: how long each look waits for answers [s].
+        rate_estimate_s: for irregular-rate streams, the span of timestamps the rate is measured
+            on before processing starts [s].
+    """
+
+    channels: tuple[int, ...] | None = None
+    mains_hz: float = 50.0
+    min_rate_hz: float = 500.0
+    stale_s: float = 0.5
+    buffer_s: float = 600.0
+    gap_factor: float = 1.5
+    reconnect_every_s: float = 0.5
+    resolve_wait_s: float = 0.5
+    rate_estimate_s: float = 0.25
+
+    def __post_init__(self) -> None:
+        if self.channels is not None:
+            channels = tuple(int(c) for c in self.channels)
+            if not channels or min(channels) < 1 or len(set(channels)) != len(channels):
+                raise InvalidParameterError(
+                    f"channels must be distinct channel numbers >= 1 (1 = the first channel), got {list(self.channels)}"
+                )
+            object.__setattr__(self, "channels", channels)
+        if self.mains_hz not in (50.0, 60.0):
+            raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
+        for name in ("min_rate_hz", "stale_s", "buffer_s", "reconnect_every_s", "resolve_wait_s", "rate_estimate_s"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise InvalidParameterError(f"{name} must be a finite number > 0, got {value}")
+        if not self.gap_factor > 1:
+            raise InvalidParameterError(f"gap_factor must be > 1 sample period, got {self.gap_factor}")
+
+
+def parse_channels(text: str | None) -> tuple[int, ...] | None:
+    """Channel numbers from text such as ``1-4,7`` (1 = the first channel); None for ``''`` or ``all``."""
+    if text is None or str(text).strip().lower() in ("", "all"):
+        return None
+    channels: list[int] = []
+    try:
+        for part in str(text).split(","):
+            first, sep, last = part.strip().partition("-")
+            channels += list(range(int(first), int(last) + 1)) if sep else [int(first)]
+    except ValueError:
+        raise InvalidParameterError(
+            f"cannot read the channels {text!r}; write channel numbers from 1, e.g. 1-4,7 (or all)"
+        ) from None
+    return LiveConfig(channels=tuple(channels)).channels  # checks they are distinct and >= 1
