@@ -521,7 +521,7 @@ def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path)
         studio.live.connect(StreamSelector(name=name))
         live = studio.live.live
         t = studio.live.clock() + np.arange(len(course)) / 1000.0
-        kept = np.r_[0:11_000, 11_300:len(course)]  # 0.3 s that never arrive, inside the take
+        kept = np.r_[0:11_000, 11_300 : len(course)]  # 0.3 s that never arrive, inside the take
         push(out, course[kept], t[kept])
         drain(live, t[-1])
         t_demo = t[9_000] + 0.01 * np.arange(600)  # the recorder's stamps: t_start + k * 0.01 s
@@ -547,3 +547,18 @@ def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path)
     inside = (t_local >= t_demo[0] - 5.0) & (t_local <= t_demo[-1] + 1.5e-3)
     assert len(saved_semg.t) == np.count_nonzero(inside)
     assert saved_semg.t[0] == pytest.approx(-5.0, abs=2e-3)
+
+
+def test_a_take_late_in_a_long_session_replays_like_live(whole_course, calibration):
+    """Ten minutes into a stream, a take's 5 s pre-roll replay still equals the live chain to 1e-9."""
+    from app.semg import EmgChain, EmgChainConfig
+    from app.semg.calibration import stiffness
+
+    session = np.vstack([whole_course] * 10)  # 10 min of 8 channels at 1 kHz
+    chain = EmgChain(EmgChainConfig(), 8)
+    live = np.concatenate(
+        [stiffness(chain.process(session[k : k + 37]), calibration.e_max) for k in range(0, len(session), 37)]
+    )
+    for take in (50_000, 300_000, 590_000):
+        replay = stiffness(EmgChain(EmgChainConfig(), 8).process(session[take - 5000 : take + 8000]), calibration.e_max)
+        np.testing.assert_allclose(replay[5000:], live[take : take + 8000], rtol=0, atol=1e-9)

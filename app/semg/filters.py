@@ -17,6 +17,8 @@ from app.errors import InvalidParameterError, SignalError
 
 __all__ = ["EmgChain", "EmgChainConfig", "envelope"]
 
+_REBASE = 2**12  # samples between re-basings of the running sums (4 s at 1 kHz)
+
 
 @dataclass(frozen=True)
 class EmgChainConfig:
@@ -116,22 +118,40 @@ class EmgChain:
             raise SignalError("the sEMG signal holds NaN or inf")
         filtered, self._zi = scipy.signal.sosfilt(self._sos, chunk, axis=0, zi=self._zi)
         squares = filtered * filtered
+        # The running sums are re-based every _REBASE samples, counted from the first sample, so
+        # that they stay small however long a live stream runs (their rounding grows with their size);
+        # splitting at those samples keeps chunked and whole processing identical.
+        parts = []
+        start = 0
+        while start < len(squares):
+            stop = min(len(squares), start + _REBASE - self._count % _REBASE)
+            parts.append(self._rms(squares[start:stop]))
+            start = stop
+            if self._count % _REBASE == 0:
+                base = self._history[0].copy()
+                self._history -= base
+                self._total = self._total - base
+        return parts[0] if len(parts) == 1 else np.vstack(parts)
+
+    def _rms(self, squares: np.ndarray) -> np.ndarray:
+        """RMS over the last window of each of these squared, filtered samples (shape (k, channels))."""
         window = self.config.window_samples
+        k = squares.shape[0]
         # Window sums from cumulative sums carried across chunks: the carried total is the first
         # term of the running sum, so the additions are the same, in the same order, whatever the
         # chunking, and chunked and whole processing agree to the bit (adding it afterwards did not).
         cumulative = np.cumsum(np.vstack([self._total, squares]), axis=0)[1:]
         extended = np.vstack([self._history, cumulative])  # cumulative sums of the last window + chunk
-        lagged = extended[: chunk.shape[0]]
-        counts = np.minimum(self._count + np.arange(1, chunk.shape[0] + 1), window)
+        lagged = extended[:k]
+        counts = np.minimum(self._count + np.arange(1, k + 1), window)
         if self._count < window:
             # Before a full window has passed, the lag reaches back before the first sample.
-            lag_index = self._count + np.arange(1, chunk.shape[0] + 1) - window
+            lag_index = self._count + np.arange(1, k + 1) - window
             lagged = np.where((lag_index <= 0)[:, None], 0.0, lagged)
         mean_square = np.maximum(cumulative - lagged, 0.0) / counts[:, None]
         self._history = extended[-window:]
         self._total = cumulative[-1]
-        self._count += chunk.shape[0]
+        self._count += k
         return np.sqrt(mean_square)
 
 
