@@ -3,8 +3,9 @@
 :class:`LiveSemg` owns one LSL inlet and one thread that pulls chunks from it. Each chunk goes through
 the same causal chain as a file (:class:`app.semg.EmgChain`: notch, high-pass, RMS, paper 000
 Sec. IV-A) and eq. (1) with the current calibration, so the live stiffness of a stream equals the
-offline stiffness of the same samples. Timestamps carry liblsl's time correction (``proc_clocksync``),
-so they are on this machine's ``local_clock`` whatever machine the device streams from.
+offline stiffness of the same samples. Timestamps of a stream from another machine carry liblsl's
+time correction (``proc_clocksync``); a stream from this machine is already stamped on its clock. So
+they are on this machine's ``local_clock`` whatever machine the device streams from.
 
 The raw samples and their timestamps are kept in a bounded ring for recordings. A stall or a
 drop-out is recorded as a gap (a jump in ``t``, never invented samples); the stream is *stale* after
@@ -14,6 +15,7 @@ every ``reconnect_every_s`` and carries on when it is back.
 
 from __future__ import annotations
 
+import socket
 import threading
 from collections import deque
 from collections.abc import Callable
@@ -22,7 +24,7 @@ import numpy as np
 
 from app.lsl.checks import check_stream, pick_channels
 from app.lsl.config import LiveConfig
-from app.lsl.discovery import StreamSelector, resolve
+from app.lsl.discovery import StreamDescription, StreamSelector, resolve
 from app.lsl.errors import StreamError, StreamFormatError, StreamLostError
 from app.lsl.ring import SampleRing, SemgSegment
 from app.lsl.scope import lsl
@@ -92,7 +94,7 @@ class LiveSemg:
         self._ring: SampleRing | None = None
         if self._rate is not None:
             self._start_chain(self._rate)
-        self._inlet = self._open(info)
+        self._inlet = self._open(info, stream)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=f"lsl-inlet-{stream.name}", daemon=True)
         self._thread.start()
@@ -237,12 +239,16 @@ class LiveSemg:
             capacity = min(int(self.config.buffer_s * rate), _RING_BYTES // per_sample)
             self._ring = SampleRing(max(1, capacity), len(self._picks))
 
-    def _open(self, info):
+    def _open(self, info, stream: StreamDescription):
         pylsl = self._pylsl
-        inlet = pylsl.StreamInlet(info, max_buflen=60, recover=False, processing_flags=pylsl.proc_clocksync)
+        # A stream from this machine is stamped on this very clock: liblsl's estimate of a zero offset
+        # would only add noise (up to a millisecond on a loaded machine, enough to fake a gap).
+        local = stream.hostname == socket.gethostname()
+        flags = 0 if local else pylsl.proc_clocksync
+        inlet = pylsl.StreamInlet(info, max_buflen=60, recover=False, processing_flags=flags)
         try:
             inlet.open_stream(timeout=2.0)
-            self._time_correction = float(inlet.time_correction(timeout=2.0))
+            self._time_correction = 0.0 if local else float(inlet.time_correction(timeout=2.0))
         except Exception as error:  # liblsl's TimeoutError / LostError: the outlet went away meanwhile
             raise StreamLostError(f"stream {self.stream.name!r} did not answer when connecting: {error}") from error
         return inlet
@@ -290,7 +296,7 @@ class LiveSemg:
                 )
             return
         try:
-            inlet = self._open(info)
+            inlet = self._open(info, stream)
         except StreamLostError:
             return
         with self._lock:
