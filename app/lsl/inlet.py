@@ -94,6 +94,7 @@ class LiveSemg:
         self._ring: SampleRing | None = None
         if self._rate is not None:
             self._start_chain(self._rate)
+        self._dead_inlets: list = []
         self._inlet = self._open(info, stream)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=f"lsl-inlet-{stream.name}", daemon=True)
@@ -220,6 +221,7 @@ class LiveSemg:
             self._thread.join(timeout=self.config.resolve_wait_s + 2.0)
         with self._lock:
             self._inlet = None
+            self._dead_inlets.clear()
             self._state = "closed"
 
     def __enter__(self) -> LiveSemg:
@@ -274,6 +276,9 @@ class LiveSemg:
 
     def _lost(self) -> None:
         with self._lock:
+            # The dead inlet is kept a while: destroying it at once races the teardown of an outlet
+            # in this same process (liblsl then crashes); it goes at the next reconnection or close.
+            self._dead_inlets.append(self._inlet)
             self._inlet = None
             self._state = "lost"
             last = f" after t = {self._t_last:.3f} s" if self._t_last is not None else ""
@@ -302,6 +307,7 @@ class LiveSemg:
         with self._lock:
             self.stream = stream
             self._inlet = inlet
+            self._dead_inlets.clear()
             self._state = "connected"
             self._message = ""
             self._reconnects += 1
