@@ -232,8 +232,9 @@ class Studio:
 
         Both files are saved on that clock with its origin at the take's first sample (the sEMG starts
         a few seconds before, at negative t, so that the filters settle on replay); with a calibration,
-        the demonstration's stiffness is the saved sEMG's at its samples, which replay and
-        ``optimize --semg`` reproduce exactly.
+        the demonstration's stiffness column is what was seen live (the causal envelope of the saved
+        sEMG), which replay and ``optimize --semg --semg-alignment causal`` reproduce exactly; the
+        default ``centred`` alignment of an optimization removes the live envelope's half-window lag.
         """
         from app.io import demonstration_csv, semg_csv
 
@@ -243,7 +244,7 @@ class Studio:
         take = Demonstration(demo.t - origin, demo.position, demo.quaternion, demo.stiffness, demo.tolerance)
         calibration = self.calibration
         if calibration is not None:
-            take = semg_stiffness_for_demonstration(take, parse_semg_csv(semg_text), calibration)
+            take = semg_stiffness_for_demonstration(take, parse_semg_csv(semg_text), calibration, "causal")
         entry = self.store.add(demonstration_csv(take), name, semg_text)
         self._notify("recording", entry.id)
         return entry

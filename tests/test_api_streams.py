@@ -54,7 +54,7 @@ def test_list_connect_state_and_disconnect(client, studio):
     out.push_chunk(course, list(t))
     assert wait_for(lambda: client.get("/api/stream").json()["samples"] == 3000, timeout=10)
     state = client.get("/api/stream").json()
-    expected = stiffness_from_semg(course, 1000.0, studio.calibration)[-1]
+    expected = stiffness_from_semg(course, 1000.0, studio.calibration, "causal")[-1]
     assert state["sigma"] == pytest.approx(expected, abs=1e-9) and state["gaps"] == 0
     assert state["capture"] == {"state": "idle"}
     assert client.delete("/api/stream").json() == {"connected": False, "disconnected": True}

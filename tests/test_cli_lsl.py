@@ -95,7 +95,7 @@ def test_stiffness_stream_writes_the_live_stiffness_on_the_lsl_clock(tmp_path):
     table = np.loadtxt(tmp_path / "stiff.csv", delimiter=",", skiprows=1)
     n = len(table)
     assert 2000 <= n <= 2001  # 2 s of stream time at 1 kHz, both ends
-    np.testing.assert_allclose(table[:, 1], stiffness_from_semg(raw, 1000.0, calibration)[:n], atol=1e-9)
+    np.testing.assert_allclose(table[:, 1], stiffness_from_semg(raw, 1000.0, calibration, "causal")[:n], atol=1e-9)
     np.testing.assert_allclose(table[:, 0], t[:n], atol=1e-3)  # the LSL clock (plus the clock correction)
     del out
 

@@ -169,7 +169,7 @@ def test_live_stiffness_equals_offline_stiffness_of_the_same_file(whole_course, 
     drain(live, t[-1])
     t_live = np.concatenate([c[0] for c in chunks])
     sigma_live = np.concatenate([c[1] for c in chunks])
-    offline = stiffness_from_semg(course, 1000.0, calibration)
+    offline = stiffness_from_semg(course, 1000.0, calibration, "causal")
     assert len(t_live) == len(course)
     np.testing.assert_allclose(sigma_live, offline, rtol=0, atol=1e-9)
     # the timestamps are the pushed ones, moved by liblsl's clock correction only
@@ -194,7 +194,7 @@ def test_picked_int16_channels_equal_offline_of_those_columns(calibration, opene
     push(out, raw, t)
     drain(live, t[-1])
     sigma = np.concatenate([c[1] for c in chunks])
-    offline = stiffness_from_semg(raw[:, [p - 1 for p in picks]].astype(float), 1000.0, calibration)
+    offline = stiffness_from_semg(raw[:, [p - 1 for p in picks]].astype(float), 1000.0, calibration, "causal")
     np.testing.assert_allclose(sigma, offline, rtol=0, atol=1e-9)
     assert live.channels == picks
     del out
@@ -212,7 +212,7 @@ def test_irregular_rate_stream_uses_the_rate_of_its_timestamps(course, calibrati
     drain(live, t[-1])
     sigma = np.concatenate([c[1] for c in chunks])
     assert live.rate_hz == pytest.approx(2000.0, rel=1e-6)
-    offline = stiffness_from_semg(signal, live.rate_hz, calibration)
+    offline = stiffness_from_semg(signal, live.rate_hz, calibration, "causal")
     np.testing.assert_allclose(sigma, offline, rtol=0, atol=1e-9)
     del out
 
@@ -394,7 +394,7 @@ def test_saved_take_replays_offline_as_seen_live(course, calibration, opened):
     t_demo = t[12_000] + 0.01 * np.arange(500) + 0.0042  # the recorder's 100 Hz stamps, between sEMG samples
     seg = take_semg(live, t_demo[0], t_demo[-1])
     rate = 1.0 / np.median(np.diff(seg.t))
-    replay = stiffness_at(seg.t, stiffness_from_semg(seg.signal, rate, calibration), t_demo)
+    replay = stiffness_at(seg.t, stiffness_from_semg(seg.signal, rate, calibration, "causal"), t_demo)
     np.testing.assert_allclose(replay, live.stiffness_at(t_demo), rtol=0, atol=1e-9)
     assert seg.t[0] <= t_demo[0] - 5.0 + 1e-3 and seg.t[-1] >= t_demo[-1]
     del out
@@ -496,7 +496,7 @@ def test_link_owns_one_connection_and_calibrates_from_the_stream(mvc, course, op
     push(out, course[:2000], t2)
     drain(link.live, t2[-1])
     assert link.status()["calibrated"]
-    expected = stiffness_from_semg(np.vstack([mvc.signal, course[:2000]]), 1000.0, results[0].calibration)[
+    expected = stiffness_from_semg(np.vstack([mvc.signal, course[:2000]]), 1000.0, results[0].calibration, "causal")[
         -1
     ]  # the chain ran over the whole stream
     assert link.stiffness() == pytest.approx(expected, abs=1e-9)
@@ -534,8 +534,9 @@ def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path)
         del out
     saved_semg = parse_semg_csv(studio.store.semg_text(entry.id))
     stored = studio.store.demonstration(entry.id)
-    replayed = studio.demonstration(entry.id)  # what the studio's replay and optimize use
-    offline = semg_stiffness_for_demonstration(stored, saved_semg, studio.calibration)  # = optimize --semg
+    replayed = studio.demonstration(entry.id, "causal")  # what an optimization with causal alignment uses
+    # = optimize --semg --semg-alignment causal
+    offline = semg_stiffness_for_demonstration(stored, saved_semg, studio.calibration, "causal")
     np.testing.assert_allclose(stored.stiffness, offline.stiffness, rtol=0, atol=1e-12)
     np.testing.assert_allclose(replayed.stiffness, offline.stiffness, rtol=0, atol=1e-12)
     np.testing.assert_allclose(offline.stiffness, seen_live, rtol=0, atol=1e-9)

@@ -31,7 +31,7 @@ from app.lsl.scope import lsl
 from app.lsl.status import Gap, LiveStatus
 from app.semg import Calibration, EmgChain, EmgChainConfig
 from app.semg import stiffness_at as resample_stiffness
-from app.semg.calibration import stiffness as stiffness_eq1  # app.semg.stiffness is also a module name
+from app.semg.calibration import stiffness as stiffness_eq1
 
 __all__ = ["LiveSemg", "StiffnessListener"]
 
