@@ -20,6 +20,7 @@ import numpy as np
 
 from app.io import read_demonstration
 from app.robot import (
+    LIMIT_KEYS,
     PANDA_HOME,
     PANDA_LIMITS,
     TIME_LAWS,
@@ -128,16 +129,7 @@ def main() -> None:
     print(
         "\nLimit ratios per time law (peak |value| / limit, finite differences at 1 kHz; goal <= 1 but demonstration)"
     )
-    keys = (
-        "position",
-        "velocity",
-        "acceleration",
-        "jerk",
-        "cartesian_velocity",
-        "cartesian_acceleration",
-        "cartesian_jerk",
-    )
-    print("  " + " " * 40 + " ".join(f"{k.replace('cartesian_', 'cart_')[:9]:>9s}" for k in keys))
+    print("  " + " " * 40 + " ".join(f"{k.replace('cartesian_', 'cart_')[:9]:>9s}" for k in LIMIT_KEYS))
     for name, result in results.items():
         for law in TIME_LAWS:
             start = time.perf_counter()
@@ -146,7 +138,7 @@ def main() -> None:
             ratios = trajectory.ratios.values
             flag = "" if law == "demonstration" or trajectory.ratios.within_limits else "  EXCEEDED"
             label = f"{name[:18]} {law:14s} {trajectory.duration:6.2f} s"
-            print(f"  {label:40s}" + " ".join(f"{ratios[k]:9.3f}" for k in keys) + f"  ({seconds:.2f} s){flag}")
+            print(f"  {label:40s}" + " ".join(f"{ratios[k]:9.3f}" for k in LIMIT_KEYS) + f"  ({seconds:.2f} s){flag}")
 
     print("\nExecution of each exported time law (joint impedance, 1 kHz): worst joint's PAV error and torque")
     for name, result in results.items():

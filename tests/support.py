@@ -13,7 +13,18 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RECORDINGS = ROOT / "recordings"
 
-__all__ = ["CHROMIUM", "CHROMIUM_FLAGS", "RECORDINGS", "ROOT", "StudioProcess", "free_port", "multipart", "wait_for"]
+__all__ = [
+    "CHROMIUM",
+    "CHROMIUM_FLAGS",
+    "RECORDINGS",
+    "ROOT",
+    "StudioProcess",
+    "demonstration_file",
+    "free_port",
+    "multipart",
+    "run_app",
+    "wait_for",
+]
 
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")  # Debian's; .ci/run installs it
 CHROMIUM_FLAGS = [  # headless as root on these machines, nothing reaching out to the network
@@ -111,3 +122,17 @@ class StudioProcess:
             except subprocess.TimeoutExpired:
                 self.process.kill()
                 self.process.wait()
+
+
+def run_app(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    """``python -m app ARGS`` run to its end, its stdout and stderr captured as text."""
+    return subprocess.run([sys.executable, "-m", "app", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def demonstration_file(folder: Path, demonstration, name: str = "demo.csv") -> Path:
+    """The path of a demonstration CSV (docs/formats.md) written into folder."""
+    from app.io import demonstration_csv
+
+    path = folder / name
+    path.write_text(demonstration_csv(demonstration))
+    return path

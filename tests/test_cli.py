@@ -2,26 +2,20 @@
 
 import csv
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from support import ROOT, demonstration_file, run_app
 
 from app.cli import main
 from app.io import demonstration_csv
 from app.splines import Demonstration
 from app.synthetic import tilted_welding
 
-ROOT = Path(__file__).resolve().parents[1]
-
 
 @pytest.fixture()
 def demo_file(tmp_path, course_demo):
-    path = tmp_path / "demo.csv"
-    path.write_text(demonstration_csv(course_demo))
-    return path
+    return demonstration_file(tmp_path, course_demo)
 
 
 def _read_csv(path):
@@ -92,9 +86,7 @@ def test_rate_option_resamples_and_orientation_adds_columns(tmp_path):
 )
 def test_bad_parameters_exit_nonzero_with_one_line(demo_file, args, message):
     """Bad input: non-zero exit status and a single line on stderr."""
-    proc = subprocess.run(
-        [sys.executable, "-m", "app", "optimize", str(demo_file), *args], capture_output=True, text=True, cwd=ROOT
-    )
+    proc = run_app("optimize", str(demo_file), *args)
     assert proc.returncode != 0
     assert message in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
@@ -115,21 +107,14 @@ def test_bad_files_exit_nonzero_with_one_line(tmp_path, content, message):
     """Unreadable demonstrations give a one-line message naming the problem."""
     path = tmp_path / "bad.csv"
     path.write_text(content)
-    proc = subprocess.run(
-        [sys.executable, "-m", "app", "optimize", str(path)], capture_output=True, text=True, cwd=ROOT
-    )
+    proc = run_app("optimize", str(path))
     assert proc.returncode != 0
     assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
 
 def test_negative_lambda_is_refused_by_the_parser(demo_file):
     """The parser rejects lambda < 0 in one line that names the valid range."""
-    proc = subprocess.run(
-        [sys.executable, "-m", "app", "optimize", str(demo_file), "--lambda", "-1"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
+    proc = run_app("optimize", str(demo_file), "--lambda", "-1")
     assert proc.returncode != 0 and "lambda must be in [0, 1000]" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
 
@@ -155,19 +140,11 @@ def test_calibrate_stiffness_and_optimize_with_semg(tmp_path):
 def test_semg_without_calibration_is_refused(tmp_path):
     """--semg needs --calibration: a one-line message, non-zero exit."""
     rec = ROOT / "recordings"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "app",
-            "optimize",
-            str(rec / "obstacle_course_synthetic.csv"),
-            "--semg",
-            str(rec / "obstacle_course_synthetic_semg.csv"),
-        ],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
+    proc = run_app(
+        "optimize",
+        str(rec / "obstacle_course_synthetic.csv"),
+        "--semg",
+        str(rec / "obstacle_course_synthetic_semg.csv"),
     )
     assert proc.returncode != 0 and "--semg and --calibration go together" in proc.stderr
 

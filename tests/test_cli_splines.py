@@ -1,23 +1,16 @@
 """The spline options of the command line: --control-points, --tangent, --cylinder-along, --semg-alignment."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
+from support import demonstration_file, run_app
 
 from app.cli import main
-from app.io import demonstration_csv
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture()
 def demo_file(tmp_path, course_demo):
-    path = tmp_path / "demo.csv"
-    path.write_text(demonstration_csv(course_demo))
-    return path
+    return demonstration_file(tmp_path, course_demo)
 
 
 def _report(demo_file, tmp_path, *options):
@@ -58,9 +51,7 @@ def test_tangent_and_cylinder_along_reach_the_report(demo_file, tmp_path):
 )
 def test_bad_spline_options_exit_nonzero_with_one_line(demo_file, args, message):
     """A bad value: non-zero exit status and one line naming the valid ones."""
-    proc = subprocess.run(
-        [sys.executable, "-m", "app", "optimize", str(demo_file), *args], capture_output=True, text=True, cwd=ROOT
-    )
+    proc = run_app("optimize", str(demo_file), *args)
     assert proc.returncode != 0
     assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 

@@ -2,23 +2,19 @@
 
 import io
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from support import ROOT, run_app
 
 from app.io import read_trajectory_mcap
 
-ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "recordings" / "obstacle_course_synthetic.csv"
 
 
 def _optimize(*args, cwd=ROOT):
-    return subprocess.run(
-        [sys.executable, "-m", "app", "optimize", str(DEMO), *args], capture_output=True, text=True, cwd=cwd
-    )
+    return run_app("optimize", str(DEMO), *args, cwd=cwd)
 
 
 def _csv(path: Path) -> dict[str, np.ndarray]:
@@ -84,16 +80,10 @@ def test_bad_export_options_exit_nonzero_with_one_line(args, message):
 def test_execute_applies_the_placement(tmp_path):
     """execute --place runs the placed demonstration; a path out of reach is refused with the sample named."""
     out = tmp_path / "r.json"
-    proc = subprocess.run(
-        [sys.executable, "-m", "app", "execute", str(DEMO), "--place", "0,0,0.05", "--out", str(out)],
-        capture_output=True, text=True, cwd=ROOT,
-    )  # fmt: skip
+    proc = run_app("execute", str(DEMO), "--place", "0,0,0.05", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     assert json.loads(out.read_text())["placement"]["translation"] == [0.0, 0.0, 0.05]
-    proc = subprocess.run(
-        [sys.executable, "-m", "app", "execute", str(DEMO), "--place", "2,0,0", "--out", str(out)],
-        capture_output=True, text=True, cwd=ROOT,
-    )  # fmt: skip
+    proc = run_app("execute", str(DEMO), "--place", "2,0,0", "--out", str(out))
     assert proc.returncode != 0 and "out of reach" in proc.stderr
 
 
@@ -104,10 +94,9 @@ def test_guidance_follows_the_placed_path(tmp_path):
         report = tmp_path / f"{name}.json"
         assert _optimize("--place", place, "--report", str(report)).returncode == 0
         log = tmp_path / f"{name}.csv"
-        proc = subprocess.run(
-            [sys.executable, "-m", "app", "guide", "--scenario", "center-reaching", "--method", "gn",
-             "--path", str(report), "--duration", "1", "--out", str(log), "--report", str(tmp_path / "g.json")],
-            capture_output=True, text=True, cwd=ROOT,
+        proc = run_app(
+            "guide", "--scenario", "center-reaching", "--method", "gn", "--path", str(report),
+            "--duration", "1", "--out", str(log), "--report", str(tmp_path / "g.json"),
         )  # fmt: skip
         assert proc.returncode == 0, proc.stderr
         logs[name] = _csv(log)

@@ -13,6 +13,7 @@ from typing import Annotated
 from fastapi import APIRouter, Body, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
+from pydantic import BaseModel, Field
 
 from app.api.schema import PLACE_DESCRIPTION
 from app.robot import TIME_LAWS, ExportConfig, Placement
@@ -22,15 +23,18 @@ __all__ = ["export_headers", "router"]
 
 router = APIRouter(prefix="/api/recordings", tags=["exports"])
 
-ResultQuery = Annotated[
-    str | None, Query(max_length=40, description="an optimization's result_id (default: the latest)")
-]
-RateQuery = Annotated[float | None, Query(gt=0, le=MAX_RATE_HZ, description="sample rate [Hz]")]
-TimeLawQuery = Annotated[
-    str | None,
-    Query(max_length=40, description=f"time law ({' | '.join(TIME_LAWS)}; default: the optimization's)"),
-]
-SpeedQuery = Annotated[float | None, Query(gt=0, description="tool speed of the constant-speed law [m/s]")]
+_MEDIA_TYPES = {"csv": "text/csv", "mcap": "application/octet-stream"}
+
+
+class ExportQuery(BaseModel):
+    """The query of both exports: which optimization, at which rate, with which time law."""
+
+    rate: float | None = Field(None, gt=0, le=MAX_RATE_HZ, description="sample rate [Hz]")
+    result: str | None = Field(None, max_length=40, description="an optimization's result_id (default: the latest)")
+    time_law: str | None = Field(
+        None, max_length=40, description=f"time law ({' | '.join(TIME_LAWS)}; default: the optimization's)"
+    )
+    speed: float | None = Field(None, gt=0, description="tool speed of the constant-speed law [m/s]")
 
 
 def export_headers(report: dict) -> dict[str, str]:
@@ -50,57 +54,36 @@ def _studio(request: Request):
     return request.app.state.studio
 
 
-async def _export(request: Request, recording_id: str, result, time_law, speed):
-    """The stored result and the export config: the optimization's, with the query's overrides."""
+async def _download(request: Request, recording_id: str, query: ExportQuery, suffix: str) -> Response:
+    """One export (``suffix`` csv or mcap) of the stored result, with the query's overrides of its export config."""
     studio = _studio(request)
-    stored = await run_in_threadpool(studio.result, recording_id, result)
+    stored = await run_in_threadpool(studio.result, recording_id, query.result)
     export = None
-    if time_law is not None or speed is not None:
+    if query.time_law is not None or query.speed is not None:
         base = stored.export
         placement = await run_in_threadpool(studio.placement, recording_id)
-        export = ExportConfig(time_law or base.time_law, speed or base.speed, placement)
-    return studio, stored, export
-
-
-async def _headers(studio, stored, export, suffix: str) -> dict[str, str]:
+        export = ExportConfig(query.time_law or base.time_law, query.speed or base.speed, placement)
+    write = studio.trajectory_csv if suffix == "csv" else studio.trajectory_mcap
+    body = await run_in_threadpool(write, recording_id, rate_hz=query.rate, result_id=stored.result_id, export=export)
     trajectory = await run_in_threadpool(studio.trajectory, stored.recording_id, stored.result_id, export)
     name = f"{stored.recording_id}_{stored.result_id}_trajectory.{suffix}"
-    return export_headers(trajectory.report()) | {
+    headers = export_headers(trajectory.report()) | {
         "Content-Disposition": f'attachment; filename="{name}"',
         "X-Result-Id": stored.result_id,
     }
+    return Response(body, media_type=_MEDIA_TYPES[suffix], headers=headers)
 
 
 @router.get("/{recording_id}/trajectory.csv")
-async def trajectory_csv(
-    request: Request,
-    recording_id: str,
-    rate: RateQuery = None,
-    result: ResultQuery = None,
-    time_law: TimeLawQuery = None,
-    speed: SpeedQuery = None,
-) -> Response:
+async def trajectory_csv(request: Request, recording_id: str, query: Annotated[ExportQuery, Query()]) -> Response:
     """The trajectory CSV of an optimization (``?result=ID`` or the latest), placed and timed."""
-    studio, stored, export = await _export(request, recording_id, result, time_law, speed)
-    text = await run_in_threadpool(studio.trajectory_csv, recording_id, rate, True, stored.result_id, export)
-    headers = await _headers(studio, stored, export, "csv")
-    return Response(text, media_type="text/csv", headers=headers)
+    return await _download(request, recording_id, query, "csv")
 
 
 @router.get("/{recording_id}/trajectory.mcap")
-async def trajectory_mcap(
-    request: Request,
-    recording_id: str,
-    rate: RateQuery = None,
-    result: ResultQuery = None,
-    time_law: TimeLawQuery = None,
-    speed: SpeedQuery = None,
-) -> Response:
+async def trajectory_mcap(request: Request, recording_id: str, query: Annotated[ExportQuery, Query()]) -> Response:
     """The same trajectory as ROS 2 MCAP: trajectory_msgs/msg/JointTrajectory and nav_msgs/msg/Path."""
-    studio, stored, export = await _export(request, recording_id, result, time_law, speed)
-    data = await run_in_threadpool(studio.trajectory_mcap, recording_id, rate, stored.result_id, export)
-    headers = await _headers(studio, stored, export, "mcap")
-    return Response(data, media_type="application/octet-stream", headers=headers)
+    return await _download(request, recording_id, query, "mcap")
 
 
 @router.get("/{recording_id}/placement")

@@ -31,7 +31,9 @@ from app.robot.model import PANDA_HOME, PandaModel
 
 __all__ = [
     "IkError",
+    "MAX_STEP",
     "PathIk",
+    "bounded_step",
     "damped_least_squares_path",
     "follow_path",
     "self_motion",
@@ -43,6 +45,7 @@ _CONVERGED = 1e-9  # [m] and [rad]
 _LIMIT_MARGIN = 1e-4  # [rad] inside the joint limits
 _BARRIER_ZONE = 0.1  # fraction of each joint's range, at both ends, where the limit term acts
 _BARRIER_GAIN = 2.0  # [rad] of null-space motion per [m] of tool path, at a limit
+MAX_STEP = 0.2  # [rad] per joint and Newton step
 _ROTATION_LENGTH = 0.1  # [m] per [rad]: how a rotation counts in a tool step's length
 _DIAGONAL = np.diag_indices(6)
 
@@ -123,6 +126,17 @@ def _limit_gradient(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.n
     return push
 
 
+def bounded_step(q: np.ndarray, step: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """q + step, the step scaled down to at most MAX_STEP on every joint, clipped to [lower, upper] [rad].
+
+    No big jumps: a Newton step of a few tenths of a radian keeps the solution on the same branch.
+    """
+    largest = np.max(np.abs(step))
+    if largest > MAX_STEP:
+        step = step * (MAX_STEP / largest)
+    return np.clip(q + step, lower, upper)
+
+
 def _limits(model: PandaModel) -> tuple[np.ndarray, np.ndarray]:
     lower = np.maximum(model.lower_limits, PANDA_LIMITS.q_min) + _LIMIT_MARGIN
     upper = np.minimum(model.upper_limits, PANDA_LIMITS.q_max) - _LIMIT_MARGIN
@@ -154,11 +168,7 @@ def start_configuration(
         pull = (np.eye(7) - range_projector) @ (PANDA_HOME - q) if pulling else np.zeros(7)
         if error_norm < _CONVERGED and np.max(np.abs(pull)) < 1e-7:
             break
-        step += 0.5 * pull
-        largest = np.max(np.abs(step))
-        if largest > 0.2:
-            step *= 0.2 / largest
-        q = np.clip(q + step, lower, upper)
+        q = bounded_step(q, step + 0.5 * pull, lower, upper)
     return q, error_norm
 
 
@@ -217,8 +227,8 @@ def follow_path(
                 length = np.linalg.norm(error[:3]) + _ROTATION_LENGTH * np.linalg.norm(error[3:])
                 step += _BARRIER_GAIN * length * (push - range_projector @ push)
             largest = abs(step).max()
-            if largest > 0.2:
-                step *= 0.2 / largest
+            if largest > MAX_STEP:  # bounded_step, inlined: this loop runs for every sample
+                step *= MAX_STEP / largest
             q = q + step
             if (q < lower).any() or (q > upper).any():
                 q = np.clip(q, lower, upper)

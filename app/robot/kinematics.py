@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.robot.ik import IkError, follow_path
+from app.robot.ik import IkError, bounded_step, follow_path
 from app.robot.model import PANDA_HOME, PandaModel
 
 __all__ = ["IkError", "orientation_error", "solve_ik", "trajectory_ik"]
@@ -60,10 +60,7 @@ def solve_ik(
             # Secondary task in the null space, once per sample: drift away from the joint limits.
             null = np.eye(7) - np.linalg.pinv(J) @ J
             step += null @ (0.02 * (middle - q) / (upper - lower))
-        largest = np.max(np.abs(step))
-        if largest > 0.2:  # no big jumps: keeps the solution on the same branch
-            step *= 0.2 / largest
-        q = np.clip(q + step, lower, upper)
+        q = bounded_step(q, step, lower, upper)
     return q, error_norm
 
 

@@ -52,7 +52,7 @@ class Recorder:
         self._next += 1.0 / self.rate_hz
 
     def demonstration(self, with_orientation: bool = True) -> Demonstration:
-        """The recording in the demonstration format (shared/CONTRACT.md)."""
+        """The recording in the demonstration format (docs/formats.md)."""
         return Demonstration(
             np.array(self.t),
             np.array(self.position),

@@ -104,10 +104,11 @@ def tolerance_from_stiffness(stiffness: np.ndarray, rho_min: float, rho_max: flo
     """Tolerance rho from hand stiffness sigma: a stiffer hand gives a tighter tube.
 
     rho = rho_max - (rho_max - rho_min) * m(sigma), with m(sigma) = sigma (paper 000 eq. (3), whose
-    printed direction is reversed, see shared/papers/README.md). With shape != 0 the monotone
-    nonlinear map m(sigma) = (exp(shape * sigma) - 1) / (exp(shape) - 1) is used instead (the
-    paper's future work, Sec. VI-E): shape > 0 keeps the tube wide until the hand is clearly stiff,
-    shape < 0 tightens it early.
+    printed direction is reversed: it widens the tube as stiffness rises, while Sec. I and V-A ask
+    a stiffer hand for higher accuracy). With shape != 0 the monotone nonlinear map
+    m(sigma) = (exp(shape * sigma) - 1) / (exp(shape) - 1) is used instead (the paper's future
+    work, Sec. VI-E): shape > 0 keeps the tube wide until the hand is clearly stiff, shape < 0
+    tightens it early.
 
     Args:
         stiffness: Shape (n,), sigma in [0, 1] (clipped).

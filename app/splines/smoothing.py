@@ -146,16 +146,6 @@ class SplineFitProblem:
         """Shape (2, d): p_0 = q_0 and p_N = q_n."""
         return self.points[[0, -1]]
 
-    def normal_matrix(self) -> np.ndarray:
-        """Shape (N + 1, N + 1), dense B^T W B (for tests and small problems)."""
-        p, n_cp = self.degree, self.n_control_points
-        dense = np.zeros((n_cp, n_cp))
-        for offset in range(p + 1):
-            idx = np.arange(offset, n_cp)
-            dense[idx - offset, idx] = self._normal_band[p - offset, offset:]
-            dense[idx, idx - offset] = self._normal_band[p - offset, offset:]
-        return dense
-
     def interior_system(self, lam: float) -> tuple[np.ndarray, np.ndarray]:
         """The quadratic in the internal control points: J = tr(X^T M X) - 2 tr(b^T X) + const.
 

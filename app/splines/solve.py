@@ -66,7 +66,6 @@ class ConstrainedSolution:
     Attributes:
         control_points: Shape (N + 1, d), the optimal control points.
         objective: J = J1 + lambda J2 at the solution.
-        lower_bound: J of the last relaxation; the optimum lies in [lower_bound, objective].
         max_violation_ratio: max over samples of deviation / rho_j (<= 1 + 1e-6 when feasible).
         optimal: True when the working set converged (objective == optimum to solver accuracy).
         rounds: working-set rounds (QP solves).
@@ -78,7 +77,6 @@ class ConstrainedSolution:
 
     control_points: np.ndarray
     objective: float
-    lower_bound: float
     max_violation_ratio: float
     optimal: bool
     rounds: int
@@ -91,11 +89,6 @@ class ConstrainedSolution:
     def feasible(self) -> bool:
         """Every sample is inside its tolerance to within the contract's 1e-6."""
         return self.max_violation_ratio <= 1.0 + FEASIBILITY_TOLERANCE
-
-    @property
-    def optimality_gap(self) -> float:
-        """Relative gap (objective - lower_bound) / objective, 0 when optimal."""
-        return max(0.0, self.objective - self.lower_bound) / max(abs(self.objective), 1e-300)
 
 
 @dataclass(frozen=True)
@@ -240,7 +233,7 @@ def decide_feasibility(
         if ratios.max() <= 1.0 + _CONVERGED:
             objective = problem.quadratic_cost(control_points, lam)
             solution = ConstrainedSolution(
-                control_points, objective, objective, float(ratios.max()), True, rounds,
+                control_points, objective, float(ratios.max()), True, rounds,
                 qp.n_samples_constrained, f"optimal after {rounds} working-set rounds", ratios=ratios,
             )  # fmt: skip
             return FeasibilityDecision(True, solution, np.zeros(0, int), None, 0.0, solves)
@@ -266,11 +259,9 @@ def _constraints(tolerance, kind, frames, along) -> SampleConstraints:
 
 
 def _no_active_solution(problem, lam, control_points, ratios) -> ConstrainedSolution:
-    lower_bound = problem.quadratic_cost(control_points, lam)
     return ConstrainedSolution(
         control_points,
-        lower_bound,
-        lower_bound,
+        problem.quadratic_cost(control_points, lam),
         float(ratios.max()),
         True,
         0,
@@ -310,7 +301,6 @@ def _working_set_solve(
         if ratios.max() <= 1.0 + _CONVERGED:
             converged = True
             break
-    lower_bound = problem.quadratic_cost(control_points, lam)  # the last relaxation's optimum bounds the true one
     status = f"optimal after {rounds} working-set rounds" if converged else ""
     if not converged or ratios.max() > 1.0 + FEASIBILITY_TOLERANCE:
         if warm_start is None or qp.ratios(warm_start).max() > 1.0:
@@ -331,7 +321,6 @@ def _working_set_solve(
     return ConstrainedSolution(
         control_points,
         objective,
-        min(lower_bound, objective),
         float(ratios.max()),
         converged,
         rounds,
