@@ -39,7 +39,9 @@ def _upload(base: str, data: bytes, timeout: float = 30) -> str:
 def _optimize(base: str, recording: str, payload: dict, timeout: float = 120) -> tuple[str, str | None]:
     """('ok', result_id) | ('busy', None) | ('failed', None)."""
     request = urllib.request.Request(
-        f"{base}/api/recordings/{recording}/optimize", json.dumps(payload).encode(), {"Content-Type": "application/json"}
+        f"{base}/api/recordings/{recording}/optimize",
+        json.dumps(payload).encode(),
+        {"Content-Type": "application/json"},
     )
     try:
         with urllib.request.urlopen(request, timeout=timeout) as response:

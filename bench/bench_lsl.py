@@ -62,8 +62,8 @@ def main() -> None:
     parser.add_argument("--chunk-ms", type=float, default=10.0)
     args = parser.parse_args()
     set_scope("machine")
-    from app.semg import calibrate
     from app.io import read_semg
+    from app.semg import calibrate
 
     mvc = read_semg(ROOT / "recordings" / "mvc_calibration_synthetic_semg.csv")
     calibration = calibrate(mvc.signal, mvc.rate_hz).calibration

@@ -8,7 +8,7 @@ import math
 from app.errors import InvalidParameterError
 from app.parameters import specs
 
-__all__ = ["add_config_options", "nonnegative_float", "positive_float"]
+__all__ = ["add_config_options", "positive_float"]
 
 
 def _number(text: str) -> float:
@@ -23,14 +23,6 @@ def positive_float(text: str) -> float:
     value = _number(text)
     if not math.isfinite(value) or value <= 0:
         raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
-    return value
-
-
-def nonnegative_float(text: str) -> float:
-    """A finite number >= 0."""
-    value = _number(text)
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
     return value
 
 

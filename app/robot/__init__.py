@@ -22,7 +22,6 @@ from app.robot.timing import DEFAULT_SPEED, TIME_LAWS, TimeLaw, TimeLawName, tim
 from app.robot.trajectory import (
     RobotTrajectory,
     Unreachable,
-    joint_columns,
     robot_trajectory,
     shared_model,
 )
@@ -60,7 +59,6 @@ __all__ = [
     "execute_joint_trajectory",
     "execute_tool_trajectory",
     "follow_path",
-    "joint_columns",
     "limit_ratios",
     "orientation_error",
     "panda_description_dir",

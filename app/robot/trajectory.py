@@ -26,7 +26,7 @@ import numpy as np
 import scipy.interpolate
 
 from app.robot.config import ExportConfig
-from app.robot.ik import IkError, follow_path
+from app.robot.ik import follow_path
 from app.robot.limits import PANDA_LIMITS, LimitRatios, limit_ratios
 from app.robot.model import PANDA_HOME, PandaModel
 from app.robot.placement import Placement
@@ -43,7 +43,6 @@ from app.robot.timing import (
 __all__ = [
     "RobotTrajectory",
     "Unreachable",
-    "joint_columns",
     "robot_trajectory",
     "shared_model",
 ]
@@ -304,30 +303,3 @@ def _sample(path: _Path, law: TimeLaw, times: np.ndarray):
         for k in range(7):
             columns[f"q{k + 1}"] = q[:, k]
     return columns, dq, ddq
-
-
-def joint_columns(columns: dict, model: PandaModel | None = None) -> dict:
-    """q1..q7 of the simulated Panda following trajectory columns (minimum-norm IK).
-
-    Args:
-        columns: trajectory columns with x, y, z and optionally qw, qx, qy, qz.
-
-    Raises:
-        IkError: a sample is out of reach; the message names it.
-    """
-    from app.splines.orientation import rotation_matrices
-
-    model = model or shared_model()
-    positions = np.c_[columns["x"], columns["y"], columns["z"]]
-    if "qw" in columns:
-        rotations = rotation_matrices(np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]])
-    else:
-        rotations = np.broadcast_to(model.tool_pose(PANDA_HOME)[1], (len(positions), 3, 3))
-    ik = follow_path(model, positions, rotations)
-    if not ik.complete:
-        k = ik.first_unreachable
-        raise IkError(
-            f"sample {k} at {np.round(positions[k], 3).tolist()} m is out of the Panda's reach; "
-            "place the demonstration closer to the robot (--place) or export without joints"
-        )
-    return {f"q{k + 1}": ik.q[:, k] for k in range(7)}
