@@ -60,6 +60,24 @@ def demonstration(n: int) -> Demonstration:
     return Demonstration(d.t, d.position, stiffness=d.stiffness)
 
 
+def cases(sizes):
+    """(n, demonstration, rho, kind, frames, constraints, fit cache) of every size and constraint type."""
+    for n in sizes:
+        demo = demonstration(n)
+        rho = tolerance_from_stiffness(demo.stiffness, 0.005, 0.025)
+        for kind in ConstraintType:
+            frames = cylinder_frames(demo.position) if kind is ConstraintType.CYLINDER else None
+            yield (
+                n,
+                demo,
+                rho,
+                kind,
+                frames,
+                SampleConstraints(rho, kind, frames),
+                FitCache(demo.u, demo.position, np.ones(n)),
+            )
+
+
 def load_baseline():
     """The baseline spline package, imported as baseline_app (None if git cannot provide it)."""
     folder = Path(tempfile.gettempdir()) / f"bench_splines_baseline_{BASELINE_COMMIT}"
@@ -160,37 +178,31 @@ def main() -> None:
     print("   rho 5-25 mm, paper tangent; 'base' = the baseline in this process, 'x' = base / ours")
     header = f"{'n':>6} {'type':>9} {'N+1':>5} {'alg1 ms':>9} {'base':>8} {'x':>5} {'solve ms':>9} {'base':>8} {'x':>5}"
     print(header + f" {'max ratio':>12}")
-    for n in args.sizes:
-        demo = demonstration(n)
-        rho = tolerance_from_stiffness(demo.stiffness, 0.005, 0.025)
-        for kind in ConstraintType:
-            frames = cylinder_frames(demo.position) if kind is ConstraintType.CYLINDER else None
-            constraints = SampleConstraints(rho, kind, frames)
-            cache = FitCache(demo.u, demo.position, np.ones(n))
-            alg1, _, search = timed(lambda c=cache, k=constraints: minimum_control_points(c, k, str))
-            problem = cache.problem(search.n_control_points)
-            _, solves, solution = timed(
-                lambda p=problem, k=constraints, s=search: solve_constrained(p, LAM, k, warm_start=s.control_points),
+    for n, demo, rho, kind, frames, constraints, cache in cases(args.sizes):
+        alg1, _, search = timed(lambda c=cache, k=constraints: minimum_control_points(c, k, str))
+        problem = cache.problem(search.n_control_points)
+        _, solves, solution = timed(
+            lambda p=problem, k=constraints, s=search: solve_constrained(p, LAM, k, warm_start=s.control_points),
+            args.repeats,
+        )
+        line = f"{n:>6} {kind.value:>9} {search.n_control_points:>5} {alg1 * 1e3:>9.1f}"
+        base_alg1 = base_solve = None
+        if base:
+            bcache = base.FitCache(demo.u, demo.position, np.ones(n))
+            bratio = lambda d, k=kind, f=frames: base.violation_ratios(d, rho, base.ConstraintType(k.value), f)  # noqa: E731
+            base_alg1, _, bsearch = timed(lambda: base.minimum_control_points(bcache, bratio, str))
+            bproblem = bcache.problem(bsearch.n_control_points)
+            bkind = base.ConstraintType(kind.value)
+            _, bsolves, _ = timed(
+                lambda: base.solve_constrained(bproblem, LAM, rho, bkind, frames, bsearch.control_points),
                 args.repeats,
             )
-            line = f"{n:>6} {kind.value:>9} {search.n_control_points:>5} {alg1 * 1e3:>9.1f}"
-            base_alg1 = base_solve = None
-            if base:
-                bcache = base.FitCache(demo.u, demo.position, np.ones(n))
-                bratio = lambda d, k=kind, f=frames: base.violation_ratios(d, rho, base.ConstraintType(k.value), f)  # noqa: E731
-                base_alg1, _, bsearch = timed(lambda: base.minimum_control_points(bcache, bratio, str))
-                bproblem = bcache.problem(bsearch.n_control_points)
-                bkind = base.ConstraintType(kind.value)
-                _, bsolves, _ = timed(
-                    lambda: base.solve_constrained(bproblem, LAM, rho, bkind, frames, bsearch.control_points),
-                    args.repeats,
-                )
-                base_solve = statistics.median(bsolves)
-            solve = statistics.median(solves)
-            line += f" {base_alg1 * 1e3:>8.1f} {base_alg1 / alg1:>5.1f}" if base_alg1 else f" {'-':>8} {'-':>5}"
-            line += f" {solve * 1e3:>9.2f}"
-            line += f" {base_solve * 1e3:>8.2f} {base_solve / solve:>5.1f}" if base_solve else f" {'-':>8} {'-':>5}"
-            print(line + f" {solution.max_violation_ratio:>12.9f}", flush=True)
+            base_solve = statistics.median(bsolves)
+        solve = statistics.median(solves)
+        line += f" {base_alg1 * 1e3:>8.1f} {base_alg1 / alg1:>5.1f}" if base_alg1 else f" {'-':>8} {'-':>5}"
+        line += f" {solve * 1e3:>9.2f}"
+        line += f" {base_solve * 1e3:>8.2f} {base_solve / solve:>5.1f}" if base_solve else f" {'-':>8} {'-':>5}"
+        print(line + f" {solution.max_violation_ratio:>12.9f}", flush=True)
 
     print("\n2. The same second stage against IPOPT (every sample a constraint), like with like:")
     print("   first solve = the first call after building; warm = a second call started from the first's solution")
@@ -198,33 +210,27 @@ def main() -> None:
         f"{'n':>6} {'type':>9} {'ours 1st ms':>11} {'ipopt 1st s':>11} {'x':>6} {'ours warm ms':>12} "
         f"{'ipopt warm s':>12} {'x':>6} {'ipopt build s':>13} {'obj rel diff':>12}"
     )
-    for n in [s for s in args.sizes if s <= args.ipopt_max]:
-        demo = demonstration(n)
-        rho = tolerance_from_stiffness(demo.stiffness, 0.005, 0.025)
-        for kind in ConstraintType:
-            frames = cylinder_frames(demo.position) if kind is ConstraintType.CYLINDER else None
-            constraints = SampleConstraints(rho, kind, frames)
-            cache = FitCache(demo.u, demo.position, np.ones(n))
-            search = minimum_control_points(cache, constraints, str)
-            problem = cache.problem(search.n_control_points)
-            first, solves, solution = timed(
-                lambda: solve_constrained(problem, LAM, constraints, warm_start=search.control_points), args.repeats
-            )
-            build, solver, warm_solver, lbg, ubg = ipopt_problem(problem, rho, kind, frames)
-            x0 = search.control_points[1:-1].T.ravel()
-            ipopt_first, _, out = timed(lambda: solver(x0=x0, lbg=lbg, ubg=ubg))
-            _, warm_times, _ = timed(
-                lambda: warm_solver(x0=out["x"], lam_x0=out["lam_x"], lam_g0=out["lam_g"], lbg=lbg, ubg=ubg), 3
-            )
-            ipopt_warm = statistics.median(warm_times)
-            ours_warm = statistics.median(solves[1:])
-            diff = abs(ipopt_objective(problem, out) - solution.objective) / solution.objective
-            print(
-                f"{n:>6} {kind.value:>9} {first * 1e3:>11.2f} {ipopt_first:>11.3f} {ipopt_first / first:>5.0f}x "
-                f"{ours_warm * 1e3:>12.2f} {ipopt_warm:>12.3f} {ipopt_warm / ours_warm:>5.0f}x "
-                f"{build:>13.2f} {diff:>12.2e}",
-                flush=True,
-            )
+    for n, _demo, rho, kind, frames, constraints, cache in cases(s for s in args.sizes if s <= args.ipopt_max):
+        search = minimum_control_points(cache, constraints, str)
+        problem = cache.problem(search.n_control_points)
+        first, solves, solution = timed(
+            lambda: solve_constrained(problem, LAM, constraints, warm_start=search.control_points), args.repeats
+        )
+        build, solver, warm_solver, lbg, ubg = ipopt_problem(problem, rho, kind, frames)
+        x0 = search.control_points[1:-1].T.ravel()
+        ipopt_first, _, out = timed(lambda: solver(x0=x0, lbg=lbg, ubg=ubg))
+        _, warm_times, _ = timed(
+            lambda: warm_solver(x0=out["x"], lam_x0=out["lam_x"], lam_g0=out["lam_g"], lbg=lbg, ubg=ubg), 3
+        )
+        ipopt_warm = statistics.median(warm_times)
+        ours_warm = statistics.median(solves[1:])
+        diff = abs(ipopt_objective(problem, out) - solution.objective) / solution.objective
+        print(
+            f"{n:>6} {kind.value:>9} {first * 1e3:>11.2f} {ipopt_first:>11.3f} {ipopt_first / first:>5.0f}x "
+            f"{ours_warm * 1e3:>12.2f} {ipopt_warm:>12.3f} {ipopt_warm / ours_warm:>5.0f}x "
+            f"{build:>13.2f} {diff:>12.2e}",
+            flush=True,
+        )
 
     print("\n3. Whole pipeline (TrajectoryOptimizer.optimize: Alg. 1 + second stage + result), default settings")
     print(
