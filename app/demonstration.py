@@ -80,22 +80,10 @@ class Demonstration:
                 raise DemonstrationError(f"the quaternion of sample {j} has zero length; it must be a unit quaternion")
             object.__setattr__(self, "quaternion", q / norms[:, None])
         if self.stiffness is not None:
-            sigma = np.asarray(self.stiffness, dtype=float).ravel()
-            if sigma.shape != (n,):
-                raise DemonstrationError(f"stiffness must have {n} values, got {sigma.shape[0]}")
-            _check_finite("stiffness", sigma)
-            if sigma.min() < 0 or sigma.max() > 1:
-                j = int(np.argmax((sigma < 0) | (sigma > 1)))
-                raise DemonstrationError(f"stiffness must be in [0, 1], got {sigma[j]:g} at sample {j}")
+            sigma = _sample_values("stiffness", self.stiffness, n, lambda v: (v >= 0) & (v <= 1), "in [0, 1]")
             object.__setattr__(self, "stiffness", sigma)
         if self.tolerance is not None:
-            rho = np.asarray(self.tolerance, dtype=float).ravel()
-            if rho.shape != (n,):
-                raise DemonstrationError(f"tolerance must have {n} values, got {rho.shape[0]}")
-            _check_finite("tolerance", rho)
-            if rho.min() <= 0:
-                j = int(np.argmin(rho))
-                raise DemonstrationError(f"tolerance must be > 0 m, got {rho[j]:g} at sample {j}")
+            rho = _sample_values("tolerance", self.tolerance, n, lambda v: v > 0, "> 0 m")
             object.__setattr__(self, "tolerance", rho)
         if self.axis_tolerance is not None:
             rho = np.asarray(self.axis_tolerance, dtype=float)
@@ -107,13 +95,7 @@ class Demonstration:
                 raise DemonstrationError(f"tolerance_{'xyz'[k]} must be > 0 m, got {rho[j, k]:g} at sample {j}")
             object.__setattr__(self, "axis_tolerance", rho)
         if self.weight is not None:
-            w = np.asarray(self.weight, dtype=float).ravel()
-            if w.shape != (n,):
-                raise DemonstrationError(f"weight must have {n} values, got {w.shape[0]}")
-            _check_finite("weight", w)
-            if w.min() <= 0:
-                j = int(np.argmin(w))
-                raise DemonstrationError(f"weight must be > 0 (w_j of eq. 5), got {w[j]:g} at sample {j}")
+            w = _sample_values("weight", self.weight, n, lambda v: v > 0, "> 0 (w_j of eq. 5)")
             object.__setattr__(self, "weight", w)
 
     @property
@@ -183,6 +165,24 @@ class Demonstration:
     def with_stiffness(self, stiffness: np.ndarray) -> Demonstration:
         """The same demonstration with another stiffness profile (e.g. from an sEMG recording)."""
         return replace(self, stiffness=stiffness)
+
+
+def _sample_values(name: str, values, n: int, valid, rule: str) -> np.ndarray:
+    """Shape (n,): one finite value a sample, each ``valid``; else the first sample that is not is named.
+
+    Args:
+        valid: maps the values to a mask of the valid ones.
+        rule: what valid means, for the message ("in [0, 1]", "> 0 m").
+    """
+    values = np.asarray(values, dtype=float).ravel()
+    if values.shape != (n,):
+        raise DemonstrationError(f"{name} must have {n} values, got {values.shape[0]}")
+    _check_finite(name, values)
+    invalid = ~valid(values)
+    if invalid.any():
+        j = int(np.argmax(invalid))
+        raise DemonstrationError(f"{name} must be {rule}, got {values[j]:g} at sample {j}")
+    return values
 
 
 def _check_finite(name: str, values: np.ndarray) -> None:

@@ -39,8 +39,7 @@ def stiffness_tolerance(series: dict, measured: dict) -> bytes:
     a.legend(loc="upper right", fontsize=8)
     b.fill_between(s["t"], 0, 1000 * s["tolerance"], color="tab:blue", alpha=0.2, label="tolerance rho_j (eq. 3)")
     b.plot(s["t"], 1000 * s["deviation"], color="tab:blue", lw=0.8, label="||s(u_j) - q_j|| optimized")
-    b.set_ylabel("[mm]")
-    b.set_xlabel("t [s]")
+    b.set(ylabel="[mm]", xlabel="t [s]")
     b.legend(loc="upper right", fontsize=8)
     return _png(fig)
 
@@ -51,16 +50,14 @@ def paths_and_speed(series: dict, measured: dict) -> bytes:
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     a.plot(s["position"][:, 0], s["position"][:, 1], color="tab:red", lw=0.8, label="demonstrated")
     a.plot(s["optimized"][:, 0], s["optimized"][:, 1], color="k", lw=1.2, label="constrained smoothing B-spline")
-    a.set_xlabel("x [m]")
-    a.set_ylabel("y [m]")
+    a.set(xlabel="x [m]", ylabel="y [m]")
     a.set_aspect("equal")
     a.legend(fontsize=8)
     raw, optimized = s["speed"]
     u = (s["t"] - s["t"][0]) / (s["t"][-1] - s["t"][0])
     b.plot(u, raw, color="tab:red", lw=0.6, label="demonstrated (finite differences)")
     b.plot(u, optimized, color="k", lw=1.2, label="optimized (closed form)")
-    b.set_xlabel("u [-]")
-    b.set_ylabel("speed [m/s]")
+    b.set(xlabel="u [-]", ylabel="speed [m/s]")
     b.legend(fontsize=8)
     return _png(fig)
 
@@ -84,8 +81,7 @@ def joint_table(series: dict, measured: dict) -> bytes:
         ax.bar(joints - 0.2, ours, 0.4, label="ours", color="tab:blue")
         ax.bar(joints + 0.2, theirs, 0.4, label="paper", color="0.6")
         ax.axhline(0, color="k", lw=0.8)
-        ax.set_xlabel("joint")
-        ax.set_ylabel(f"PAV {label} change [%]")
+        ax.set(xlabel="joint", ylabel=f"PAV {label} change [%]")
         ax.legend(fontsize=8)
     return _png(fig)
 
@@ -129,10 +125,7 @@ def table3_plane(series: dict, measured: dict) -> bytes:
     t3 = measured["p000"]["table3_one_n"]
     for k, label in zip(keys, labels, strict=True):
         ax.annotate(label, (t3[k]["J1"], t3[k]["J2"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("J1 [m^2]")
-    ax.set_ylabel("J2")
+    ax.set(xscale="log", yscale="log", xlabel="J1 [m^2]", ylabel="J2")
     ax.legend(fontsize=8)
     return _png(fig)
 
@@ -142,10 +135,7 @@ def control_points(series: dict, measured: dict) -> bytes:
     cp = measured["p000"]["control_points"]
     fig, ax = plt.subplots(figsize=(6, 3.8))
     ax.plot(np.array(cp["rho_max_m"]) * 1000, cp["n_control_points"], "o-")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("rho_max [mm] (rho_min = rho_max / 5)")
-    ax.set_ylabel("N + 1")
+    ax.set(xscale="log", yscale="log", xlabel="rho_max [mm] (rho_min = rho_max / 5)", ylabel="N + 1")
     return _png(fig)
 
 
@@ -154,9 +144,7 @@ def j1_against_n(series: dict, measured: dict) -> bytes:
     sweep = measured["p000"]["j1_against_n"]
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
     ax.plot(sweep["n_control_points"], sweep["J1"], ".-", lw=0.8)
-    ax.set_yscale("log")
-    ax.set_xlabel("N + 1")
-    ax.set_ylabel("J1 of the approximating spline [m^2]")
+    ax.set(yscale="log", xlabel="N + 1", ylabel="J1 of the approximating spline [m^2]")
     return _png(fig)
 
 
@@ -185,9 +173,7 @@ def jerk_levels(series: dict, measured: dict) -> bytes:
     ax.bar(x - 0.2, [jerk[k]["demonstration"]["mav"] for k in levels], 0.4, label="demonstrated", color="tab:red")
     ax.bar(x + 0.2, [jerk[k]["optimized"]["mav"] for k in levels], 0.4, label="optimized", color="k")
     ax.set_xticks(x, levels)
-    ax.set_yscale("log")
-    ax.set_ylabel("jerk MAV [m/s^3]")
-    ax.set_xlabel("requested stiffness level")
+    ax.set(yscale="log", ylabel="jerk MAV [m/s^3]", xlabel="requested stiffness level")
     ax.legend(fontsize=8)
     return _png(fig)
 
@@ -200,8 +186,7 @@ def lqt_reaching(series: dict, measured: dict) -> bytes:
         if key != "t":
             ax.plot(f3["t"], value["s_dot"], label=f"c2 = {key}")
     ax.axhline(0, color="k", lw=0.6)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("s_dot [m/s]")
+    ax.set(xlabel="t [s]", ylabel="s_dot [m/s]")
     ax.legend(fontsize=8)
     return _png(fig)
 
@@ -228,8 +213,7 @@ def center_reaching(series: dict, measured: dict) -> bytes:
         ax.plot(logs[law].x[window, 0], logs[law].x[window, 1], color=COLORS[law], lw=0.8, label=law.upper())
     ax.plot(*center[:2], "k+", ms=12, label="osculating centre")
     ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    ax.set(xlabel="x [m]", ylabel="y [m]")
     ax.legend(fontsize=8)
     ax.set_title("(b) end effector")
     a1, a2 = fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
@@ -241,8 +225,7 @@ def center_reaching(series: dict, measured: dict) -> bytes:
         a2.plot(t, _force_angle(force, reach), color=COLORS[law], lw=0.8, label=law.upper())
     a1.set_ylabel("|F| [N]")
     a1.set_title("(c) force modulus and argument")
-    a2.set_ylabel("angle(F) from the reach direction [rad]")
-    a2.set_xlabel("t [s]")
+    a2.set(ylabel="angle(F) from the reach direction [rad]", xlabel="t [s]")
     a1.legend(fontsize=8)
     b1, b2 = fig.add_subplot(grid[0, 2]), fig.add_subplot(grid[1, 2])
     laws = [law for law in ("gn", "lqt", "vm") if law in rates]
@@ -252,8 +235,7 @@ def center_reaching(series: dict, measured: dict) -> bytes:
     b2.boxplot(
         [rates[law][1] for law in laws], tick_labels=[law.upper() for law in laws], showfliers=False, whis=(5, 95)
     )
-    b2.set_yscale("log")
-    b2.set_ylabel("d angle(F)/dt near the EDS [rad/s]")
+    b2.set(yscale="log", ylabel="d angle(F)/dt near the EDS [rad/s]")
     return _png(fig)
 
 
@@ -313,15 +295,13 @@ def dsj_bars(series: dict, measured: dict) -> bytes:
     a.bar(x[:3] - 0.2, [tf[k]["with_tremor"]["dsj_phase"] for k in laws[:3]], 0.4, label="ours", color="tab:blue")
     a.bar(x[:3] + 0.2, [paper[f"p001.table1.{k}.dsj_phase"].value for k in laws[:3]], 0.4, label="paper", color="0.6")
     a.set_xticks(x[:3], [k.upper() for k in laws[:3]])
-    a.set_yscale("log")
-    a.set_ylabel("DSJ(s), eq. (21) as printed")
+    a.set(yscale="log", ylabel="DSJ(s), eq. (21) as printed")
     a.legend(fontsize=8)
     b.bar(x - 0.27, [tf[k]["with_tremor"]["dsj_position"] for k in laws], 0.27, label="ours, tremor", color="tab:blue")
     b.bar(x, [tf[k]["without_tremor"]["dsj_position"] for k in laws], 0.27, label="ours, no tremor", color="tab:cyan")
     b.bar(x + 0.27, [paper[f"p001.table1.{k}.dsj_position"].value for k in laws], 0.27, label="paper", color="0.6")
     b.set_xticks(x, [k.upper() for k in laws])
-    b.set_yscale("log")
-    b.set_ylabel("DSJ(x), eq. (21) as printed")
+    b.set(yscale="log", ylabel="DSJ(x), eq. (21) as printed")
     b.legend(fontsize=8)
     return _png(fig)
 
