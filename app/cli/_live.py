@@ -5,10 +5,14 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from app.errors import InvalidParameterError
+
+if TYPE_CHECKING:
+    from app.semg import CalibrationResult
 
 __all__ = [
     "add_scope_option",
@@ -60,8 +64,8 @@ def _connect(args: argparse.Namespace, calibration=None):
     return live
 
 
-def calibrate_from_stream(args: argparse.Namespace, write_json) -> None:
-    """``calibrate --stream``: the guided capture in the terminal, then the calibration JSON (atomic)."""
+def calibrate_from_stream(args: argparse.Namespace) -> CalibrationResult:
+    """``calibrate --stream``: the guided capture, prompted in the terminal."""
     from app.lsl import MvcCapture
 
     live = _connect(args)
@@ -71,14 +75,9 @@ def calibrate_from_stream(args: argparse.Namespace, write_json) -> None:
             end = "\n" if prompt.phase == "done" or prompt.seconds_left <= 1 else ""
             print(f"\r{prompt.message:<60}", end=end, file=sys.stderr, flush=True)
 
-        result = MvcCapture(live, on_prompt=show).run()
+        return MvcCapture(live, on_prompt=show).run()
     finally:
         live.close()
-    write_json(args.out, result.calibration.to_dict())
-    for warning in result.warnings:
-        print(f"warning: {warning}", file=sys.stderr)
-    windows = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in result.calibration.windows)
-    print(f"e_max = {result.calibration.e_max:.6g} from {len(result.calibration.windows)} contractions ({windows})")
 
 
 def stiffness_from_stream(args: argparse.Namespace, calibration, write_text, table_csv) -> None:

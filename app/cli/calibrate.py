@@ -35,10 +35,10 @@ def run(args: argparse.Namespace) -> None:
     from app.semg import calibrate
 
     if check_source(args) == "stream":
-        calibrate_from_stream(args, write_json)
-        return
-    recording = read_semg(args.semg, args.semg_rate)
-    result = calibrate(recording.signal, recording.rate_hz, args.mains)
+        result = calibrate_from_stream(args)
+    else:
+        recording = read_semg(args.semg, args.semg_rate)
+        result = calibrate(recording.signal, recording.rate_hz, args.mains)
     write_json(args.out, result.calibration.to_dict())
     for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
