@@ -21,7 +21,9 @@ __all__ = [
     "StudioProcess",
     "demonstration_file",
     "free_port",
+    "get_json",
     "multipart",
+    "require_chromium",
     "run_app",
     "wait_for",
 ]
@@ -136,3 +138,19 @@ def demonstration_file(folder: Path, demonstration, name: str = "demo.csv") -> P
     path = folder / name
     path.write_text(demonstration_csv(demonstration))
     return path
+
+
+def get_json(url: str, timeout: float = 10.0):
+    """The JSON body of a GET (urllib raises HTTPError on a 4xx or 5xx)."""
+    import json
+
+    with urllib.request.urlopen(url, timeout=timeout) as response:
+        return json.loads(response.read())
+
+
+def require_chromium() -> None:
+    """Fail (never skip: CI runs the browser suites) when Chromium is not installed."""
+    import pytest
+
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"Chromium not found at {CHROMIUM}: apt-get install -y chromium (.ci/run does this)")

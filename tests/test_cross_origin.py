@@ -13,11 +13,20 @@ import http.server
 import json
 import threading
 import urllib.request
-from pathlib import Path
 
 import pytest
 import viser
-from support import CHROMIUM, CHROMIUM_FLAGS, RECORDINGS, StudioProcess, free_port, multipart, wait_for
+from support import (
+    CHROMIUM,
+    CHROMIUM_FLAGS,
+    RECORDINGS,
+    StudioProcess,
+    free_port,
+    get_json,
+    multipart,
+    require_chromium,
+    wait_for,
+)
 
 ATTACK = """<!doctype html><html><body>
 <iframe name="sink" style="display:none"></iframe>
@@ -51,15 +60,9 @@ attack();
 """
 
 
-def _get(url: str):
-    with urllib.request.urlopen(url, timeout=10) as response:
-        return json.loads(response.read())
-
-
 @pytest.fixture(scope="module")
 def studio(tmp_path_factory):
-    if not Path(CHROMIUM).exists():
-        pytest.fail(f"Chromium not found at {CHROMIUM}: apt-get install -y chromium (.ci/run does this)")
+    require_chromium()
     user = tmp_path_factory.mktemp("user")
     server = StudioProcess(user, gui=True)
     yield server, user
@@ -99,13 +102,13 @@ def test_a_page_on_another_origin_changes_nothing(studio):
     settled = []  # the scene may optimize the new recording itself: wait until it is done
 
     def history_settled() -> bool:
-        settled.append(len(_get(history_url)))
+        settled.append(len(get_json(history_url)))
         return len(settled) > 6 and len(set(settled[-6:])) == 1
 
     assert wait_for(history_settled, timeout=60, interval=0.5)
-    history_before = _get(history_url)
+    history_before = get_json(history_url)
     files_before = {p.name: p.read_bytes() for p in user.iterdir()}
-    listed_before = sorted(e["id"] for e in _get(f"{server.base}/api/recordings"))
+    listed_before = sorted(e["id"] for e in get_json(f"{server.base}/api/recordings"))
     html = ATTACK.format(
         studio=server.base, scene=f"ws://127.0.0.1:{server.viser_port}", rid=mine["id"], version=viser.__version__
     )
@@ -122,9 +125,9 @@ def test_a_page_on_another_origin_changes_nothing(studio):
         httpd.shutdown()
     assert results["ws"] == "refused", results
     assert results["read"] == "blocked", "another origin must not read the recordings (no CORS)"
-    assert sorted(e["id"] for e in _get(f"{server.base}/api/recordings")) == listed_before
+    assert sorted(e["id"] for e in get_json(f"{server.base}/api/recordings")) == listed_before
     assert {p.name: p.read_bytes() for p in user.iterdir()} == files_before
-    assert _get(history_url) == history_before, "the form post (an optimize with no body) must not run"
+    assert get_json(history_url) == history_before, "the form post (an optimize with no body) must not run"
 
 
 def test_the_scene_accepts_its_own_origin_and_refuses_a_foreign_one(studio):
