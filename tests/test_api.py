@@ -3,17 +3,14 @@
 import csv
 import io
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
+from support import RECORDINGS
 
 from app.api import MAX_UPLOAD_BYTES, create_app
 from app.studio import Studio
-
-ROOT = Path(__file__).resolve().parents[1]
-RECORDINGS = ROOT / "recordings"
 
 
 @pytest.fixture()

@@ -2,19 +2,16 @@
 
 import io
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
+from support import RECORDINGS
 
 from app.api import create_app
 from app.io import read_trajectory_mcap
 from app.robot import LIMIT_KEYS, PANDA_LIMITS
 from app.studio import Studio
-
-ROOT = Path(__file__).resolve().parents[1]
-RECORDINGS = ROOT / "recordings"
 
 
 @pytest.fixture()

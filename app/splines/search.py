@@ -30,7 +30,7 @@ import scipy.linalg
 from app.errors import BudgetExceededError, InfeasibleError
 from app.splines.bspline import clamped_uniform_knots
 from app.splines.constraints import SampleConstraints
-from app.splines.smoothing import SplineFitProblem, basis_rows
+from app.splines.smoothing import SplineFitProblem, basis_rows, combine_rows
 
 __all__ = ["FitCache", "SearchResult", "minimum_control_points"]
 
@@ -364,13 +364,8 @@ def _refuted_run(
 
 def _evaluate_at(cache: FitCache, n_cp: int, samples: np.ndarray, control_points: np.ndarray) -> np.ndarray:
     """s(u_j) at a few samples from their own basis values (no basis at every sample needed)."""
-    p = cache.degree
-    spans, rows = basis_rows(clamped_uniform_knots(n_cp, p), cache.u[samples], p)
-    first = spans - p
-    out = rows[0, :, None] * control_points[first]
-    for a in range(1, p + 1):
-        out += rows[a, :, None] * control_points[first + a]
-    return out
+    spans, rows = basis_rows(clamped_uniform_knots(n_cp, cache.degree), cache.u[samples], cache.degree)
+    return combine_rows(spans, rows, control_points)
 
 
 def _remember(cache, n_cp, samples, dev, r) -> tuple[float, int, bool]:

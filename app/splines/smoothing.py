@@ -20,7 +20,7 @@ from app.errors import InvalidParameterError
 from app.metrics import approximation_error
 from app.splines.bspline import BSpline, basis_functions, clamped_uniform_knots, roughness_matrix
 
-__all__ = ["SplineFitProblem", "basis_rows", "derivative_rows", "smoothing_spline"]
+__all__ = ["SplineFitProblem", "basis_rows", "combine_rows", "derivative_rows", "smoothing_spline"]
 
 
 @dataclass
@@ -113,12 +113,7 @@ class SplineFitProblem:
     def velocity(self, control_points: np.ndarray) -> np.ndarray:
         """Shape (n + 1, d), ds/du at every sample."""
         knots = clamped_uniform_knots(self.n_control_points, self.degree)
-        spans, rows = derivative_rows(knots, self.u, self.degree)
-        first = spans - self.degree
-        out = rows[0, :, None] * control_points[first]
-        for a in range(1, self.degree + 1):
-            out += rows[a, :, None] * control_points[first + a]
-        return out
+        return combine_rows(*derivative_rows(knots, self.u, self.degree), control_points)
 
     def evaluate_at(self, samples: np.ndarray, control_points: np.ndarray) -> np.ndarray:
         """Shape (k, d), s(u_j) at the given sample indices only (cheap for a few samples)."""
@@ -128,11 +123,7 @@ class SplineFitProblem:
             spans, rows = basis_rows(knots, self.u[samples], p)
         else:
             spans, rows = self.spans[samples], self._basis_t[:, samples]
-        first = spans - p
-        out = rows[0, :, None] * control_points[first]
-        for a in range(1, p + 1):
-            out += rows[a, :, None] * control_points[first + a]
-        return out
+        return combine_rows(spans, rows, control_points)
 
     @property
     def gram(self) -> np.ndarray:
@@ -300,6 +291,22 @@ def _uniform_gram(n_control_points: int, degree: int) -> np.ndarray:
     gram = roughness_matrix(clamped_uniform_knots(n_control_points, degree), degree)
     gram.flags.writeable = False
     return gram
+
+
+def combine_rows(spans: np.ndarray, rows: np.ndarray, control_points: np.ndarray) -> np.ndarray:
+    """Shape (k, d): sum over a of rows[a] P_(span - p + a), the spline (or a derivative) at k points.
+
+    Args:
+        spans: Shape (k,), the knot spans of basis_rows or derivative_rows.
+        rows: Shape (p + 1, k), their basis values (or derivatives).
+        control_points: Shape (N + 1, d).
+    """
+    p = rows.shape[0] - 1
+    first = spans - p
+    out = rows[0, :, None] * control_points[first]
+    for a in range(1, p + 1):
+        out += rows[a, :, None] * control_points[first + a]
+    return out
 
 
 def basis_rows(knots: np.ndarray, u: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:
