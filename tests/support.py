@@ -13,7 +13,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RECORDINGS = ROOT / "recordings"
 
-__all__ = ["CHROMIUM", "CHROMIUM_FLAGS", "RECORDINGS", "ROOT", "StudioProcess", "free_port", "multipart", "wait_for"]
+__all__ = [
+    "CHROMIUM",
+    "CHROMIUM_FLAGS",
+    "RECORDINGS",
+    "ROOT",
+    "StudioProcess",
+    "demonstration_file",
+    "free_port",
+    "get_json",
+    "multipart",
+    "require_chromium",
+    "run_app",
+    "wait_for",
+]
 
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")  # Debian's; .ci/run installs it
 CHROMIUM_FLAGS = [  # headless as root on these machines, nothing reaching out to the network
@@ -111,3 +124,33 @@ class StudioProcess:
             except subprocess.TimeoutExpired:
                 self.process.kill()
                 self.process.wait()
+
+
+def run_app(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    """``python -m app ARGS`` run to its end, its stdout and stderr captured as text."""
+    return subprocess.run([sys.executable, "-m", "app", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def demonstration_file(folder: Path, demonstration, name: str = "demo.csv") -> Path:
+    """The path of a demonstration CSV (docs/formats.md) written into folder."""
+    from app.io import demonstration_csv
+
+    path = folder / name
+    path.write_text(demonstration_csv(demonstration))
+    return path
+
+
+def get_json(url: str, timeout: float = 10.0):
+    """The JSON body of a GET (urllib raises HTTPError on a 4xx or 5xx)."""
+    import json
+
+    with urllib.request.urlopen(url, timeout=timeout) as response:
+        return json.loads(response.read())
+
+
+def require_chromium() -> None:
+    """Fail (never skip: CI runs the browser suites) when Chromium is not installed."""
+    import pytest
+
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"Chromium not found at {CHROMIUM}: apt-get install -y chromium (.ci/run does this)")
