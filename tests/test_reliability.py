@@ -183,11 +183,13 @@ def test_an_infeasible_tolerance_is_reported_as_infeasible():
 
 
 def test_a_demonstration_that_stands_still_is_explained_or_solved():
-    """Standing still: cylinder constraints explain why they cannot apply; ball constraints just work."""
+    """Standing still: the paper's raw-difference cylinder axis is explained as undefined; the smooth
+    axis (default) and ball constraints give the point itself."""
     t = np.linspace(0, 5, 500)
     demo = Demonstration(t, np.tile([0.4, 0.0, 0.3], (500, 1)), stiffness=np.zeros(500))
     with pytest.raises(DemonstrationError, match="never moves"):
-        optimize_demonstration(demo)
+        optimize_demonstration(demo, OptimizationConfig(tangent="paper"))
+    assert optimize_demonstration(demo).position.max_violation_ratio <= 1e-9
     result = optimize_demonstration(demo, OptimizationConfig(constraint="ball"))
     assert result.position.max_violation_ratio <= 1e-9
 
