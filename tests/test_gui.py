@@ -1,14 +1,31 @@
-"""The 3D studio's loop without a browser: a real viser server, intents set as the callbacks would."""
+"""The 3D studio's loop without a browser: a real viser server, driven through its intents and a raw websocket.
 
+The raw websocket client speaks viser's own protocol (msgpack, zstd-framed server messages), so
+values arrive exactly as a browser tab would send them, including the ones no browser sends.
+"""
+
+from __future__ import annotations
+
+import math
 import shutil
 import socket
 import time
 from pathlib import Path
 
+import msgspec
 import numpy as np
 import pytest
+import viser
+import zstandard
+from websockets.sync.client import connect
+
+from app.gui import StudioGui
+from app.gui.parameters import panel_config, panel_values
+from app.studio import Studio
 
 ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = "obstacle_course_synthetic"
+FILES = (f"{SAMPLE}.csv", f"{SAMPLE}_semg.csv", "mvc_calibration_synthetic_semg.csv")
 
 
 def _free_port() -> int:
@@ -17,90 +34,213 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
-def _wait(condition, timeout=30.0):
-    deadline = time.time() + timeout
-    while time.time() < deadline:
+def wait_for(condition, timeout: float = 30.0, what: str = "condition") -> None:
+    """Wait until condition() is true; fail the test (saying what) if it never becomes true."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
         if condition():
-            return True
-        time.sleep(0.05)
-    return False
+            return
+        time.sleep(0.02)
+    pytest.fail(f"timed out after {timeout} s waiting for {what}")
+
+
+class RawClient:
+    """A websocket client of the scene that speaks viser's wire protocol."""
+
+    def __init__(self, port: int) -> None:
+        self.ws = connect(f"ws://127.0.0.1:{port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None, close_timeout=1)
+        self.messages: list[dict] = []
+        self._zstd = zstandard.ZstdDecompressor()
+        # viser counts a tab as connected once it reports its camera.
+        self.send(
+            {
+                "type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (1.0, -1.0, 1.0), "fov": 1.0,
+                "near": 0.01, "far": 100.0, "image_height": 800, "image_width": 1000, "look_at": (0.4, 0.0, 0.2),
+                "up_direction": (0.0, 0.0, 1.0),
+            }
+        )
+
+    def receive(self, seconds: float) -> list[dict]:
+        """Messages received within ``seconds`` (also appended to self.messages)."""
+        out, deadline = [], time.monotonic() + seconds
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                raw = self.ws.recv(timeout=left)
+            except TimeoutError:
+                break
+            size, compressed = int.from_bytes(raw[:8], "little"), int.from_bytes(raw[8:16], "little")
+            inner = msgspec.msgpack.decode(self._zstd.decompress(raw[16 : 16 + compressed], max_output_size=size))
+            out += inner["messages"]
+        self.messages += out
+        return out
+
+    def send(self, message: dict) -> None:
+        self.ws.send(msgspec.msgpack.encode(message))
+
+    def uuid_of(self, label: str, kind: str) -> str:
+        for m in self.messages:
+            if m["type"] == kind and m.get("props", {}).get("label") == label:
+                return m["uuid"]
+        raise AssertionError(f"no {kind} labelled {label!r} among {len(self.messages)} messages")
+
+    def close(self) -> None:
+        self.ws.close()
 
 
 @pytest.fixture(scope="module")
-def gui(tmp_path_factory):
-    import viser
-
-    from app.gui import StudioGui
-    from app.studio import Studio
-
+def studio_gui(tmp_path_factory):
     folder = tmp_path_factory.mktemp("recordings")
-    shutil.copy(ROOT / "recordings" / "obstacle_course_synthetic.csv", folder)
+    for name in FILES:
+        shutil.copy(ROOT / "recordings" / name, folder / name)
     studio = Studio.open(folder)
-    server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
-    gui = StudioGui(server, studio, initial="obstacle_course_synthetic")
-    assert _wait(lambda: gui.version >= 1), gui.status
-    yield gui
+    studio.set_calibration_from_semg((folder / "mvc_calibration_synthetic_semg.csv").read_text())
+    port = _free_port()
+    server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
+    gui = StudioGui(server, studio, initial=SAMPLE)
+    wait_for(lambda: gui.version >= 1, what="the sample to be optimized")
+    yield gui, port
     gui.stop()
     server.stop()
 
 
+@pytest.fixture
+def gui(studio_gui):
+    return studio_gui[0]
+
+
 def test_sample_is_optimized_and_drawn_at_start(gui):
-    """The first tick selects the sample, optimizes it and draws a feasible spline."""
+    """The sample is selected, optimized with the config's defaults and feasible."""
     snapshot = gui.snapshot()
-    assert snapshot["recording"] == "obstacle_course_synthetic"
+    assert snapshot["recording"] == SAMPLE
+    assert snapshot["rho_min"] == pytest.approx(0.005) and snapshot["rho_max"] == pytest.approx(0.025)
     assert snapshot["max_violation_ratio"] <= 1 + 1e-6
 
 
-def test_moving_a_slider_reoptimizes_after_the_debounce(gui):
-    """A new rho_min draws a new spline version with that rho_min, while the loop keeps ticking."""
+def test_optimize_request_applies_the_typed_values(gui):
+    """An Optimize request draws a new version computed with exactly those values."""
     before = gui.version
-    gui.rho_min.value = 2.0
-    gui._request_optimization()
-    assert _wait(lambda: gui.version > before and gui.result.config.rho_min == pytest.approx(0.002))
+    values = panel_values() | {"rho_min": 2.0}
+    gui.intents.request("optimize", panel_config(values))
+    wait_for(lambda: gui.version > before, what="a new spline version")
+    assert gui.result.config.rho_min == pytest.approx(0.002)
+    assert gui.snapshot()["rho_min"] == pytest.approx(0.002)
     assert gui.result.position.max_violation_ratio <= 1 + 1e-6
 
 
-def test_dragging_records_and_saves_a_demonstration(gui):
-    """Record while the hand moves, stop, save: the new recording is stored and shown."""
+def test_semg_replay_works_with_the_file_shown_by_default(gui):
+    """Choosing sEMG replay and Play, without touching the file menu, drives the gauge from the sEMG."""
+    assert gui.stiffness.semg_file.value == SAMPLE
+    gui.intents.set(source="sEMG replay", replay_playing=True)
+    seen = set()
+
+    def varied() -> bool:
+        seen.add(round(float(gui.stiffness.gauge.value), 3))
+        return len(seen) >= 5
+
+    wait_for(varied, timeout=10, what="the gauge to follow the replayed sEMG")
+    gui.intents.set(source="slider", replay_playing=False)
+
+
+def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
+    """After seconds of uptime a take is stamped exactly 10 ms apart, as many samples as simulated time allows."""
+    wait_for(lambda: gui.sim.time >= 3.0, what="3 s of simulated uptime")
     start, _ = gui.sim.tool_pose()
-    with gui.intents.lock:
-        gui.intents.recording = True
-        gui.intents.stiffness = 0.7
-    for k in range(20):
-        with gui.intents.lock:
-            gui.intents.target_position = start + np.array([0.004 * k, 0.002 * k, 0.0])
-            gui.intents.target_wxyz = np.array([0.0, 1.0, 0.0, 0.0])
-        time.sleep(0.05)
-    with gui.intents.lock:
-        gui.intents.recording = False
-    assert _wait(lambda: len(gui.recorder.t) >= 20)
-    moved = np.linalg.norm(np.array(gui.recorder.position[-1]) - np.array(gui.recorder.position[0]))
-    assert moved > 0.02  # the robot followed the hand
+    gui.intents.set(recording=True, stiffness=0.7)
+    wait_for(lambda: gui.recorder.active, what="the take to start")
+    sim_start = gui.sim.time
+    for k in range(40):
+        gui.intents.set(target_position=start + np.array([0.002 * k, 0.001 * k, 0.0]), target_wxyz=np.array([0.0, 1.0, 0.0, 0.0]))
+        time.sleep(0.025)
+    gui.intents.set(recording=False)
+    wait_for(lambda: not gui.recorder.active, what="the take to stop")
+    sim_stop = gui.sim.time
+    t = gui.recorder.t
+    np.testing.assert_allclose(np.diff(t), 0.01, rtol=0, atol=1e-9)
+    # One sample at each 10 ms of simulated time between start and stop (the loop stops at a tick's end).
+    assert abs(len(t) - (sim_stop - sim_start) * 100) <= 1 + 100 * 0.02 * 1.5
+    assert len(t) >= 80  # about a second of take
     assert np.allclose(gui.recorder.stiffness, 0.7)
+    moved = np.linalg.norm(gui.recorder.position[-1] - gui.recorder.position[0])
+    assert moved > 0.02  # the robot followed the hand
     count = len(gui.studio.store.ids())
-    with gui.intents.lock:
-        gui.intents.save_request = "dragged"
-    assert _wait(lambda: len(gui.studio.store.ids()) == count + 1)
-    assert _wait(lambda: gui.demo_id is not None and gui.demo_id.startswith("dragged"))
+    gui.intents.request("save", "dragged")
+    wait_for(lambda: len(gui.studio.store.ids()) == count + 1, what="the take to be saved")
+    wait_for(lambda: (gui.snapshot()["recording"] or "").startswith("dragged"), what="the saved take to be selected")
+    saved = gui.studio.store.demonstration(gui.snapshot()["recording"])
+    assert saved.n_samples == len(t)
+    np.testing.assert_allclose(np.diff(saved.t), 0.01, rtol=0, atol=1e-9)
+    assert gui.recording.dropdown.value == gui.snapshot()["recording"]
+    assert gui.snapshot()["recording"] in gui.recording.dropdown.options
+    wait_for(lambda: gui.result is not None and gui.result.demonstration.n_samples == len(t), what="the take's optimization")
 
 
-def test_execution_reports_table_one_figures(gui):
-    """Run optimized: the panel shows peak tracking errors and torques."""
-    with gui.intents.lock:
-        gui.intents.execute_request = "optimized"
-    assert _wait(lambda: "PAV error" in gui.execute_text.content, timeout=60)
+def test_execution_shows_both_runs_side_by_side(gui):
+    """Run demonstration and Run optimized (of the short take): one table with both PAV columns for J1-J7."""
+    gui.intents.request("execute", "raw")
+    wait_for(lambda: "J7" in gui.execute.figures.content, timeout=90, what="the raw execution's figures")
+    wait_for(lambda: gui.snapshot()["mode"] == "teach" and "playing" not in gui.status, timeout=90, what="the playback to end")
+    gui.intents.request("execute", "optimized")
+    wait_for(
+        lambda: all("-" not in line.split("|")[2:4] for line in gui.execute.figures.content.splitlines() if line.startswith("| J")),
+        timeout=90,
+        what="both columns",
+    )
+    rows = [line for line in gui.execute.figures.content.splitlines() if line.startswith("| J")]
+    assert [row.split("|")[1].strip() for row in rows] == [f"J{k}" for k in range(1, 8)]
 
 
-def test_guidance_moves_the_reference_along_the_path(gui):
-    """In guidance mode the reference point lies on the optimized path and follows the hand."""
-    _wait(lambda: gui._execution is None, timeout=120)
-    with gui.intents.lock:
-        gui.intents.mode = "guide"
-    assert _wait(lambda: gui._guide is not None)
-    path = gui._guide["path"]
-    target = path.position(0.5 * path.length)
-    with gui.intents.lock:
-        gui.intents.target_position = target
-    assert _wait(lambda: np.linalg.norm(np.asarray(gui._reference.position) - target) < 0.02, timeout=30)
-    with gui.intents.lock:
-        gui.intents.mode = "teach"
+def test_guidance_follows_switches_law_and_leaves_no_leftovers(studio_gui):
+    """Guidance: the reference follows the hand, the law switches while guiding, leaving removes its markers."""
+    gui, port = studio_gui
+    wait_for(lambda: "playing" not in gui.status, timeout=120, what="the playback to end")
+    client = RawClient(port)
+    try:
+        client.receive(1.0)
+        gui.intents.set(mode="guide", guide_method="lqt")
+        wait_for(lambda: gui.snapshot()["mode"] == "guide", what="guidance to start")
+        target = gui.result.position.spline.evaluate(np.array([0.5]))[0]
+        gui.intents.set(target_position=target)
+        wait_for(lambda: "Phase s" in gui.guide.text.content, what="the phase to be shown")
+        gui.intents.set(guide_method="gn")
+        wait_for(lambda: gui.snapshot()["guide_law"] == "gn", what="the law to switch")
+        assert "**gn**" in gui.guide.text.content
+        gui.intents.set(mode="teach")
+        wait_for(lambda: gui.snapshot()["mode"] == "teach", what="guidance to end")
+        removed = {m.get("name") for m in client.receive(1.0) if m["type"] == "RemoveSceneNodeMessage"}
+        assert {"/guide/reference"} <= removed
+        created = {m["name"] for m in client.messages if m["type"] == "PointCloudMessage" and m["name"] == "/guide/eds"}
+        assert created <= removed  # EDS points, when the path has any near it, are gone too
+    finally:
+        client.close()
+
+
+def test_websocket_values_are_validated_and_every_tab_keeps_working(studio_gui):
+    """NaN positions, a zero quaternion and log10 lambda = 400 are refused; another tab still gets finite poses."""
+    gui, port = studio_gui
+    attacker, watcher = RawClient(port), RawClient(port)
+    try:
+        attacker.receive(1.5)
+        watcher.receive(1.5)
+        version = gui.version
+        lam = gui.result.config.lam
+        slider = attacker.uuid_of("log10 lambda", "GuiSliderMessage")
+        attacker.send({"type": "GuiUpdateMessage", "uuid": slider, "updates": {"value": 400.0}})
+        wait_for(lambda: "log10 lambda must be between" in gui.optimize.message.content, what="the refusal of lambda")
+        form = next(m["uuid"] for m in attacker.messages if m["type"] == "GuiFormMessage")
+        attacker.send({"type": "GuiFormSubmitMessage", "uuid": form})
+        attacker.send({"type": "TransformControlsUpdateMessage", "name": "/hand", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (math.nan, 0.0, 0.3), "owner": ""})
+        wait_for(lambda: "hand position" in gui.status, what="the refusal of a NaN position")
+        attacker.send({"type": "TransformControlsUpdateMessage", "name": "/hand", "wxyz": (0.0, 0.0, 0.0, 0.0), "position": (0.4, 0.0, 0.3), "owner": ""})
+        wait_for(lambda: "hand orientation" in gui.status, what="the refusal of a zero quaternion")
+        time.sleep(0.5)
+        assert gui.version == version and gui.result.config.lam == lam  # nothing was optimized with lambda = 1e400
+        assert np.all(np.isfinite(gui.sim.q))
+        start, _ = gui.sim.tool_pose()
+        gui.intents.set(target_position=start + np.array([0.0, 0.03, 0.0]))  # the arm moves: other tabs see it
+        poses = [m for m in watcher.receive(1.0) if m["type"] == "SetPositionMessage" and m["name"].startswith("/robot/")]
+        assert len(poses) > 10 and all(np.all(np.isfinite(m["position"])) for m in poses)
+        hand = [m for m in watcher.messages if m["type"] == "SetPositionMessage" and m["name"] == "/hand"]
+        assert hand and np.all(np.isfinite(hand[-1]["position"]))  # the last pose other tabs got is the valid one
+    finally:
+        attacker.close()
+        watcher.close()

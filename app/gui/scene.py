@@ -1,4 +1,11 @@
-"""Drawing helpers for the 3D scene: colours, the tolerance tube, constraint glyphs, the robot meshes."""
+"""Drawing helpers for the 3D scene: the one colour map, named colours, the tolerance tube, glyphs.
+
+Colour means one thing in the whole studio: how precise the path must be there. The demonstration
+is coloured by the stiffness sigma, the tube by its tolerance rho mapped back to the same scale
+(rho_min, the narrowest, at sigma = 1), and the task's accuracy zones use the same ends: blue is
+relaxed (wide tolerance), amber intermediate, red stiff (narrow tolerance). The three splines and
+the other overlays have their own colours, none of them on that scale.
+"""
 
 from __future__ import annotations
 
@@ -7,13 +14,42 @@ from scipy.spatial.transform import Rotation
 
 from app.splines.constraints import cylinder_frames
 
-__all__ = ["box_glyphs", "colormap", "cylinder_glyphs", "rpy_to_wxyz", "tube_mesh", "wxyz_from_matrix"]
+__all__ = [
+    "COLOURS",
+    "PRECISION_STOPS",
+    "box_glyphs",
+    "colormap",
+    "cylinder_glyphs",
+    "precision_of_tolerance",
+    "rpy_to_wxyz",
+    "tube_mesh",
+    "wxyz_from_matrix",
+]
 
-_STOPS = np.array([[40, 90, 230], [240, 180, 0], [220, 30, 30]], float)
+PRECISION_STOPS = np.array([[40, 90, 230], [240, 180, 0], [220, 30, 30]], float)  # relaxed, middle, stiff
+_STOPS = PRECISION_STOPS
+
+# Every other colour of the scene, by what it shows (RGB 0-255).
+COLOURS = {
+    "approximating": (150, 70, 220),  # violet: lambda = 0 spline of the minimum-N search
+    "smoothing": (90, 90, 90),  # grey: unconstrained smoothing spline
+    "constrained": (20, 160, 60),  # green: the optimized (constrained) spline
+    "compare": (0, 170, 200),  # cyan: an earlier optimization overlaid
+    "out_of_reach": (255, 0, 255),  # magenta: samples the Panda cannot reach
+    "trail": (20, 20, 20),  # near black: the take being recorded
+    "eds": (140, 70, 20),  # brown: Euclidean distance singularities of the guide path
+    "reference": (20, 200, 120),  # the guidance reference point mu(s)
+    "zone_free": (150, 150, 150),  # the task's waypoints without an accuracy zone
+}
+
+
+def precision_of_tolerance(rho: np.ndarray, rho_min: float, rho_max: float) -> np.ndarray:
+    """rho mapped to the stiffness scale: 1 at rho_min (narrowest), 0 at rho_max; shape of rho."""
+    return (rho_max - np.asarray(rho, dtype=float)) / max(rho_max - rho_min, 1e-12)
 
 
 def colormap(values: np.ndarray, low: float, high: float) -> np.ndarray:
-    """Blue (low) through amber to red (high), shape (n, 3) uint8."""
+    """The precision colour map: blue (low) through amber to red (high), shape (n, 3) uint8."""
     x = np.clip((np.asarray(values, dtype=float) - low) / max(high - low, 1e-12), 0, 1) * 2
     k = np.minimum(x.astype(int), 1)
     frac = (x - k)[:, None]
@@ -34,8 +70,14 @@ def _stride(n: int, limit: int) -> int:
     return max(1, int(np.ceil(n / limit)))
 
 
-def tube_mesh(points: np.ndarray, radius: np.ndarray, sides: int = 14, limit: int = 900):
-    """A tube of radius rho_j around the samples, coloured by rho (a trimesh with vertex colours)."""
+def tube_mesh(points: np.ndarray, radius: np.ndarray, rho_min: float, rho_max: float, sides: int = 14, limit: int = 900):
+    """A tube of radius rho_j around the samples, coloured by precision (a trimesh with vertex colours).
+
+    Args:
+        points: Shape (n, 3), the samples [m].
+        radius: Shape (n,), rho_j [m].
+        rho_min, rho_max: the tolerance limits [m], the ends of the colour scale.
+    """
     import trimesh
 
     step = _stride(len(points), limit)
@@ -56,21 +98,22 @@ def tube_mesh(points: np.ndarray, radius: np.ndarray, sides: int = 14, limit: in
             k = (j + 1) % sides
             faces.append([a + j, b + j, b + k])
             faces.append([a + j, b + k, a + k])
-    colours = colormap(np.repeat(r, sides), float(radius.min()), float(radius.max()) + 1e-12)
+    colours = colormap(precision_of_tolerance(np.repeat(r, sides), rho_min, rho_max), 0.0, 1.0)
     rgba = np.c_[colours, np.full(len(colours), 90, np.uint8)]
     mesh = trimesh.Trimesh(vertices, np.array(faces), process=False)
     mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=rgba)
     return mesh
 
 
-def box_glyphs(points: np.ndarray, radius: np.ndarray, limit: int = 300):
+def box_glyphs(points: np.ndarray, radius: np.ndarray, rho_min: float, rho_max: float, limit: int = 300):
     """Positions, scales (2 rho) and colours of axis-aligned boxes at a subset of the samples."""
     step = _stride(len(points), limit)
     idx = np.arange(0, len(points), step)
-    return points[idx], np.repeat(2 * radius[idx, None], 3, axis=1), colormap(radius[idx], radius.min(), radius.max())
+    colours = colormap(precision_of_tolerance(radius[idx], rho_min, rho_max), 0.0, 1.0)
+    return points[idx], np.repeat(2 * radius[idx, None], 3, axis=1), colours
 
 
-def cylinder_glyphs(points: np.ndarray, radius: np.ndarray, limit: int = 300):
+def cylinder_glyphs(points: np.ndarray, radius: np.ndarray, rho_min: float, rho_max: float, limit: int = 300):
     """Positions, orientations (axis along the tangent), radii and colours of cylinders."""
     step = _stride(len(points), limit)
     idx = np.arange(0, len(points), step)
@@ -80,4 +123,5 @@ def cylinder_glyphs(points: np.ndarray, radius: np.ndarray, limit: int = 300):
         # The cylinder mesh's axis is z: rotate z onto the tangent.
         R = np.stack([frames[1, j], frames[2, j], frames[0, j]], axis=1)
         wxyz.append(wxyz_from_matrix(R))
-    return points[idx], np.array(wxyz), radius[idx], colormap(radius[idx], radius.min(), radius.max())
+    colours = colormap(precision_of_tolerance(radius[idx], rho_min, rho_max), 0.0, 1.0)
+    return points[idx], np.array(wxyz), radius[idx], colours

@@ -1,60 +1,49 @@
-"""The viser studio: the Panda, the virtual hand, the demonstration, the tube and the splines.
+"""The viser studio: composition of the panels and views, and the one loop that owns the simulation.
 
-Callbacks (viser runs them in a thread pool) only record intents in a lock-guarded
-:class:`_Intents`; one fixed-rate loop owns the simulation, steps it at 1 kHz in batches, and pushes
-every scene update inside ``server.atomic()``. Optimizations run in a worker thread, debounced, so
-moving a slider never stalls the simulation. The scene and the panels are shared by every browser
-tab (``server.scene`` / ``server.gui``): all tabs see and drive the same studio.
+Callbacks (viser runs them in a thread pool) only record intents (:mod:`app.gui.state`); one
+fixed-rate loop takes them each tick, steps the simulated Panda so that simulated time keeps up
+with the wall clock, records takes, drains the outcomes of background work (optimizations,
+executions, exports: :mod:`app.gui.worker`) and pushes every scene update inside
+``server.atomic()``. The scene and the panels are shared by every browser tab (``server.scene`` /
+``server.gui``); only the first-run guide and downloads go to one tab. Threads: the loop owns the
+simulation, the views and the handles; the workers own nothing and hand results back through a
+queue; the Studio (recordings, results, calibration) has its own lock.
 """
 
 from __future__ import annotations
 
+import logging
+import queue
 import threading
 import time
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import replace
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from app.errors import TeachingError
-from app.fixture import ArcLengthPath, LqtConfig, make_phase_law
-from app.fixture.simulate import Admittance
-from app.gui.scene import box_glyphs, colormap, cylinder_glyphs, rpy_to_wxyz, tube_mesh, wxyz_from_matrix
-from app.robot import PandaModel, Recorder, SimulatedHuman, TeachingSimulation, solve_ik
-from app.robot.execution import execute_tool_trajectory
-from app.semg import stiffness_from_semg
-from app.splines import ConstraintType, Demonstration, OptimizationConfig, OptimizationResult
-from app.store import parse_semg_csv
+from app.gui import panels
+from app.gui.guidance import GUIDE_LAWS, GuidanceSession
+from app.gui.parameters import panel_config, panel_values
+from app.gui.plots import phase_plot, result_plots
+from app.gui.recorder import TakeRecorder
+from app.gui.result_view import ResultView, frame_points, out_of_reach
+from app.gui.robot_view import RobotView
+from app.gui.scene import wxyz_from_matrix
+from app.gui.state import Intents, Request
+from app.gui.worker import Outcome, Worker
+from app.robot import PandaModel, SimulatedHuman, TeachingSimulation
+from app.splines import OptimizationConfig, OptimizationResult
 from app.studio import Studio
-from app.synthetic import OBSTACLE_COURSE, TILTED_WELDING_POINTS
 
 __all__ = ["StudioGui"]
 
-TICK_S = 0.02  # 50 Hz scene updates; physics runs 20 steps a tick
-DEBOUNCE_S = 0.08
-ZONE_COLOURS = {"red": (220, 40, 40), "yellow": (240, 190, 0), "free": (150, 150, 150)}
+logger = logging.getLogger(__name__)
 
-
-@dataclass
-class _Intents:
-    """What the user asked for, written by callbacks, read by the loop."""
-
-    lock: threading.Lock = field(default_factory=threading.Lock)
-    target_position: np.ndarray | None = None
-    target_wxyz: np.ndarray | None = None
-    stiffness: float = 0.0
-    source: str = "slider"
-    simulated_human: bool = False
-    recording: bool = False
-    mode: str = "teach"  # teach | execute | guide
-    optimize_at: float | None = None  # when the parameters last changed
-    replay_playing: bool = False
-    replay_seek: float | None = None
-    execute_request: str | None = None
-    select_request: str | None = None
-    save_request: str | None = None
-    discard_request: bool = False
-    guide_method: str = "lqt"
-    teach_orientation: bool = False
+TICK_S = 0.02  # 50 scene updates a second; physics catches up with the wall clock each tick
+MAX_CATCH_UP_S = 0.1  # after a stall, simulated time skips ahead at most this much per tick
+TRAIL_EVERY = 5  # ticks between redraws of the recording trail
+GUI_TIME_BUDGET_S = 20.0
 
 
 class StudioGui:
@@ -68,334 +57,118 @@ class StudioGui:
     """
 
     def __init__(self, server, studio: Studio, model: PandaModel | None = None, initial: str | None = None) -> None:
-        import viser
-
-        self._viser = viser
         self.server, self.studio = server, studio
         self.model = model or PandaModel()
-        self.intents = _Intents()
+        self.intents = Intents()
         self.sim = TeachingSimulation(self.model)
         self.human = SimulatedHuman(seed=0)
-        self.recorder = Recorder(100.0)
-        self.demo: Demonstration | None = None
+        self.recorder = TakeRecorder(100.0)
         self.demo_id: str | None = None
+        self.demo = None
         self.result: OptimizationResult | None = None
+        self.wanted: OptimizationConfig = panel_config(panel_values(), OptimizationConfig(time_budget_s=GUI_TIME_BUDGET_S))
         self.version = 0  # increments each time new splines are drawn
-        self.tick_seconds = 0.0  # wall time of the last loop tick
+        self.updates = 0  # ticks whose scene updates were pushed to the clients
+        self.tick_seconds = 0.0
         self.status = "ready"
         self.solve_ms = 0.0
-        self._worker: threading.Thread | None = None
-        self._pending: tuple | None = None
-        self._replay = None  # (t, sigma) of the sEMG being replayed
+        self._history: list[OptimizationResult] = []  # results of the current recording, oldest first
+        self._history_labels: dict[str, OptimizationResult] = {}
+        self._failed: tuple | None = None  # (recording, config) whose optimization failed: not retried
+        self._executions: dict[str, dict] = {}
+        self._playback: tuple[np.ndarray, int] | None = None
+        self._replay: tuple[str, np.ndarray, np.ndarray] | None = None
+        self._replay_failed: str | None = None
         self._replay_time = 0.0
-        self._execution = None  # (times, q) being played back
-        self._execution_index = 0
-        self._guide = None
-        self._handles: dict = {}  # scene handles by the label of their Show checkbox
+        self._guide: GuidanceSession | None = None
+        self._phase_plot = None
+        self._plots: list = []
+        self._ticks = 0
         self._q_display = self.sim.q
-        self._running = True
-        self._build_scene()
-        self._build_panels()
+        self._orientation_taught = False
+        self._outcomes: queue.Queue[Outcome] = queue.Queue()
+        self._optimizer = Worker("studio-optimize", self._outcomes)
+        self._jobs = Worker("studio-jobs", self._outcomes)
+        self._execution_model: PandaModel | None = None  # the jobs thread's own model (Pinocchio data is not shared)
+        self._build()
         studio.listeners.append(self._on_studio_event)
+        server.on_client_connect(self._on_connect)
         if initial is not None:
-            self.intents.select_request = initial
+            self.intents.request("select", initial)
+        self._running = True
         self._thread = threading.Thread(target=self._loop, name="studio-loop", daemon=True)
         self._thread.start()
 
-    # ---------------------------------------------------------------- scene
+    # ---------------------------------------------------------------- composition
 
-    def _build_scene(self) -> None:
-        import trimesh
-
-        scene = self.server.scene
-        scene.set_up_direction("+z")
-        self.server.initial_camera.position = (1.35, -0.95, 0.85)
-        self.server.initial_camera.look_at = (0.45, 0.0, 0.25)
-        scene.add_grid("/grid", width=2.0, height=2.0, cell_size=0.1, position=(0.4, 0.0, 0.0))
-        self._links = {}
-        for mesh in self.model.meshes:
-            frame = scene.add_frame(f"/robot/{mesh.link}", show_axes=False)
-            loaded = trimesh.load(mesh.path, force="mesh")
-            loaded.visual.face_colors = (235, 235, 240, 255) if "link" in mesh.link else (60, 60, 70, 255)
-            scene.add_mesh_trimesh(
-                f"/robot/{mesh.link}/mesh", loaded, position=mesh.position, wxyz=rpy_to_wxyz(mesh.rpy)
-            )
-            self._links[mesh.link] = frame
-        self._update_robot(self.sim.q)
-        # The task scene: the obstacle course's waypoints and accuracy zones (paper 000 Fig. 9).
-        points = np.array([p for p, _ in OBSTACLE_COURSE])
-        for k, (point, zone) in enumerate(OBSTACLE_COURSE):
-            scene.add_icosphere(f"/task/waypoint_{k}", radius=0.008, color=ZONE_COLOURS[zone], position=point)
-        segments = np.stack([points[:-1], points[1:]], axis=1)
-        colours = np.array([ZONE_COLOURS[z] for _, z in OBSTACLE_COURSE[1:]], np.uint8)[:, None, :].repeat(2, axis=1)
-        scene.add_line_segments("/task/course", segments, colours, thickness=0.002)
-        # The tilted welding points of Fig. 14 (the tool tilts +-0.5 rad about x to reach them).
-        for name, tilt in (("left", 0.5), ("right", -0.5)):
-            point = TILTED_WELDING_POINTS[name]
-            scene.add_frame(
-                f"/task/welding_{name}",
-                axes_length=0.04,
-                axes_radius=0.002,
-                position=point,
-                wxyz=rpy_to_wxyz(np.array([np.pi + tilt, 0.0, 0.0])),
-            )
-        p, R = self.sim.tool_pose()
-        self.gizmo = scene.add_transform_controls("/hand", scale=0.12, position=p, wxyz=wxyz_from_matrix(R))
-
-        @self.gizmo.on_update
-        def _(_event) -> None:
-            with self.intents.lock:
-                self.intents.target_position = np.array(self.gizmo.position)
-                self.intents.target_wxyz = np.array(self.gizmo.wxyz)
-
-        self._reference = scene.add_icosphere("/guide/reference", radius=0.01, color=(20, 200, 120), visible=False)
-
-    def _update_robot(self, q: np.ndarray) -> None:
-        for link, (position, rotation) in self.model.link_poses(q).items():
-            frame = self._links[link]
-            frame.position = position
-            frame.wxyz = wxyz_from_matrix(rotation)
-
-    # ---------------------------------------------------------------- panels
-
-    def _build_panels(self) -> None:
+    def _build(self) -> None:
         gui = self.server.gui
-        with gui.add_folder("Recording"):
-            self.recording_dropdown = gui.add_dropdown("Demonstration", self._recording_options())
-            self.status_text = gui.add_markdown("ready")
+        gui.configure_theme(control_width="medium", show_share_button=False, show_logo=False)
+        gui.set_panel_label("Teaching studio")
+        self.robot = RobotView(self.server, self.model)
+        p, R = self.sim.tool_pose()
+        self.robot.build(self.sim.q, p, wxyz_from_matrix(R))
+        panels.bind_hand(self.robot.hand, self.intents)
+        self.view = ResultView(self.server)
+        self.help = panels.help_panel(gui, self.intents)
+        self.recording = panels.recording_panel(gui, self.intents, self._recording_ids())
+        self.stiffness = panels.stiffness_panel(gui, self.intents, self._semg_ids())
+        self.teach = panels.teach_panel(gui, self.intents)
+        self.optimize = panels.optimize_panel(gui, self.intents)
+        self.history = panels.history_panel(gui, self.intents)
+        self.show = panels.show_panel(gui, self._toggle)
+        panels.legend_panel(gui)
+        self.plots_folder = panels.plots_panel(gui)
+        self.execute = panels.execute_panel(gui, self.intents)
+        self.guide = panels.guide_panel(gui, self.intents)
+        self.export = panels.export_panel(gui, self.intents)
 
-            @self.recording_dropdown.on_update
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.select_request = self.recording_dropdown.value
-
-        with gui.add_folder("Stiffness", expand_by_default=False):
-            self.source = gui.add_dropdown("Source", ["slider", "sEMG replay"], initial_value="slider")
-            self.stiffness_slider = gui.add_slider("Stiffness", 0.0, 1.0, 0.01, 0.0)
-            semg_options = [r for r in self.studio.store.ids() if self.studio.store.semg_text(r) is not None]
-            self.semg_file = gui.add_dropdown("sEMG file", semg_options or ["(none)"])
-            self.play = gui.add_button("Play / pause")
-            self.seek = gui.add_slider("Seek [s]", 0.0, 60.0, 0.1, 0.0)
-            self.gauge = gui.add_progress_bar(0.0, color="red")
-            gui.add_markdown("The bar is the stiffness you apply (the paper's vibrotactile feedback).")
-
-            @self.source.on_update
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.source = self.source.value
-
-            @self.stiffness_slider.on_update
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.stiffness = float(self.stiffness_slider.value)
-
-            @self.semg_file.on_update
-            def _(_event) -> None:
-                self._load_replay(self.semg_file.value)
-
-            @self.play.on_click
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.replay_playing = not self.intents.replay_playing
-
-            @self.seek.on_update
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.replay_seek = float(self.seek.value)
-
-        with gui.add_folder("Teach", expand_by_default=False):
-            self.human_box = gui.add_checkbox("Simulated human (tremor, jerks)", False)
-            self.orientation_box = gui.add_checkbox("Teach orientation (else locked)", False)
-
-            @self.orientation_box.on_update
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.teach_orientation = bool(self.orientation_box.value)
-
-            record, stop = gui.add_button("Record", color="red"), gui.add_button("Stop")
-            self.save_name = gui.add_text("Name", "my demonstration")
-            save, discard = gui.add_button("Save"), gui.add_button("Discard")
-
-            @self.human_box.on_update
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.simulated_human = bool(self.human_box.value)
-
-            @record.on_click
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.recording, self.intents.mode = True, "teach"
-
-            @stop.on_click
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.recording = False
-
-            @save.on_click
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.save_request = self.save_name.value
-
-            @discard.on_click
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.discard_request = True
-
-        with gui.add_folder("Optimize"):
-            self.rho_min = gui.add_slider("rho_min [mm]", 0.5, 20.0, 0.1, 5.0)
-            self.rho_max = gui.add_slider("rho_max [mm]", 1.0, 60.0, 0.5, 25.0)
-            self.rho_min_rot = gui.add_slider("rho_min rot [deg]", 0.05, 5.0, 0.05, 0.1)
-            self.rho_max_rot = gui.add_slider("rho_max rot [deg]", 0.1, 10.0, 0.1, 1.0)
-            self.log_lambda = gui.add_slider("log10 lambda", -9.0, -1.0, 0.1, -5.0)
-            self.constraint = gui.add_dropdown(
-                "Constraint", [c.value for c in ConstraintType], initial_value="cylinder"
-            )
-            self.progress = gui.add_progress_bar(0.0, animated=True, visible=False)
-            self.solve_text = gui.add_markdown("")
-            for handle in (
-                self.rho_min,
-                self.rho_max,
-                self.rho_min_rot,
-                self.rho_max_rot,
-                self.log_lambda,
-                self.constraint,
-            ):
-                handle.on_update(lambda _event: self._request_optimization())
-
-        with gui.add_folder("Show", expand_by_default=False):
-            self.show = {
-                name: gui.add_checkbox(name, True)
-                for name in (
-                    "robot",
-                    "demonstration",
-                    "tube",
-                    "approximating (lambda = 0)",
-                    "smoothing (unconstrained)",
-                    "constrained",
-                )
-            }
-            for name, box in self.show.items():
-                box.on_update(lambda _event, name=name: self._apply_visibility())
-
-        self._plots_folder = gui.add_folder("Plots", expand_by_default=False)
-        with self._plots_folder:
-            self.plot_sigma = None
-            self.plot_speed = None
-            self.plot_acceleration = None
-            self.plot_deviation = None
-
-        with gui.add_folder("Execute", expand_by_default=False):
-            run_raw, run_opt = gui.add_button("Run demonstration"), gui.add_button("Run optimized")
-            self.execute_text = gui.add_markdown("")
-
-            @run_raw.on_click
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.execute_request = "raw"
-
-            @run_opt.on_click
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.execute_request = "optimized"
-
-        with gui.add_folder("Guide", expand_by_default=False):
-            self.guide_method = gui.add_dropdown("Phase law", ["lqt", "gn", "vm"], initial_value="lqt")
-            start, stop_guide = gui.add_button("Start guidance"), gui.add_button("Back to teaching")
-            self.guide_text = gui.add_markdown("Drag the hand: the reference follows the optimized path.")
-            self._guide_folder = gui.add_folder("Phase", expand_by_default=True)
-            self.plot_phase = None
-
-            @start.on_click
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.mode, self.intents.guide_method = "guide", self.guide_method.value
-
-            @stop_guide.on_click
-            def _(_event) -> None:
-                with self.intents.lock:
-                    self.intents.mode = "teach"
-
-        with gui.add_folder("Export", expand_by_default=False):
-            csv_button, report_button = (
-                gui.add_button("Download trajectory CSV"),
-                gui.add_button("Download report JSON"),
-            )
-
-            @csv_button.on_click
-            def _(event) -> None:
-                self._download(event.client, "csv")
-
-            @report_button.on_click
-            def _(event) -> None:
-                self._download(event.client, "json")
-
-    def _recording_options(self) -> list[str]:
-        return self.studio.store.ids() or ["(none)"]
-
-    def _config(self) -> OptimizationConfig:
-        return OptimizationConfig(
-            rho_min=self.rho_min.value / 1000,
-            rho_max=max(self.rho_max.value, self.rho_min.value) / 1000,
-            rho_min_rot=np.deg2rad(self.rho_min_rot.value),
-            rho_max_rot=np.deg2rad(max(self.rho_max_rot.value, self.rho_min_rot.value)),
-            lam=10.0**self.log_lambda.value,
-            constraint=self.constraint.value,
-            time_budget_s=20.0,
-        )
-
-    def _request_optimization(self) -> None:
+    def _on_connect(self, client) -> None:
+        """A new tab: the first-run guide unless this browser has closed it before."""
         try:
-            config = self._config()
-        except TeachingError as error:
-            self._set_status(str(error))
+            seen = client.local_storage.get_item("first-run-guide-seen", timeout=5.0)
+        except (TimeoutError, RuntimeError) as error:  # a tab that closed at once, or never answered
+            logger.info("first-run guide skipped for client %s: %s", client.client_id, error)
             return
-        if self.result is not None and self.result.config == config:
-            return  # the panel shows what is drawn (e.g. after an optimization run through the API)
-        with self.intents.lock:
-            self.intents.optimize_at = time.perf_counter()
+        if not seen:
+            panels.show_first_run_guide(client)
+
+    def _toggle(self, name: str, visible: bool) -> None:
+        self.intents.request("toggle", (name, visible))
 
     def _on_studio_event(self, event: str, recording_id: str | None) -> None:
-        if event in ("recording", "deleted"):
-            self.recording_dropdown.options = self._recording_options()
-        if event == "recording" and recording_id is not None and recording_id != self.demo_id:
-            with self.intents.lock:
-                self.intents.select_request = recording_id  # an upload appears in the scene
-        if event == "optimized" and recording_id == self.demo_id and self._worker is None:
-            result = self.studio.latest(recording_id)
-            self._pending = (result, 0.0)
+        """Called by the Studio from any thread: recorded as a request for the loop."""
+        self.intents.request("studio", (event, recording_id))
 
-    def _load_replay(self, recording_id: str) -> None:
-        try:
-            text = self.studio.store.semg_text(recording_id)
-            if text is None or self.studio.calibration is None:
-                self._set_status("sEMG replay needs an sEMG file and a calibration")
-                return
-            recording = parse_semg_csv(text)
-            sigma = stiffness_from_semg(recording.signal, recording.rate_hz, self.studio.calibration)
-            self._replay = (recording.t, sigma)
-            self.seek.max = float(recording.t[-1])
-        except TeachingError as error:
-            self._set_status(f"sEMG replay: {error}")
+    def _recording_ids(self) -> list[str]:
+        return self.studio.store.ids()
 
-    def _set_status(self, text: str) -> None:
-        self.status = text
-        self.status_text.content = text
+    def _semg_ids(self) -> list[str]:
+        return [r for r in self.studio.store.ids() if self.studio.store.semg_text(r) is not None]
 
     # ---------------------------------------------------------------- loop
 
     def stop(self) -> None:
         self._running = False
         self._thread.join(timeout=2.0)
+        self._optimizer.stop()
+        self._jobs.stop()
 
     def _loop(self) -> None:
-        next_tick = time.perf_counter()
+        next_tick = last = time.perf_counter()
+        failure = None
         while self._running:
             started = time.perf_counter()
+            elapsed, last = min(started - last, MAX_CATCH_UP_S), started
             try:
-                self._tick()
-                self.tick_seconds = time.perf_counter() - started
-            except Exception as error:  # the loop must survive anything a user does
-                self._set_status(f"error: {error}")
+                self._tick(elapsed)
+                failure = None
+            except Exception as error:  # a bug: keep its traceback, tell the user, keep the studio running
+                if repr(error) != failure:  # once per distinct failure, not 50 times a second
+                    logger.exception("studio loop tick failed")
+                failure = repr(error)
+                self._set_status("internal error in the studio loop; the traceback is in the log")
+            self.tick_seconds = time.perf_counter() - started
             next_tick += TICK_S
             delay = next_tick - time.perf_counter()
             if delay > 0:
@@ -403,390 +176,493 @@ class StudioGui:
             else:
                 next_tick = time.perf_counter()
 
-    def _tick(self) -> None:
-        with self.intents.lock:
-            intents = {f.name: getattr(self.intents, f.name) for f in fields(self.intents) if f.name != "lock"}
-            self.intents.replay_seek = self.intents.execute_request = None
-            self.intents.select_request = self.intents.save_request = None
-            self.intents.discard_request = False
-        if intents["select_request"] and intents["select_request"] != "(none)":
-            self._select(intents["select_request"])
-        if intents["save_request"] is not None:
-            self._save(intents["save_request"])
-        if intents["discard_request"]:
-            self.recorder.clear()
-            self._set_status("recording discarded")
-        if intents["replay_seek"] is not None:
-            self._replay_time = intents["replay_seek"]
-        stiffness = self._stiffness(intents)
-        if intents["execute_request"]:
-            self._start_execution(intents["execute_request"])
-        mode = intents["mode"]
-        if self._execution is not None:
-            self._play_execution()
-        elif mode == "guide":
-            self._guide_step(intents)
-        else:
-            self._guide = None
-            self._teach_step(intents, stiffness)
-        if intents["optimize_at"] is not None and time.perf_counter() - intents["optimize_at"] > DEBOUNCE_S:
-            if self._worker is None and self.demo is not None:
-                with self.intents.lock:
-                    self.intents.optimize_at = None
-                if self.result is None or self.result.config != self._config():
-                    self._start_optimization()
+    def _tick(self, elapsed: float) -> None:
+        intents, requests = self.intents.take()
         with self.server.atomic():
-            self._update_robot(self._q_display)
-            self.gauge.value = 100.0 * stiffness
-            if self._pending is not None:
-                result, seconds = self._pending
-                self._pending = None
-                self._draw_result(result, seconds)
+            for request in requests:
+                self._handle(request, intents)
+            while True:
+                try:
+                    outcome = self._outcomes.get_nowait()
+                except queue.Empty:
+                    break
+                self._apply(outcome)
+            self._maybe_optimize()
+            stiffness = self._stiffness(intents, elapsed)
+            self._step(intents, stiffness, elapsed)
+            self.robot.update(self._q_display)
+            self.stiffness.gauge.value = 100.0 * stiffness
+            self._show_take()
+            self.updates += 1
+        self._ticks += 1
 
-    def _stiffness(self, intents: dict) -> float:
-        if intents["source"] == "sEMG replay" and self._replay is not None:
-            t, sigma = self._replay
-            if intents["replay_playing"]:
-                self._replay_time = (self._replay_time + TICK_S) % float(t[-1])
-            return float(np.interp(self._replay_time, t, sigma))
-        return float(intents["stiffness"])
+    # ---------------------------------------------------------------- requests
 
-    def _teach_step(self, intents: dict, stiffness: float) -> None:
-        sim = self.sim
-        if sim.config.lock_orientation == intents["teach_orientation"]:
-            # Orientation locked (first experiment) or taught (second): the PD follows the choice.
-            sim.config = replace(sim.config, lock_orientation=not intents["teach_orientation"])
-            sim.locked_rotation = sim.tool_pose()[1]
-        if intents["target_position"] is not None:
-            sim.hand.position = intents["target_position"]
-            from scipy.spatial.transform import Rotation
+    def _handle(self, request: Request, intents: dict) -> None:
+        kind, value = request.kind, request.value
+        if kind == "select":
+            self._select(value)
+        elif kind == "save":
+            self._save(value)
+        elif kind == "discard":
+            self.recorder.clear()
+            self.intents.set(recording=False)
+            self.view.draw_trail(None)
+            self._set_status("take discarded")
+        elif kind == "optimize":
+            self.wanted = replace(value, time_budget_s=GUI_TIME_BUDGET_S)
+            if self.demo_id is None:
+                self._set_status("select a recording first")
+            elif self.result is not None and self.result.config == self.wanted:
+                self._set_status(f"{self.demo_id}: already optimized with these values")
+        elif kind == "execute":
+            self._start_execution(value)
+        elif kind == "download":
+            self._start_download(request.client, *value)
+        elif kind == "reset_hand":
+            self._hand_to_tool()
+        elif kind == "frame":
+            if self.demo is not None:
+                frame_points(self.server, self.demo.position, [request.client] if request.client else None)
+        elif kind == "seek":
+            self._replay_time = value
+        elif kind == "toggle":
+            name, visible = value
+            if name == "robot":
+                self.robot.set_visible(visible)
+            else:
+                self.view.set_visible(name, visible)
+        elif kind == "restore":
+            result = self._history_result(value)
+            if result is not None:
+                self._show_result(result)
+                self.wanted = result.config
+        elif kind == "compare":
+            self.view.draw_compare(self._history_result(value) if value else None)
+        elif kind == "refused":
+            self._set_status(f"refused: {value}")
+        elif kind == "studio":
+            self._studio_event(*value)
+        else:
+            logger.error("unknown studio request %r", kind)
 
-            w, x, y, z = intents["target_wxyz"]
-            sim.hand.rotation = Rotation.from_quat([x, y, z, w]).as_matrix()
-        base = np.array(sim.hand.position)
-        for _ in range(int(round(TICK_S / self.model.timestep))):
-            if intents["simulated_human"]:
-                sim.hand.position = base + self.human.offset(sim.time, stiffness)
-            sim.step()
-            if intents["recording"] and self.recorder.due(sim.time):
-                p, R = sim.tool_pose()
-                self.recorder.add(sim.time, p, R, stiffness)
-        sim.hand.position = base
-        self._q_display = sim.q
-        if intents["recording"]:
-            self.status_text.content = f"recording: {len(self.recorder.t)} samples"
+    def _studio_event(self, event: str, recording_id: str | None) -> None:
+        if event in ("recording", "deleted"):
+            self._refresh_lists()
+        if event == "recording" and recording_id is not None and recording_id != self.demo_id:
+            self._select(recording_id)  # a saved or uploaded recording appears in the scene
+        elif event == "deleted" and recording_id == self.demo_id:
+            self.view.clear()
+            self.demo_id, self.demo, self.result, self._history = None, None, None, []
+            self._remove_plots()
+            self._set_status(f"{recording_id} was deleted")
+        elif event == "optimized" and recording_id == self.demo_id:
+            try:
+                latest = self.studio.latest(recording_id)
+            except TeachingError as error:  # deleted meanwhile
+                logger.info("optimized event for %s: %s", recording_id, error)
+                return
+            if latest is not self.result:
+                self._show_result(latest)
+        elif event == "calibration":
+            self._replay, self._replay_failed = None, None  # replay again with the new calibration
 
-    def _save(self, name: str) -> None:
-        if len(self.recorder.t) < 4:
-            self._set_status("nothing to save: record at least 4 samples")
-            return
-        t0 = self.recorder.t[0]
-        demo = self.recorder.demonstration(with_orientation=not self.sim.config.lock_orientation)
-        demo = Demonstration(demo.t - t0, demo.position, demo.quaternion, stiffness=demo.stiffness)
-        try:
-            entry = self.studio.save_demonstration(demo, name or "demonstration")
-        except TeachingError as error:
-            self._set_status(f"not saved: {error}")
-            return
-        self.recorder.clear()
-        self._set_status(f"saved {entry.name} ({entry.n_samples} samples)")
-        self._select(entry.id)
+    def _refresh_lists(self) -> None:
+        self.recording.dropdown.options = self._recording_ids() or [panels.NO_RECORDING]
+        self.stiffness.semg_file.options = self._semg_ids() or [panels.NO_RECORDING]
 
     def _select(self, recording_id: str) -> None:
+        if recording_id not in self.recording.dropdown.options:
+            self._refresh_lists()
         try:
-            self.demo = self.studio.demonstration(recording_id)
+            demo = self.studio.demonstration(recording_id)
         except TeachingError as error:
             self._set_status(f"{recording_id}: {error}")
             return
-        self.demo_id = recording_id
-        self.recording_dropdown.value = recording_id
-        self._draw_demonstration()
-        self._start_optimization()
-
-    def _start_optimization(self) -> None:
-        demo_id, config = self.demo_id, self._config()
-        self.progress.visible = True
-
-        def work() -> None:
-            start = time.perf_counter()
-            try:
-                result = self.studio.optimize(demo_id, config)
-                self._pending = (result, time.perf_counter() - start)
-            except TeachingError as error:
-                self._set_status(f"optimization: {error}")
-            finally:
-                self._worker = None
-                self.progress.visible = False
-
-        self._worker = threading.Thread(target=work, name="optimize", daemon=True)
-        self._worker.start()
-
-    # ---------------------------------------------------------------- drawing
-
-    def _draw_demonstration(self) -> None:
-        demo, scene = self.demo, self.server.scene
-        sigma = (
-            demo.sigma(OptimizationConfig())
-            if demo.stiffness is not None or demo.tolerance is not None
-            else np.zeros(demo.n_samples)
+        self.demo_id, self.demo, self.result, self._history = recording_id, demo, None, []
+        self.recording.dropdown.value = recording_id
+        far = self.view.draw_demonstration(demo)
+        self.view.drop("tube", "approximating", "smoothing", "constrained", "compare")
+        self._remove_plots()
+        self._executions.clear()
+        self.execute.figures.content = ""
+        self._refresh_history()
+        stiffness = "stiffness" if demo.stiffness is not None else "tolerance" if demo.tolerance is not None else "no stiffness"
+        reach = f"; **{far} samples out of the Panda's reach** (magenta)" if far else ""
+        self.recording.summary.content = (
+            f"**{recording_id}**: {demo.n_samples} samples, {demo.duration:.1f} s, {stiffness}{reach}"
         )
-        self._handles["demonstration"] = scene.add_point_cloud(
-            "/demo/points",
-            demo.position.astype(np.float32),
-            colormap(sigma, 0, 1),
-            point_size=0.004,
-            point_shape="circle",
-        )
+        self._set_status(f"{recording_id}: optimizing" + (f" ({far} samples out of reach)" if far else ""))
 
-    def _draw_result(self, result: OptimizationResult, seconds: float) -> None:
-        scene, demo = self.server.scene, result.demonstration
-        pos = result.position
-        rho = pos.tolerance
-        for name in ("/tube/mesh", "/tube/glyphs"):
-            try:
-                scene.remove_by_name(name)
-            except Exception:
-                pass
-        if pos.constraint is ConstraintType.BALL:
-            mesh = tube_mesh(demo.position, rho)
-            if mesh is not None:
-                self._handles["tube"] = scene.add_mesh_trimesh("/tube/mesh", mesh)
-        elif pos.constraint is ConstraintType.BOX:
-            import trimesh
+    def _save(self, name: str) -> None:
+        if self.recorder.count < 4:
+            self._set_status("nothing to save: record a take of at least 4 samples first")
+            return
+        self.recorder.stop()
+        self.intents.set(recording=False)
+        demo = self.recorder.demonstration(with_orientation=self._orientation_taught)
+        try:
+            entry = self.studio.save_demonstration(demo, name or "demonstration")
+        except TeachingError as error:
+            self._set_status(f"take not saved: {error}")
+            return
+        self.recorder.clear()
+        self.view.draw_trail(None)
+        self._set_status(f"saved {entry.id} ({entry.n_samples} samples at {self.recorder.rate_hz:g} Hz)")
+        if entry.id != self.demo_id:
+            self._select(entry.id)
 
-            box = trimesh.creation.box((1.0, 1.0, 1.0))
-            positions, scales, colours = box_glyphs(demo.position, rho)
-            self._handles["tube"] = scene.add_batched_meshes_simple(
-                "/tube/glyphs",
-                box.vertices,
-                box.faces,
-                np.tile([1.0, 0, 0, 0], (len(positions), 1)),
-                positions,
-                batched_scales=scales,
-                batched_colors=colours,
-                opacity=0.25,
-                wireframe=True,
-            )
-        else:
-            import trimesh
+    # ---------------------------------------------------------------- optimization
 
-            cylinder = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=16)
-            positions, wxyz, radii, colours = cylinder_glyphs(demo.position, rho)
-            self._handles["tube"] = scene.add_batched_meshes_simple(
-                "/tube/glyphs",
-                cylinder.vertices,
-                cylinder.faces,
-                wxyz,
-                positions,
-                batched_scales=np.repeat(radii[:, None], 3, axis=1),
-                batched_colors=colours,
-                opacity=0.25,
-            )
-        u = np.linspace(0, 1, 2000)
-        for label, spline, colour in (
-            ("approximating (lambda = 0)", pos.approximating, (255, 140, 0)),
-            ("smoothing (unconstrained)", pos.smoothing, (120, 120, 120)),
-            ("constrained", pos.spline, (20, 160, 60)),
-        ):
-            points = spline.evaluate(u)
-            segments = np.stack([points[:-1], points[1:]], axis=1)
-            self._handles[label] = scene.add_line_segments(
-                f"/splines/{label.split()[0]}", segments, colour, thickness=0.0025
-            )
+    def _maybe_optimize(self) -> None:
+        if self.demo_id is None or self._optimizer.busy("optimize"):
+            return
+        if self.result is not None and self.result.config == self.wanted:
+            return
+        if self._failed == (self.demo_id, self.wanted):
+            return
+        recording_id, config = self.demo_id, self.wanted
+        self.optimize.progress.visible = True
+        self._optimizer.submit("optimize", lambda: self.studio.optimize(recording_id, config), tag=(recording_id, config))
+
+    def _apply(self, outcome: Outcome) -> None:
+        if outcome.kind == "optimize":
+            self.optimize.progress.visible = self._optimizer.busy("optimize")
+            recording_id, config = outcome.tag
+            if outcome.error is not None:
+                self._failed = (recording_id, config)
+                self._set_status(f"{recording_id}: optimization failed: {outcome.error}")
+            elif recording_id == self.demo_id and outcome.value is not self.result:
+                self._failed = None
+                self._show_result(outcome.value)
+        elif outcome.kind == "execute":
+            self._finish_execution(outcome)
+        elif outcome.kind == "download":
+            client, name = outcome.tag
+            if outcome.error is not None:
+                self.export.message.content = f"**Not exported:** {outcome.error}"
+                self._set_status(f"{self.demo_id}: export refused: {outcome.error}")
+            else:
+                client.send_file_download(name, outcome.value)
+                self.export.message.content = f"Downloaded `{name}`."
+
+    def _show_result(self, result: OptimizationResult) -> None:
+        """Draw a result, put its parameters in the panel, plot it, add it to the history."""
+        self.view.draw_result(result)
         self.result = result
-        self._show_config(result.config)
         self.version += 1
+        pos = result.position
         self.solve_ms = 1e3 * (pos.search_seconds + pos.solve_seconds)
-        self.solve_text.content = (
-            f"N + 1 = {pos.spline.n_control_points}, max deviation/rho = {pos.max_violation_ratio:.6f}, "
-            f"search {pos.search_seconds * 1e3:.0f} ms + solve {pos.solve_seconds * 1e3:.0f} ms"
+        values = panel_values(result.config)
+        for name, handle in self.optimize.fields.items():
+            handle.value = float(values[name])
+        self.optimize.constraint.value = str(values["constraint"])
+        self.optimize.summary.content = (
+            f"**{self.demo_id}**: N + 1 = {pos.spline.n_control_points}, worst deviation / rho = "
+            f"{pos.max_violation_ratio:.4f}, J2 = {pos.J2:.3g}, {self.solve_ms:.0f} ms"
         )
-        self._set_status(f"{self.demo_id}: optimized (version {self.version})")
-        self._draw_plots(result)
-        self._apply_visibility()
+        if all(r is not result for r in self._history):
+            self._history.append(result)
+        self._refresh_history()
+        self._remove_plots()
+        with self.plots_folder:
+            self._plots = result_plots(self.server.gui, result)
+        columns = result.sample()
+        far = int(out_of_reach(np.c_[columns["x"], columns["y"], columns["z"]]).sum())
+        reach = f"; {far} optimized samples out of reach" if far else ""
+        self._set_status(f"{self.demo_id}: optimized (version {self.version}){reach}")
 
-    def _show_config(self, config: OptimizationConfig) -> None:
-        """Put the panel's controls at the parameters of the spline on screen."""
-        self.rho_min.value = round(config.rho_min * 1000, 3)
-        self.rho_max.value = round(config.rho_max * 1000, 3)
-        self.rho_min_rot.value = round(float(np.rad2deg(config.rho_min_rot)), 3)
-        self.rho_max_rot.value = round(float(np.rad2deg(config.rho_max_rot)), 3)
-        self.log_lambda.value = round(float(np.log10(config.lam)), 3) if config.lam > 0 else -9.0
-        self.constraint.value = config.constraint.value
+    def _remove_plots(self) -> None:
+        for plot in self._plots:
+            plot.remove()
+        self._plots = []
 
-    def _draw_plots(self, result: OptimizationResult) -> None:
-        import viser.uplot as uplot
+    def _history_results(self) -> list[OptimizationResult]:
+        history = getattr(self.studio, "history", None)
+        if callable(history) and self.demo_id is not None:
+            try:
+                return list(history(self.demo_id))
+            except TeachingError as error:
+                logger.info("history of %s: %s", self.demo_id, error)
+        return list(self._history)
 
-        demo = result.demonstration
-        step = max(1, demo.n_samples // 1500)
-        t = demo.t[::step]
-        sigma = demo.sigma(result.config)[::step]
-        rho_mm = result.position.tolerance[::step] * 1000
-        columns = result.sample(t)
-        speed = np.hypot(np.hypot(columns["vx"], columns["vy"]), columns["vz"])
-        accel = np.hypot(np.hypot(columns["ax"], columns["ay"]), columns["az"])
-        raw_velocity = np.gradient(demo.position, demo.t, axis=0)
-        raw_speed = np.linalg.norm(raw_velocity, axis=1)[::step]
-        raw_accel = np.linalg.norm(np.gradient(raw_velocity, demo.t, axis=0), axis=1)[::step]
-        ratio = result.position.ratios[::step]
-        gui = self.server.gui
-        for attr in ("plot_sigma", "plot_speed", "plot_acceleration", "plot_deviation"):
-            handle = getattr(self, attr)
-            if handle is not None:
-                handle.remove()
-        with self._plots_folder:
-            self._add_plots(gui, uplot, t, sigma, rho_mm, (raw_speed, speed), (raw_accel, accel), ratio)
-
-    def _add_plots(self, gui, uplot, t, sigma, rho_mm, speeds, accelerations, ratio) -> None:
-        def plot(title: str, *curves: tuple[str, str, np.ndarray]):
-            series = (
-                uplot.Series(label="t [s]"),
-                *(uplot.Series(label=label, stroke=colour) for label, colour, _ in curves),
-            )
-            return gui.add_uplot((t, *(values for _, _, values in curves)), series, title=title, aspect=2.0)
-
-        self.plot_sigma = plot(
-            "Stiffness and tolerance",
-            ("sigma", "red", sigma),
-            ("rho / rho_max", "blue", rho_mm / max(rho_mm.max(), 1e-9)),
+    def _history_label(self, k: int, result: OptimizationResult) -> str:
+        c, pos = result.config, result.position
+        return (
+            f"#{k + 1}: rho {c.rho_min * 1e3:g}-{c.rho_max * 1e3:g} mm, lambda {c.lam:.0e}, {c.constraint.value}, "
+            f"N+1 {pos.spline.n_control_points}, worst {pos.max_violation_ratio:.3f}, J2 {pos.J2:.3g}, "
+            f"{1e3 * (pos.search_seconds + pos.solve_seconds):.0f} ms"
         )
-        self.plot_speed = plot(
-            "Speed", ("demonstration [m/s]", "gray", speeds[0]), ("optimized [m/s]", "green", speeds[1])
-        )
-        self.plot_acceleration = plot(
-            "Acceleration",
-            ("demonstration [m/s^2]", "gray", accelerations[0]),
-            ("optimized [m/s^2]", "green", accelerations[1]),
-        )
-        self.plot_deviation = plot("Deviation against tolerance", ("deviation / rho", "purple", ratio))
 
-    def _apply_visibility(self) -> None:
-        for label, box in self.show.items():
-            handles = list(self._links.values()) if label == "robot" else [self._handles.get(label)]
-            for handle in handles:
-                if handle is not None:
-                    handle.visible = bool(box.value)
+    def _refresh_history(self) -> None:
+        results = self._history_results()
+        labels = [self._history_label(k, r) for k, r in enumerate(results)][::-1]
+        self._history_labels = dict(zip(labels, results[::-1], strict=True))
+        self.history.choice.options = labels or ["(none yet)"]
+        rows = "\n".join(
+            f"| {k + 1} | {r.config.rho_min * 1e3:g}-{r.config.rho_max * 1e3:g} | {r.config.lam:.0e} | "
+            f"{r.config.constraint.value} | {r.position.spline.n_control_points} | {r.position.max_violation_ratio:.3f} | "
+            f"{r.position.J2:.3g} |{' shown' if r is self.result else ''}"
+            for k, r in enumerate(results)
+        )
+        self.history.table.content = (
+            "| # | rho [mm] | lambda | constraint | N+1 | worst dev/rho | J2 |\n|---|---|---|---|---|---|---|\n" + rows
+            if results
+            else ""
+        )
 
-    # ---------------------------------------------------------------- execution and guidance
+    def _history_result(self, label: str | None) -> OptimizationResult | None:
+        return self._history_labels.get(label) if label else None
+
+    # ---------------------------------------------------------------- stiffness and the simulation
+
+    def _stiffness(self, intents: dict, elapsed: float) -> float:
+        if intents["source"] != "sEMG replay":
+            return float(intents["stiffness"])
+        file = intents["replay_file"]
+        if file and (self._replay is None or self._replay[0] != file) and self._replay_failed != file:
+            self._load_replay(file)
+        if self._replay is None or self._replay[0] != file:
+            return float(intents["stiffness"])
+        _, t, sigma = self._replay
+        if intents["replay_playing"]:
+            self._replay_time = (self._replay_time + elapsed) % float(t[-1])
+        return float(np.interp(self._replay_time, t, sigma))
+
+    def _load_replay(self, recording_id: str) -> None:
+        from app.semg import stiffness_from_semg
+        from app.store import parse_semg_csv
+
+        try:
+            text = self.studio.store.semg_text(recording_id)
+            if text is None:
+                raise TeachingError(f"{recording_id} has no sEMG file")
+            if self.studio.calibration is None:
+                raise TeachingError("upload an MVC calibration first (the page's MVC calibration form)")
+            recording = parse_semg_csv(text)
+            sigma = stiffness_from_semg(recording.signal, recording.rate_hz, self.studio.calibration)
+        except TeachingError as error:
+            self._replay_failed = recording_id
+            self._set_status(f"sEMG replay of {recording_id}: {error}")
+            return
+        t = recording.t - recording.t[0]
+        self._replay = (recording_id, t, sigma)
+        self._replay_time = 0.0
+        self.stiffness.seek.max = float(t[-1])
+        self._set_status(f"replaying the sEMG of {recording_id} ({t[-1]:.0f} s): press Play")
+
+    def _step(self, intents: dict, stiffness: float, elapsed: float) -> None:
+        if self._playback is not None:
+            self._play_execution()
+            return
+        if intents["mode"] == "guide":
+            self._guide_step(intents, elapsed)
+            return
+        if self._guide is not None:
+            self._leave_guidance()
+        self._teach_step(intents, stiffness, elapsed)
+
+    def _teach_step(self, intents: dict, stiffness: float, elapsed: float) -> None:
+        sim = self.sim
+        if intents["teach_orientation"] != self._orientation_taught:
+            # Locked (first experiment) or taught (second): the controller and the gizmo follow the choice.
+            self._orientation_taught = intents["teach_orientation"]
+            sim.config = replace(sim.config, lock_orientation=not self._orientation_taught)
+            sim.locked_rotation = sim.tool_pose()[1]
+            self.robot.offer_rotation(self._orientation_taught)
+        if intents["recording"] and not self.recorder.active:
+            self.recorder.start(sim.time)
+            self._set_status("recording a take: drag the hand, then Stop")
+        elif not intents["recording"] and self.recorder.active:
+            self.recorder.stop()
+            self._set_status(f"take stopped: {self.recorder.count} samples; name it and Save, or Discard")
+            self.view.draw_trail(np.array(self.recorder.position) if self.recorder.count else None)
+        if intents["target_position"] is not None:
+            sim.hand.position = np.array(intents["target_position"])
+        if intents["target_wxyz"] is not None:
+            w, x, y, z = intents["target_wxyz"]
+            sim.hand.rotation = Rotation.from_quat([x, y, z, w]).as_matrix()
+        base = np.array(sim.hand.position)
+        for _ in range(int(round(elapsed / self.model.timestep))):
+            if intents["simulated_human"]:
+                sim.hand.position = base + self.human.offset(sim.time, stiffness)
+            sim.step()
+            if self.recorder.due(sim.time):
+                p, R = sim.tool_pose()
+                self.recorder.add(p, R, stiffness)
+        sim.hand.position = base
+        self._q_display = sim.q
+
+    def _show_take(self) -> None:
+        rec = self.recorder
+        if rec.active:
+            self.teach.take.content = f"**recording** {rec.elapsed:.1f} s, {rec.count} samples ({rec.rate_hz:g} Hz)"
+            if self._ticks % TRAIL_EVERY == 0 and rec.count >= 2:
+                self.view.draw_trail(np.array(rec.position))
+        elif rec.count:
+            self.teach.take.content = f"take: {rec.elapsed:.1f} s, {rec.count} samples, not saved"
+        else:
+            self.teach.take.content = "no take"
+
+    def _hand_to_tool(self) -> None:
+        p, R = self.sim.tool_pose()
+        self.sim.hand.position, self.sim.hand.rotation = p, R
+        self.intents.set(target_position=None, target_wxyz=None)
+        self.robot.put_hand(p, R)
+        self._set_status("hand put back on the tool")
+
+    # ---------------------------------------------------------------- execution
 
     def _start_execution(self, which: str) -> None:
         if self.result is None:
             self._set_status("optimize a demonstration first")
             return
-        demo = self.result.demonstration
-        columns = self.result.sample()
-        if which == "raw":
-            positions, quat = demo.position, demo.quaternion
-        else:
-            positions = np.c_[columns["x"], columns["y"], columns["z"]]
-            quat = np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]] if "qw" in columns else None
-        try:
-            log, _ = execute_tool_trajectory(self.model, demo.t, positions, quat)
-        except TeachingError as error:
-            self._set_status(f"execution: {error}")
+        if self._jobs.busy("execute"):
+            self._set_status("an execution is already running")
             return
-        figures = log.pav()
-        errors = ", ".join(f"{v * 1e3:.2f}" for v in figures["pav_tracking_error"])
-        torques = ", ".join(f"{v:.1f}" for v in figures["pav_torque"])
-        self.execute_text.content = f"**{which}**: PAV error [mrad] {errors}; PAV torque [N m] {torques}"
-        stride = int(round(TICK_S / self.model.timestep))
-        self._execution = log.q[::stride]
-        self._execution_index = 0
+        result, recording_id = self.result, self.demo_id
+        self.intents.set(recording=False)
+
+        def run():
+            from app.robot.execution import execute_tool_trajectory
+
+            if self._execution_model is None:
+                self._execution_model = PandaModel()
+            demo = result.demonstration
+            if which == "raw":
+                positions, quat = demo.position, demo.quaternion
+            else:
+                columns = result.sample()
+                positions = np.c_[columns["x"], columns["y"], columns["z"]]
+                quat = np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]] if "qw" in columns else None
+            log, _ = execute_tool_trajectory(self._execution_model, demo.t, positions, quat)
+            return log
+
+        self._set_status(f"{recording_id}: executing the {which} trajectory on the simulated Panda")
+        self._jobs.submit("execute", run, tag=(recording_id, which))
+
+    def _finish_execution(self, outcome: Outcome) -> None:
+        recording_id, which = outcome.tag
+        if outcome.error is not None:
+            self._set_status(f"{recording_id}: execution of the {which} trajectory failed: {outcome.error}")
+            return
+        if recording_id != self.demo_id:
+            return
+        log = outcome.value
+        self._executions[which] = log.pav()
+        stride = max(1, int(round(TICK_S / self.model.timestep)))
+        self._playback = (log.q[::stride], 0)
+        rows = []
+        for k in range(7):
+            cells = []
+            for kind in ("raw", "optimized"):
+                figures = self._executions.get(kind)
+                cells.append(
+                    f"{figures['pav_tracking_error'][k] * 1e3:.2f} / {figures['pav_torque'][k]:.1f}" if figures else "-"
+                )
+            rows.append(f"| J{k + 1} | {cells[0]} | {cells[1]} |")
+        self.execute.figures.content = (
+            f"**{recording_id}**, PAV error [mrad] / torque [N m]\n\n| joint | demonstration | optimized |\n|---|---|---|\n"
+            + "\n".join(rows)
+        )
+        self._set_status(f"{recording_id}: playing the {which} execution")
 
     def _play_execution(self) -> None:
-        self._q_display = self._execution[self._execution_index]
-        self._execution_index += 1
-        if self._execution_index >= len(self._execution):
-            self._execution = None
+        q, k = self._playback
+        self._q_display = q[k]
+        if k + 1 >= len(q):
+            self._playback = None
             self.sim.reset(self._q_display)
+            self._hand_to_tool()
+        else:
+            self._playback = (q, k + 1)
 
-    def _guide_step(self, intents: dict) -> None:
-        if self.result is None:
-            return
+    # ---------------------------------------------------------------- guidance
+
+    def _guide_step(self, intents: dict, elapsed: float) -> None:
         if self._guide is None:
-            path = ArcLengthPath.from_spline(self.result.position.spline)
-            law = make_phase_law(intents["guide_method"], path, 0.001, LqtConfig(c2=2.0))
+            if self.result is None:
+                self.intents.set(mode="teach")
+                self._set_status("guidance needs an optimized path: optimize a recording first")
+                return
             p, _ = self.sim.tool_pose()
-            s0 = path.closest_phase(p)
-            law.reset(s0)
-            self._guide = {"path": path, "law": law, "x": p.copy(), "v": np.zeros(3), "q": self.sim.q}
-            centers = path.osculating_center(np.linspace(0, path.length, 400))
-            near = np.linalg.norm(centers - path.position(np.linspace(0, path.length, 400)), axis=1) < 0.25
-            if near.any():
-                self.server.scene.add_point_cloud(
-                    "/guide/eds", centers[near].astype(np.float32), (200, 0, 200), point_size=0.004
-                )
-            self._reference.visible = True
+            self._guide = GuidanceSession(self.server, self.model, self.result, intents["guide_method"], p, self.sim.q)
         guide = self._guide
-        hand = intents["target_position"] if intents["target_position"] is not None else guide["x"]
-        admittance = Admittance()
-        for _ in range(int(round(TICK_S / 0.001))):
-            force = 400.0 * (hand - guide["x"]) - 20.0 * guide["v"]
-            state = guide["law"].step(guide["x"], guide["v"])
-            mu = guide["path"].position(state.s)
-            accel = (
-                force - admittance.damping * guide["v"] - admittance.stiffness * (guide["x"] - mu)
-            ) / admittance.mass
-            guide["v"] = guide["v"] + 0.001 * accel
-            guide["x"] = guide["x"] + 0.001 * guide["v"]
-        guide["q"], _ = solve_ik(self.model, guide["x"], None, guide["q"], tolerance=1e-5, max_iterations=10)
-        self._q_display = guide["q"]
-        self._reference.position = guide["path"].position(state.s)
-        history = guide.setdefault("history", [])
-        history.append((time.perf_counter(), state.s, state.s_dot))
-        del history[:-250]  # the last 5 s
-        if len(history) % 10 == 0:
-            self._draw_phase(np.array(history))
-        self.guide_text.content = (
-            f"phase s = {state.s:.3f} m of {guide['path'].length:.3f} m, s_dot = {state.s_dot:.3f} m/s"
+        guide.switch(intents["guide_method"])
+        self.guide.law.value = guide.method
+        self._q_display = guide.step(intents["target_position"], max(elapsed, 1e-3), time.perf_counter())
+        if self._ticks % 10 == 0 and len(guide.history) >= 2:
+            history = np.array(guide.history)
+            if self._phase_plot is None:
+                with self.guide.phase_folder:
+                    self._phase_plot = phase_plot(self.server.gui, history)
+            else:
+                self._phase_plot.data = (history[:, 0] - history[-1, 0], history[:, 1], history[:, 2])
+        self.guide.text.content = (
+            f"**Guiding {self.demo_id}** with **{guide.method}**: {GUIDE_LAWS[guide.method]}. "
+            f"Phase s = {guide.s:.3f} m of {guide.path.length:.3f} m, s_dot = {guide.s_dot:.3f} m/s"
         )
 
-    def _draw_phase(self, history: np.ndarray) -> None:
-        import viser.uplot as uplot
+    def _leave_guidance(self) -> None:
+        guide, self._guide = self._guide, None
+        guide.close()
+        if self._phase_plot is not None:
+            self._phase_plot.remove()
+            self._phase_plot = None
+        self.sim.reset(guide.q)
+        self._hand_to_tool()
+        self.guide.text.content = "Not guiding."
+        self._set_status("back to teaching")
 
-        if self.plot_phase is not None:
-            self.plot_phase.remove()
-        t = history[:, 0] - history[-1, 0]
-        with self._guide_folder:
-            self.plot_phase = self.server.gui.add_uplot(
-                (t, history[:, 1], history[:, 2]),
-                (
-                    uplot.Series(label="t [s]"),
-                    uplot.Series(label="s [m]", stroke="green"),
-                    uplot.Series(label="s_dot [m/s]", stroke="orange"),
-                ),
-                title="Phase",
-                aspect=2.0,
-            )
+    # ---------------------------------------------------------------- export
 
-    def _download(self, client, kind: str) -> None:
-        if self.demo_id is None or self.result is None:
-            self._set_status("nothing to download yet")
+    def _start_download(self, client, fmt: str, rate: float | None) -> None:
+        if self.demo_id is None or self.result is None or client is None:
+            self.export.message.content = "**Nothing to export yet:** optimize a recording first."
             return
-        try:
-            if kind == "csv":
-                client.send_file_download(
-                    f"{self.demo_id}_trajectory.csv", self.studio.trajectory_csv(self.demo_id).encode()
-                )
-            else:
-                import json
+        recording_id, config = self.demo_id, self.result.config
+        settings = f"rho{config.rho_min * 1e3:g}-{config.rho_max * 1e3:g}mm_lam{config.lam:.0e}_{config.constraint.value}"
+        if fmt == "csv":
+            name = f"{recording_id}_{settings}_{f'{rate:g}Hz' if rate else 'as-recorded'}_trajectory.csv"
 
-                client.send_file_download(
-                    f"{self.demo_id}_report.json", json.dumps(self.result.report(), indent=2).encode()
-                )
-        except TeachingError as error:
-            self._set_status(f"download: {error}")
+            def job():
+                return self.studio.trajectory_csv(recording_id, rate).encode()
+        else:
+            import json
+
+            name = f"{recording_id}_{settings}_report.json"
+            result = self.result
+
+            def job():
+                return json.dumps(result.report(), indent=2).encode()
+
+        self.export.message.content = f"Preparing `{name}`..."
+        self._jobs.submit("download", job, tag=(client, name))
+
+    # ---------------------------------------------------------------- status
+
+    def _set_status(self, text: str) -> None:
+        self.status = text
+        self.recording.status.content = text
 
     def snapshot(self) -> dict:
-        """What the scene shows now (for the API and the browser test)."""
+        """What the scene shows now (GET /api/scene and the tests)."""
         pos = self.result.position if self.result is not None else None
+        config = self.result.config if self.result is not None else self.wanted
         return {
             "recording": self.demo_id,
             "version": self.version,
             "status": self.status,
             "n_control_points": pos.spline.n_control_points if pos else None,
-            "rho_min": float(self.rho_min.value) / 1000,
+            "rho_min": config.rho_min,
+            "rho_max": config.rho_max,
+            "lambda": config.lam,
+            "constraint": config.constraint.value,
             "max_violation_ratio": pos.max_violation_ratio if pos else None,
             "solve_ms": self.solve_ms,
             "tick_ms": 1e3 * self.tick_seconds,
+            "scene_updates": self.updates,
+            "recording_take": {"active": self.recorder.active, "samples": self.recorder.count, "seconds": self.recorder.elapsed},
+            "mode": "guide" if self._guide is not None else "teach",
+            "guide_law": self._guide.method if self._guide is not None else None,
         }

@@ -1,0 +1,409 @@
+"""The studio's panels: each function builds one folder's widgets and binds their callbacks to intents.
+
+Callbacks run in viser's thread pool and only record intents (:class:`app.gui.state.Intents`);
+the loop reads them and owns everything else. Values that arrive over the websocket are checked
+here like HTTP input: a non-finite or out-of-range value is refused with a message and never
+reaches the simulation. Assignments made by the loop itself (``event.client is None``) are not
+user input and record nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+from app.gui.guidance import GUIDE_LAWS
+from app.gui.parameters import PANEL_PARAMETERS, ParameterError, panel_bounds, panel_config, panel_values
+from app.gui.result_view import SPLINES, legend_html
+from app.gui.state import Intents
+from app.splines import ConstraintType
+
+__all__ = [
+    "EXPORT_FORMATS",
+    "FIRST_RUN_GUIDE",
+    "NO_RECORDING",
+    "STIFFNESS_SOURCES",
+    "execute_panel",
+    "export_panel",
+    "guide_panel",
+    "help_panel",
+    "history_panel",
+    "legend_panel",
+    "optimize_panel",
+    "plots_panel",
+    "recording_panel",
+    "show_first_run_guide",
+    "show_panel",
+    "stiffness_panel",
+    "teach_panel",
+]
+
+NO_RECORDING = "(none)"
+STIFFNESS_SOURCES = ["slider", "sEMG replay"]  # the live-sEMG panel appends its own source
+# Export formats offered in the panel: label -> the suffix the Studio exports (a new format is one line).
+EXPORT_FORMATS = {"trajectory CSV": "csv", "report JSON": "json"}
+WORKSPACE_M = 2.0  # the hand may be dragged anywhere within this distance of the base [m]
+
+FIRST_RUN_GUIDE = """\
+**1. Teach.** Open *Teach*, press **Record** and drag the hand (the arrows at the tool) along your
+path. How stiff your arm is says how precise each part must be: the *Stiffness* slider stands in
+for an armband (or replay a recorded sEMG file). **Stop**, name the take, **Save**.
+
+**2. Say how precise.** In *Optimize*, **rho_min** is the tolerance where you were stiffest,
+**rho_max** where you were relaxed. The tube in the scene shows the tolerance along the path;
+see *Legend* for every colour.
+
+**3. Optimize.** Type a value and press **Enter** (or click **Optimize**). The green spline is the
+smoothest path with the fewest control points that stays inside the tube. *History* restores or
+overlays earlier optimizations.
+
+**4. Export.** *Execute* runs the path on the simulated Panda; *Export* downloads the trajectory
+(CSV, with joint angles) or the report. The page next to the scene does the same through the HTTP API.
+
+Reopen this guide with **Help** at the top of the panel.
+"""
+
+
+def _user(event) -> bool:
+    """Whether an update came from a browser (the loop's own assignments have no client)."""
+    return event.client is not None
+
+
+def help_panel(gui, intents: Intents) -> SimpleNamespace:
+    """A Help button that reopens the first-run guide, for the tab that asks."""
+    button = gui.add_button("Help: first steps", hint="Teach, say how precise, optimize, export: the four steps.")
+
+    @button.on_click
+    def _(event) -> None:
+        if event.client is not None:
+            show_first_run_guide(event.client)
+
+    return SimpleNamespace(button=button)
+
+
+def show_first_run_guide(client) -> None:
+    """Open the first-run guide in one tab (a modal with a close button)."""
+    with client.gui.add_modal("Teaching studio: first steps") as modal:
+        client.gui.add_markdown(FIRST_RUN_GUIDE)
+        close = client.gui.add_button("Got it")
+
+    @close.on_click
+    def _(_event) -> None:
+        client.local_storage.set_item("first-run-guide-seen", "1")
+        modal.close()
+
+
+def recording_panel(gui, intents: Intents, options: list[str]) -> SimpleNamespace:
+    """The selected recording, the studio's status line, and framing the path."""
+    with gui.add_folder("Recording"):
+        dropdown = gui.add_dropdown(
+            "Demonstration", options or [NO_RECORDING], hint="The recording shown, optimized and exported. The page's list selects the same one."
+        )
+        status = gui.add_markdown("ready")
+        summary = gui.add_markdown("")
+        frame = gui.add_button("Frame path", hint="Point the camera at the whole demonstration.")
+
+    @dropdown.on_update
+    def _(event) -> None:
+        if _user(event) and dropdown.value != NO_RECORDING:
+            intents.request("select", dropdown.value)
+
+    @frame.on_click
+    def _(event) -> None:
+        intents.request("frame", client=event.client)
+
+    return SimpleNamespace(dropdown=dropdown, status=status, summary=summary)
+
+
+def stiffness_panel(gui, intents: Intents, semg_files: list[str]) -> SimpleNamespace:
+    """Where the teaching stiffness comes from: the slider, or a replayed sEMG file."""
+    with gui.add_folder("Stiffness", expand_by_default=False):
+        source = gui.add_dropdown(
+            "Source", list(STIFFNESS_SOURCES), initial_value="slider",
+            hint="slider: you set the stiffness by hand; sEMG replay: a recorded armband signal drives it.",
+        )
+        slider = gui.add_slider(
+            "Stiffness", 0.0, 1.0, 0.01, 0.0, hint="sigma in [0, 1]: 1 = very stiff arm (narrow tolerance), 0 = relaxed."
+        )
+        semg_file = gui.add_dropdown(
+            "sEMG file", semg_files or [NO_RECORDING], hint="The recording whose sEMG is replayed (needs an MVC calibration)."
+        )
+        play = gui.add_button("Play / pause", hint="Start or pause the sEMG replay.")
+        seek = gui.add_slider("Seek [s]", 0.0, 60.0, 0.1, 0.0, hint="Jump to a time of the sEMG file.")
+        gauge = gui.add_progress_bar(0.0, color="red")
+        gui.add_markdown("The bar is the stiffness you apply now (the paper's vibrotactile feedback).")
+    if semg_files:
+        intents.set(replay_file=semg_files[0])
+
+    @source.on_update
+    def _(event) -> None:
+        if _user(event):
+            intents.set(source=source.value)
+
+    @slider.on_update
+    def _(event) -> None:
+        if not _user(event):
+            return
+        value = float(slider.value)
+        if not math.isfinite(value) or not 0.0 <= value <= 1.0:
+            intents.request("refused", f"stiffness must be between 0 and 1, got {value}")
+            slider.value = 0.0
+            return
+        intents.set(stiffness=value)
+
+    @semg_file.on_update
+    def _(event) -> None:
+        if _user(event) and semg_file.value != NO_RECORDING:
+            intents.set(replay_file=semg_file.value)
+
+    @play.on_click
+    def _(_event) -> None:
+        with intents.lock:
+            intents.replay_playing = not intents.replay_playing
+
+    @seek.on_update
+    def _(event) -> None:
+        if _user(event):
+            value = float(seek.value)
+            if math.isfinite(value) and value >= 0:
+                intents.request("seek", value)
+
+    return SimpleNamespace(source=source, slider=slider, semg_file=semg_file, seek=seek, gauge=gauge)
+
+
+def teach_panel(gui, intents: Intents) -> SimpleNamespace:
+    """Record a take by dragging the hand, then save or discard it."""
+    with gui.add_folder("Teach", expand_by_default=False):
+        human = gui.add_checkbox(
+            "Simulated human (tremor, jerks)", False, hint="Add a hand's tremor and involuntary jerks to your drag."
+        )
+        orientation = gui.add_checkbox(
+            "Teach orientation (else locked)", False,
+            hint="Locked: the tool keeps its orientation and the hand offers arrows only. Taught: rings turn the tool.",
+        )
+        record = gui.add_button("Record", color="red", hint="Start a take at 100 Hz (the previous unsaved take is dropped).")
+        stop = gui.add_button("Stop", hint="Stop the take; save or discard it below.")
+        take = gui.add_markdown("no take")
+        name = gui.add_text("Name", "my demonstration", hint="The saved recording's name (its id is made from it).")
+        save = gui.add_button("Save", hint="Store the take as a recording; it is selected and optimized.")
+        discard = gui.add_button("Discard", hint="Forget the take.")
+        reset = gui.add_button("Hand back on the tool", hint="Put the dragged hand where the tool is now.")
+
+    @human.on_update
+    def _(event) -> None:
+        if _user(event):
+            intents.set(simulated_human=bool(human.value))
+
+    @orientation.on_update
+    def _(event) -> None:
+        if _user(event):
+            intents.set(teach_orientation=bool(orientation.value))
+
+    @record.on_click
+    def _(_event) -> None:
+        intents.set(recording=True, mode="teach")
+
+    @stop.on_click
+    def _(_event) -> None:
+        intents.set(recording=False)
+
+    @save.on_click
+    def _(_event) -> None:
+        intents.request("save", name.value)
+
+    @discard.on_click
+    def _(_event) -> None:
+        intents.request("discard")
+
+    @reset.on_click
+    def _(_event) -> None:
+        intents.request("reset_hand")
+
+    return SimpleNamespace(take=take, name=name, orientation=orientation)
+
+
+def bind_hand(hand, intents: Intents) -> None:
+    """The gizmo's updates become the hand's target; non-finite or zero poses are refused and undone."""
+    last = {"position": np.array(hand.position, float), "wxyz": np.array(hand.wxyz, float)}
+
+    @hand.on_update
+    async def _(_event) -> None:  # async: runs before viser shares the pose with the other tabs
+        position, wxyz = np.asarray(hand.position, float), np.asarray(hand.wxyz, float)
+        norm = float(np.linalg.norm(wxyz)) if np.all(np.isfinite(wxyz)) else 0.0
+        if position.shape != (3,) or not np.all(np.isfinite(position)) or np.linalg.norm(position) > WORKSPACE_M:
+            hand.position = last["position"]
+            intents.request("refused", f"hand position {position.tolist()} refused: it must be finite and within {WORKSPACE_M} m of the base")
+            return
+        if wxyz.shape != (4,) or norm < 1e-6:
+            hand.wxyz = last["wxyz"]
+            intents.request("refused", f"hand orientation {wxyz.tolist()} refused: a quaternion must be finite and non-zero")
+            return
+        last["position"], last["wxyz"] = position, wxyz / norm
+        intents.set(target_position=position, target_wxyz=wxyz / norm)
+
+
+def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
+    """The optimization parameters (defaults and bounds from OptimizationConfig), applied on Enter or Optimize."""
+    defaults = panel_values()
+    with gui.add_form("Optimize") as form:
+        fields = {}
+        for p in PANEL_PARAMETERS:
+            low, high = panel_bounds(p)
+            fields[p.name] = gui.add_slider(p.label, low, high, p.step, float(defaults[p.name]), hint=p.hint)
+        constraint = gui.add_dropdown(
+            "Constraint", [c.value for c in ConstraintType], initial_value=str(defaults["constraint"]),
+            hint="cylinder: deviation across the path (paper's choice); ball: in any direction; box: per axis.",
+        )
+        message = gui.add_markdown("Type a value and press Enter, or click Optimize.")
+        apply = gui.add_button("Optimize", hint="Optimize the selected recording with these values.")
+        progress = gui.add_progress_bar(0.0, animated=True, visible=False)
+        summary = gui.add_markdown("")
+    handles = SimpleNamespace(form=form, fields=fields, constraint=constraint, message=message, progress=progress, summary=summary)
+
+    def values() -> dict:
+        out = {name: handle.value for name, handle in fields.items()}
+        out["constraint"] = constraint.value
+        return out
+
+    def check(event) -> None:
+        if not _user(event):
+            return
+        try:
+            panel_config(values())
+        except ParameterError as error:
+            message.content = f"**Refused:** {error}"
+            for name, handle in fields.items():
+                if not math.isfinite(float(handle.value)):  # never share a NaN with the other tabs
+                    handle.value = float(defaults[name])
+            return
+        message.content = "Changed: press Enter or click Optimize to apply."
+
+    for handle in (*fields.values(), constraint):
+        handle.on_update(check)
+
+    def submit(_event) -> None:
+        try:
+            config = panel_config(values())
+        except ParameterError as error:
+            message.content = f"**Refused:** {error}"
+            return
+        message.content = ""
+        intents.request("optimize", config)
+
+    form.on_submit(submit)
+    apply.on_click(lambda event: form.submit())
+    return handles
+
+
+def show_panel(gui, on_toggle) -> dict:
+    """One checkbox per drawn layer; ``on_toggle(name, visible)`` is called from the callback."""
+    names = ["robot", "demonstration", "tube", *(label for _, label, _ in SPLINES), "compare", "out of reach"]
+    boxes = {}
+    with gui.add_folder("Show", expand_by_default=False):
+        for name in names:
+            boxes[name] = gui.add_checkbox(name, True, hint=f"Show or hide the {name}.")
+    for name, box in boxes.items():
+        box.on_update(lambda _event, name=name, box=box: on_toggle(name, bool(box.value)))
+    return boxes
+
+
+def legend_panel(gui) -> None:
+    with gui.add_folder("Legend", expand_by_default=True):
+        gui.add_html(legend_html())
+
+
+def history_panel(gui, intents: Intents) -> SimpleNamespace:
+    """Earlier optimizations of the selected recording: restore one, or overlay it in the scene."""
+    with gui.add_folder("History", expand_by_default=False):
+        choice = gui.add_dropdown("Optimization", ["(none yet)"], hint="Earlier optimizations of this recording, newest first.")
+        restore = gui.add_button("Restore", hint="Show this optimization and put its parameters in Optimize.")
+        compare = gui.add_checkbox("Overlay in the scene", False, hint="Draw this optimization's spline (cyan) next to the current one.")
+        table = gui.add_markdown("")
+
+    @restore.on_click
+    def _(_event) -> None:
+        intents.request("restore", choice.value)
+
+    @compare.on_update
+    def _(event) -> None:
+        if _user(event):
+            intents.request("compare", choice.value if compare.value else None)
+
+    @choice.on_update
+    def _(event) -> None:
+        if _user(event) and compare.value:
+            intents.request("compare", choice.value)
+
+    return SimpleNamespace(choice=choice, compare=compare, table=table)
+
+
+def plots_panel(gui) -> object:
+    return gui.add_folder("Plots", expand_by_default=False)
+
+
+def execute_panel(gui, intents: Intents) -> SimpleNamespace:
+    """Run the demonstration or the optimized trajectory on the simulated Panda; figures side by side."""
+    with gui.add_folder("Execute", expand_by_default=False):
+        gui.add_markdown(
+            "Plays the path on the simulated Panda (joint PD control). **PAV** = peak absolute value over the run, "
+            "per joint: tracking error [mrad] and torque [N m]. Joints **J1-J7** count from the base (J1) to the flange (J7)."
+        )
+        raw = gui.add_button("Run demonstration", hint="The raw demonstration, as recorded.")
+        optimized = gui.add_button("Run optimized", hint="The constrained spline of the current optimization.")
+        figures = gui.add_markdown("")
+
+    raw.on_click(lambda _event: intents.request("execute", "raw"))
+    optimized.on_click(lambda _event: intents.request("execute", "optimized"))
+    return SimpleNamespace(figures=figures)
+
+
+def guide_panel(gui, intents: Intents) -> SimpleNamespace:
+    """Guidance along the optimized path, with its phase law shown and switchable while guiding."""
+    with gui.add_folder("Guide", expand_by_default=False):
+        law = gui.add_dropdown(
+            "Phase law", list(GUIDE_LAWS), initial_value="lqt",
+            hint="; ".join(f"{k}: {v}" for k, v in GUIDE_LAWS.items()) + ". Can be changed while guiding.",
+        )
+        start = gui.add_button("Start guidance", hint="The hand now drags the tool along the optimized path.")
+        stop = gui.add_button("Back to teaching", hint="Leave guidance; its markers are removed.")
+        text = gui.add_markdown("Not guiding. Drag the hand after Start: the reference (green ball) follows along the path.")
+        phase_folder = gui.add_folder("Phase", expand_by_default=True)
+
+    @law.on_update
+    def _(event) -> None:
+        if _user(event) and law.value in GUIDE_LAWS:
+            intents.set(guide_method=law.value)
+
+    @start.on_click
+    def _(_event) -> None:
+        intents.set(mode="guide", guide_method=law.value, recording=False)
+
+    @stop.on_click
+    def _(_event) -> None:
+        intents.set(mode="teach")
+
+    return SimpleNamespace(law=law, text=text, phase_folder=phase_folder)
+
+
+def export_panel(gui, intents: Intents) -> SimpleNamespace:
+    """Download the current optimization: format and rate chosen here, the download starts at once."""
+    with gui.add_folder("Export", expand_by_default=False):
+        fmt = gui.add_dropdown("Format", list(EXPORT_FORMATS), hint="What to download.")
+        rate = gui.add_number(
+            "Rate [Hz] (0 = as recorded)", 0, min=0, max=2000, step=1,
+            hint="Sample the trajectory at this rate; 0 keeps the demonstration's own times.",
+        )
+        download = gui.add_button("Download", hint="The file name carries the settings it was computed with.")
+        message = gui.add_markdown("")
+
+    @download.on_click
+    def _(event) -> None:
+        value = float(rate.value)
+        if not math.isfinite(value) or not 0 <= value <= 2000:
+            message.content = f"**Refused:** the rate must be between 0 and 2000 Hz, got {value:g} Hz"
+            return
+        intents.request("download", (EXPORT_FORMATS[fmt.value], value or None), client=event.client)
+
+    return SimpleNamespace(format=fmt, rate=rate, message=message)

@@ -1,0 +1,191 @@
+"""The demonstration, its tolerance tube, the three splines and the overlays in the 3D scene."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.gui.scene import COLOURS, box_glyphs, colormap, cylinder_glyphs, tube_mesh
+from app.splines import ConstraintType, Demonstration, OptimizationConfig, OptimizationResult
+
+__all__ = ["PANDA_REACH_M", "SPLINES", "ResultView", "frame_points", "legend_html", "out_of_reach"]
+
+# Franka's datasheet gives the Panda a maximum reach of 855 mm, measured from joint 2 (the shoulder).
+PANDA_REACH_M = 0.855
+PANDA_SHOULDER = np.array([0.0, 0.0, 0.333])
+
+# The three splines of Fig. 3 of paper 000, by what they are.
+SPLINES = (
+    ("approximating", "approximating (lambda = 0)", "the minimum-N search's fit without smoothing"),
+    ("smoothing", "smoothing (unconstrained)", "smoothing spline at the same N, tolerances ignored"),
+    ("constrained", "constrained (optimized)", "the result: smooth and inside the tube"),
+)
+
+
+def out_of_reach(points: np.ndarray) -> np.ndarray:
+    """Shape (n,) bool: samples farther from the Panda's shoulder than its reach. points: Shape (n, 3) [m]."""
+    return np.linalg.norm(np.asarray(points) - PANDA_SHOULDER, axis=1) > PANDA_REACH_M
+
+
+def _swatch(rgb) -> str:
+    r, g, b = (int(c) for c in rgb)
+    return f'<span style="display:inline-block;width:1.6em;height:0.7em;background:rgb({r},{g},{b})"></span>'
+
+
+def legend_html() -> str:
+    """The legend of every colour in the scene (the panel's Legend folder)."""
+    stops = colormap(np.linspace(0, 1, 9), 0, 1)
+    gradient = ",".join(f"rgb({r},{g},{b})" for r, g, b in stops)
+    bar = f'<div style="height:0.7em;background:linear-gradient(to right,{gradient})"></div>'
+    rows = "".join(
+        f"<tr><td>{_swatch(COLOURS[key])}</td><td><b>{label}</b>: {meaning}</td></tr>" for key, label, meaning in SPLINES
+    )
+    extra = "".join(
+        f"<tr><td>{_swatch(COLOURS[key])}</td><td>{text}</td></tr>"
+        for key, text in (
+            ("compare", "an earlier optimization, overlaid (History)"),
+            ("out_of_reach", "samples out of the Panda's reach"),
+            ("trail", "the take being recorded"),
+            ("eds", "distance singularities of the guide path (Guide)"),
+        )
+    )
+    return (
+        '<div style="font-size:0.8em">'
+        "<b>Precision</b> (points: your stiffness sigma; tube: its tolerance rho; waypoints: accuracy zones)"
+        f"{bar}"
+        '<div style="display:flex;justify-content:space-between"><span>relaxed, sigma 0, rho_max</span>'
+        "<span>stiff, sigma 1, rho_min</span></div>"
+        f'<table style="margin-top:0.4em">{rows}{extra}</table></div>'
+    )
+
+
+class ResultView:
+    """Draws a demonstration and an optimization, and removes what it drew.
+
+    Args:
+        server: the viser server.
+    """
+
+    def __init__(self, server) -> None:
+        self.server = server
+        self.handles: dict[str, object] = {}  # by the Show panel's names
+        self.visible: dict[str, bool] = {}
+
+    def _put(self, key: str, handle) -> None:
+        old = self.handles.pop(key, None)
+        if old is not None and old is not handle and old.name != handle.name:  # a same-name node was replaced
+            old.remove()
+        self.handles[key] = handle
+        handle.visible = self.visible.get(key, True)
+
+    def drop(self, *keys: str) -> None:
+        """Remove what was drawn under these names."""
+        for key in keys:
+            handle = self.handles.pop(key, None)
+            if handle is not None:
+                handle.remove()
+
+    def set_visible(self, key: str, visible: bool) -> None:
+        self.visible[key] = visible
+        if key in self.handles:
+            self.handles[key].visible = visible
+
+    def draw_demonstration(self, demo: Demonstration) -> int:
+        """The samples coloured by stiffness, out-of-reach samples highlighted; returns how many are out of reach."""
+        has_channel = demo.stiffness is not None or demo.tolerance is not None
+        sigma = demo.sigma(OptimizationConfig()) if has_channel else np.zeros(demo.n_samples)
+        scene = self.server.scene
+        self._put(
+            "demonstration",
+            scene.add_point_cloud(
+                "/demo/points", demo.position.astype(np.float32), colormap(sigma, 0, 1), point_size=0.004,
+                point_shape="circle",
+            ),
+        )
+        far = out_of_reach(demo.position)
+        if far.any():
+            self._put(
+                "out of reach",
+                scene.add_point_cloud(
+                    "/demo/out_of_reach", demo.position[far].astype(np.float32), COLOURS["out_of_reach"],
+                    point_size=0.009, point_shape="diamond",
+                ),
+            )
+        else:
+            self.drop("out of reach")
+        return int(far.sum())
+
+    def draw_result(self, result: OptimizationResult) -> None:
+        """The tolerance tube (or glyphs) and the three splines of one optimization."""
+        import trimesh
+
+        scene, demo, pos = self.server.scene, result.demonstration, result.position
+        rho, limits = pos.tolerance, (result.config.rho_min, result.config.rho_max)
+        self.drop("tube")
+        if pos.constraint is ConstraintType.BALL:
+            mesh = tube_mesh(demo.position, rho, *limits)
+            if mesh is not None:
+                self._put("tube", scene.add_mesh_trimesh("/tube/mesh", mesh))
+        elif pos.constraint is ConstraintType.BOX:
+            box = trimesh.creation.box((1.0, 1.0, 1.0))
+            positions, scales, colours = box_glyphs(demo.position, rho, *limits)
+            self._put(
+                "tube",
+                scene.add_batched_meshes_simple(
+                    "/tube/glyphs", box.vertices, box.faces, np.tile([1.0, 0, 0, 0], (len(positions), 1)), positions,
+                    batched_scales=scales, batched_colors=colours, opacity=0.25, wireframe=True,
+                ),
+            )
+        else:
+            cylinder = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=16)
+            positions, wxyz, radii, colours = cylinder_glyphs(demo.position, rho, *limits)
+            self._put(
+                "tube",
+                scene.add_batched_meshes_simple(
+                    "/tube/glyphs", cylinder.vertices, cylinder.faces, wxyz, positions,
+                    batched_scales=np.repeat(radii[:, None], 3, axis=1), batched_colors=colours, opacity=0.25,
+                ),
+            )
+        splines = {"approximating": pos.approximating, "smoothing": pos.smoothing, "constrained": pos.spline}
+        for key, spline in splines.items():
+            self._put(key, self._curve(f"/splines/{key}", spline, COLOURS[key], 0.0025))
+
+    def draw_compare(self, result: OptimizationResult | None) -> None:
+        """Overlay an earlier optimization's constrained spline (None removes it)."""
+        if result is None:
+            self.drop("compare")
+            return
+        self._put("compare", self._curve("/splines/compare", result.position.spline, COLOURS["compare"], 0.004))
+
+    def _curve(self, name: str, spline, colour, thickness: float):
+        points = spline.evaluate(np.linspace(0, 1, 2000))
+        segments = np.stack([points[:-1], points[1:]], axis=1)
+        return self.server.scene.add_line_segments(name, segments, colour, thickness=thickness)
+
+    def draw_trail(self, points: np.ndarray | None) -> None:
+        """The take being recorded: points Shape (k, 3) [m] (None or fewer than 2 removes it)."""
+        if points is None or len(points) < 2:
+            self.drop("trail")
+            return
+        step = max(1, len(points) // 3000)
+        points = np.asarray(points[::step], dtype=float)
+        segments = np.stack([points[:-1], points[1:]], axis=1)
+        self._put(
+            "trail", self.server.scene.add_line_segments("/take/trail", segments, COLOURS["trail"], thickness=0.003)
+        )
+
+    def clear(self) -> None:
+        """Remove everything this view drew (a deleted recording)."""
+        self.drop(*list(self.handles))
+
+
+def frame_points(server, points: np.ndarray, clients=None) -> None:
+    """Point every tab's camera (or these clients') at a path, Shape (n, 3) [m], from the usual side."""
+    points = np.asarray(points, dtype=float)
+    low, high = points.min(axis=0), points.max(axis=0)
+    centre = 0.5 * (low + high)
+    radius = max(float(np.linalg.norm(high - low)) * 0.5, 0.1)
+    direction = np.array([1.35, -0.95, 0.85]) - np.array([0.45, 0.0, 0.25])
+    direction /= np.linalg.norm(direction)
+    for client in clients if clients is not None else server.get_clients().values():
+        client.camera.look_at = centre
+        client.camera.position = centre + 2.6 * radius * direction

@@ -1,0 +1,125 @@
+"""The Panda, the task scene and the virtual hand in the 3D scene.
+
+The Panda is drawn with the visual meshes of its description (example-robot-data's COLLADA files,
+with their materials, read by trimesh with pycollada), one frame per link moved from the joint
+angles; the grey collision meshes stay with the physics.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from app.gui.scene import COLOURS, PRECISION_STOPS, rpy_to_wxyz, wxyz_from_matrix
+from app.robot import PandaModel
+from app.synthetic import OBSTACLE_COURSE, TILTED_WELDING_POINTS
+
+__all__ = ["RobotView", "visual_mesh_glb", "ZONE_COLOURS"]
+
+ZONE_COLOURS = {
+    "red": tuple(int(c) for c in PRECISION_STOPS[2]),
+    "yellow": tuple(int(c) for c in PRECISION_STOPS[1]),
+    "free": COLOURS["zone_free"],
+}
+HAND_SCALE_LOCKED = 0.2  # larger handles when only translation is offered
+HAND_SCALE_FREE = 0.13
+
+
+def visual_mesh_glb(collision_mesh: Path) -> bytes:
+    """The link's visual mesh (COLLADA, with materials) as binary glTF.
+
+    Args:
+        collision_mesh: the link's collision STL; its visual twin is ``../visual/<link>.dae``.
+    """
+    import trimesh
+
+    visual = collision_mesh.parent.parent / "visual" / collision_mesh.with_suffix(".dae").name
+    source = visual if visual.is_file() else collision_mesh  # a description without visuals: the STL
+    scene = trimesh.load(source)
+    with io.BytesIO() as buffer:
+        scene.export(buffer, file_type="glb")
+        return buffer.getvalue()
+
+
+@dataclass
+class RobotView:
+    """The Panda's link frames, the task scene and the virtual-hand gizmo.
+
+    Args:
+        server: the viser server (the scene is shared by every tab).
+        model: the Panda.
+        q: Shape (7,), the configuration drawn first [rad].
+        hand_position: Shape (3,), where the gizmo starts [m].
+        hand_wxyz: Shape (4,), its orientation.
+    """
+
+    server: object
+    model: PandaModel
+
+    def build(self, q: np.ndarray, hand_position: np.ndarray, hand_wxyz: np.ndarray) -> None:
+        scene = self.server.scene
+        scene.set_up_direction("+z")
+        self.server.initial_camera.position = (1.35, -0.95, 0.85)
+        self.server.initial_camera.look_at = (0.45, 0.0, 0.25)
+        scene.add_grid("/grid", width=2.0, height=2.0, cell_size=0.1, position=(0.4, 0.0, 0.0))
+        self.links = {}
+        glb_cache: dict[Path, bytes] = {}
+        for mesh in self.model.meshes:
+            frame = scene.add_frame(f"/robot/{mesh.link}", show_axes=False)
+            if mesh.path not in glb_cache:
+                glb_cache[mesh.path] = visual_mesh_glb(mesh.path)
+            scene.add_glb(
+                f"/robot/{mesh.link}/mesh", glb_cache[mesh.path], position=mesh.position, wxyz=rpy_to_wxyz(mesh.rpy)
+            )
+            self.links[mesh.link] = frame
+        self.update(q)
+        self._task_scene()
+        self.hand = scene.add_transform_controls(
+            "/hand",
+            scale=HAND_SCALE_LOCKED,
+            disable_rotations=True,
+            position=hand_position,
+            wxyz=hand_wxyz,
+        )
+
+    def _task_scene(self) -> None:
+        """The obstacle course's waypoints and accuracy zones (paper 000 Fig. 9), the welding points."""
+        scene = self.server.scene
+        points = np.array([p for p, _ in OBSTACLE_COURSE])
+        for k, (point, zone) in enumerate(OBSTACLE_COURSE):
+            scene.add_icosphere(f"/task/waypoint_{k}", radius=0.008, color=ZONE_COLOURS[zone], position=point)
+        segments = np.stack([points[:-1], points[1:]], axis=1)
+        colours = np.array([ZONE_COLOURS[z] for _, z in OBSTACLE_COURSE[1:]], np.uint8)[:, None, :].repeat(2, axis=1)
+        scene.add_line_segments("/task/course", segments, colours, thickness=0.002)
+        for name, tilt in (("left", 0.5), ("right", -0.5)):  # Fig. 14: the tool tilts +-0.5 rad about x
+            scene.add_frame(
+                f"/task/welding_{name}",
+                axes_length=0.04,
+                axes_radius=0.002,
+                position=TILTED_WELDING_POINTS[name],
+                wxyz=rpy_to_wxyz(np.array([np.pi + tilt, 0.0, 0.0])),
+            )
+
+    def update(self, q: np.ndarray) -> None:
+        """Move the link frames to configuration q, Shape (7,) [rad]."""
+        for link, (position, rotation) in self.model.link_poses(q).items():
+            frame = self.links[link]
+            frame.position = position
+            frame.wxyz = wxyz_from_matrix(rotation)
+
+    def set_visible(self, visible: bool) -> None:
+        for frame in self.links.values():
+            frame.visible = visible
+
+    def offer_rotation(self, rotate: bool) -> None:
+        """Orientation taught: the gizmo offers rotation rings; locked: translation only, larger handles."""
+        self.hand.disable_rotations = not rotate
+        self.hand.scale = HAND_SCALE_FREE if rotate else HAND_SCALE_LOCKED
+
+    def put_hand(self, position: np.ndarray, rotation: np.ndarray) -> None:
+        """Put the gizmo at a pose: position Shape (3,) [m], rotation Shape (3, 3)."""
+        self.hand.position = position
+        self.hand.wxyz = wxyz_from_matrix(rotation)
