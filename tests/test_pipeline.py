@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from app.errors import DemonstrationError, InvalidParameterError, TeachingError
+from app.errors import DemonstrationError, InvalidParameterError
 from app.splines import ConstraintType, Demonstration, OptimizationConfig, TrajectoryOptimizer, optimize_demonstration
 from app.synthetic import tilted_welding
 
@@ -132,8 +132,10 @@ def test_bad_demonstrations_are_refused_clearly(make, message):
     ("kwargs", "message"),
     [
         ({"rho_min": 0.03}, "must not be larger than rho_max"),
-        ({"rho_min": -0.001}, "rho_min must be a finite number > 0"),
-        ({"lam": -1.0}, "lambda must be a finite number >= 0"),
+        ({"rho_min": -0.001}, r"rho_min must be in \[1e-05, 1\] m, got -0.001"),
+        ({"rho_max": float("nan")}, r"rho_max must be a finite number in \[1e-05, 1\] m"),
+        ({"lam": -1.0}, r"lambda must be in \[0, 1000\], got -1"),
+        ({"lam": 1e308}, r"lambda must be in \[0, 1000\]"),
         ({"constraint": "sphere"}, "valid constraints are: box, ball, cylinder"),
         ({"rotation_constraint": "cylinder"}, "positions only"),
         ({"n_start": 2}, "n_start"),
@@ -145,12 +147,15 @@ def test_bad_parameters_are_refused_clearly(kwargs, message):
         OptimizationConfig(**kwargs)
 
 
-def test_missing_stiffness_and_tolerance_is_explained():
-    """A demonstration without stiffness or tolerance says what is needed."""
-    t = np.linspace(0, 1, 20)
-    demo = Demonstration(t, np.c_[t, t, t])
-    with pytest.raises(TeachingError, match="neither a stiffness nor a tolerance"):
-        optimize_demonstration(demo)
+def test_missing_stiffness_means_the_uniform_stiffness():
+    """A plain t, x, y, z demonstration takes the uniform stiffness: rho = rho_max - (rho_max - rho_min) sigma."""
+    t = np.linspace(0, 1, 40)
+    demo = Demonstration(t, np.c_[t, t**2, 0 * t])
+    assert demo.stiffness_source == "uniform"
+    config = OptimizationConfig(rho_min=0.002, rho_max=0.01, uniform_stiffness=0.25)
+    result = optimize_demonstration(demo, config)
+    np.testing.assert_allclose(result.position.tolerance, 0.01 - 0.008 * 0.25, rtol=1e-12)
+    assert result.position.feasible
 
 
 def test_tolerance_column_is_used_directly():
