@@ -32,6 +32,7 @@ import numpy as np
 from app.errors import BudgetExceededError, BusyError, SignalError, StorageError, TeachingError
 from app.io import parse_demonstration_csv, parse_semg_csv, trajectory_csv, write_json
 from app.recordings import NotFoundError, Recording, RecordingStore
+from app.selection import SharedSelection
 from app.semg import Calibration, CalibrationResult, calibrate, semg_stiffness_for_demonstration
 from app.splines import Demonstration, OptimizationConfig, OptimizationResult, TrajectoryOptimizer, sample_times
 
@@ -95,6 +96,7 @@ class Studio:
         self.store = store
         self.optimizer = TrajectoryOptimizer()
         self.listeners: list = []  # called with (event, recording id) after changes
+        self.selection = SharedSelection()  # the recording and parameters the page and the 3D panel share
         self._lock = threading.RLock()
         self._calibration: CalibrationResult | Calibration | None = None
         self._saved_body: dict | None = None  # the JSON of a calibration loaded from disk

@@ -48,14 +48,23 @@ class RawClient:
     """A websocket client of the scene that speaks viser's wire protocol."""
 
     def __init__(self, port: int) -> None:
-        self.ws = connect(f"ws://127.0.0.1:{port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None, close_timeout=1)
+        self.ws = connect(
+            f"ws://127.0.0.1:{port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None, close_timeout=1
+        )
         self.messages: list[dict] = []
         self._zstd = zstandard.ZstdDecompressor()
         # viser counts a tab as connected once it reports its camera.
         self.send(
             {
-                "type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (1.0, -1.0, 1.0), "fov": 1.0,
-                "near": 0.01, "far": 100.0, "image_height": 800, "image_width": 1000, "look_at": (0.4, 0.0, 0.2),
+                "type": "ViewerCameraMessage",
+                "wxyz": (1.0, 0.0, 0.0, 0.0),
+                "position": (1.0, -1.0, 1.0),
+                "fov": 1.0,
+                "near": 0.01,
+                "far": 100.0,
+                "image_height": 800,
+                "image_width": 1000,
+                "look_at": (0.4, 0.0, 0.2),
                 "up_direction": (0.0, 0.0, 1.0),
             }
         )
@@ -149,7 +158,9 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
     wait_for(lambda: gui.recorder.active, what="the take to start")
     sim_start = gui.sim.time
     for k in range(40):
-        gui.intents.set(target_position=start + np.array([0.002 * k, 0.001 * k, 0.0]), target_wxyz=np.array([0.0, 1.0, 0.0, 0.0]))
+        gui.intents.set(
+            target_position=start + np.array([0.002 * k, 0.001 * k, 0.0]), target_wxyz=np.array([0.0, 1.0, 0.0, 0.0])
+        )
         time.sleep(0.025)
     gui.intents.set(recording=False)
     wait_for(lambda: not gui.recorder.active, what="the take to stop")
@@ -171,17 +182,27 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
     np.testing.assert_allclose(np.diff(saved.t), 0.01, rtol=0, atol=1e-9)
     assert gui.recording.dropdown.value == gui.snapshot()["recording"]
     assert gui.snapshot()["recording"] in gui.recording.dropdown.options
-    wait_for(lambda: gui.result is not None and gui.result.demonstration.n_samples == len(t), what="the take's optimization")
+    wait_for(
+        lambda: gui.result is not None and gui.result.demonstration.n_samples == len(t), what="the take's optimization"
+    )
 
 
 def test_execution_shows_both_runs_side_by_side(gui):
     """Run demonstration and Run optimized (of the short take): one table with both PAV columns for J1-J7."""
     gui.intents.request("execute", "raw")
     wait_for(lambda: "J7" in gui.execute.figures.content, timeout=90, what="the raw execution's figures")
-    wait_for(lambda: gui.snapshot()["mode"] == "teach" and "playing" not in gui.status, timeout=90, what="the playback to end")
+    wait_for(
+        lambda: gui.snapshot()["mode"] == "teach" and "playing" not in gui.status,
+        timeout=90,
+        what="the playback to end",
+    )
     gui.intents.request("execute", "optimized")
     wait_for(
-        lambda: all("-" not in line.split("|")[2:4] for line in gui.execute.figures.content.splitlines() if line.startswith("| J")),
+        lambda: all(
+            "-" not in line.split("|")[2:4]
+            for line in gui.execute.figures.content.splitlines()
+            if line.startswith("| J")
+        ),
         timeout=90,
         what="both columns",
     )
@@ -228,16 +249,34 @@ def test_websocket_values_are_validated_and_every_tab_keeps_working(studio_gui):
         wait_for(lambda: "log10 lambda must be between" in gui.optimize.message.content, what="the refusal of lambda")
         form = next(m["uuid"] for m in attacker.messages if m["type"] == "GuiFormMessage")
         attacker.send({"type": "GuiFormSubmitMessage", "uuid": form})
-        attacker.send({"type": "TransformControlsUpdateMessage", "name": "/hand", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (math.nan, 0.0, 0.3), "owner": ""})
+        attacker.send(
+            {
+                "type": "TransformControlsUpdateMessage",
+                "name": "/hand",
+                "wxyz": (1.0, 0.0, 0.0, 0.0),
+                "position": (math.nan, 0.0, 0.3),
+                "owner": "",
+            }
+        )
         wait_for(lambda: "hand position" in gui.status, what="the refusal of a NaN position")
-        attacker.send({"type": "TransformControlsUpdateMessage", "name": "/hand", "wxyz": (0.0, 0.0, 0.0, 0.0), "position": (0.4, 0.0, 0.3), "owner": ""})
+        attacker.send(
+            {
+                "type": "TransformControlsUpdateMessage",
+                "name": "/hand",
+                "wxyz": (0.0, 0.0, 0.0, 0.0),
+                "position": (0.4, 0.0, 0.3),
+                "owner": "",
+            }
+        )
         wait_for(lambda: "hand orientation" in gui.status, what="the refusal of a zero quaternion")
         time.sleep(0.5)
         assert gui.version == version and gui.result.config.lam == lam  # nothing was optimized with lambda = 1e400
         assert np.all(np.isfinite(gui.sim.q))
         start, _ = gui.sim.tool_pose()
         gui.intents.set(target_position=start + np.array([0.0, 0.03, 0.0]))  # the arm moves: other tabs see it
-        poses = [m for m in watcher.receive(1.0) if m["type"] == "SetPositionMessage" and m["name"].startswith("/robot/")]
+        poses = [
+            m for m in watcher.receive(1.0) if m["type"] == "SetPositionMessage" and m["name"].startswith("/robot/")
+        ]
         assert len(poses) > 10 and all(np.all(np.isfinite(m["position"])) for m in poses)
         hand = [m for m in watcher.messages if m["type"] == "SetPositionMessage" and m["name"] == "/hand"]
         assert hand and np.all(np.isfinite(hand[-1]["position"]))  # the last pose other tabs got is the valid one

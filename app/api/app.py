@@ -18,7 +18,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
-from app.api import calibration, recordings
+from app.api import calibration, events, recordings, selection
 from app.api.guard import BodyLimit, HostOriginGuard
 from app.api.uploads import MAX_UPLOAD_BYTES, UploadTooLargeError
 from app.errors import BusyError, StorageError, TeachingError
@@ -31,7 +31,7 @@ from app.studio import Studio
 __all__ = ["ROUTERS", "create_app"]
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
-ROUTERS = (recordings.router, calibration.router)
+ROUTERS = (recordings.router, calibration.router, selection.router, events.router)
 
 
 def _validation_message(error: RequestValidationError) -> str:

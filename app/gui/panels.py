@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from app.gui.guidance import GUIDE_LAWS
-from app.gui.parameters import PANEL_PARAMETERS, ParameterError, panel_bounds, panel_config, panel_values
+from app.gui.parameters import PANEL_PARAMETERS, ParameterError, panel_config, panel_values
 from app.gui.result_view import SPLINES, legend_html
 from app.gui.state import Intents
 from app.splines import ConstraintType
@@ -99,7 +99,9 @@ def recording_panel(gui, intents: Intents, options: list[str]) -> SimpleNamespac
     """The selected recording, the studio's status line, and framing the path."""
     with gui.add_folder("Recording"):
         dropdown = gui.add_dropdown(
-            "Demonstration", options or [NO_RECORDING], hint="The recording shown, optimized and exported. The page's list selects the same one."
+            "Demonstration",
+            options or [NO_RECORDING],
+            hint="The recording shown, optimized and exported. The page's list selects the same one.",
         )
         status = gui.add_markdown("ready")
         summary = gui.add_markdown("")
@@ -121,14 +123,23 @@ def stiffness_panel(gui, intents: Intents, semg_files: list[str]) -> SimpleNames
     """Where the teaching stiffness comes from: the slider, or a replayed sEMG file."""
     with gui.add_folder("Stiffness", expand_by_default=False):
         source = gui.add_dropdown(
-            "Source", list(STIFFNESS_SOURCES), initial_value="slider",
+            "Source",
+            list(STIFFNESS_SOURCES),
+            initial_value="slider",
             hint="slider: you set the stiffness by hand; sEMG replay: a recorded armband signal drives it.",
         )
         slider = gui.add_slider(
-            "Stiffness", 0.0, 1.0, 0.01, 0.0, hint="sigma in [0, 1]: 1 = very stiff arm (narrow tolerance), 0 = relaxed."
+            "Stiffness",
+            0.0,
+            1.0,
+            0.01,
+            0.0,
+            hint="sigma in [0, 1]: 1 = very stiff arm (narrow tolerance), 0 = relaxed.",
         )
         semg_file = gui.add_dropdown(
-            "sEMG file", semg_files or [NO_RECORDING], hint="The recording whose sEMG is replayed (needs an MVC calibration)."
+            "sEMG file",
+            semg_files or [NO_RECORDING],
+            hint="The recording whose sEMG is replayed (needs an MVC calibration).",
         )
         play = gui.add_button("Play / pause", hint="Start or pause the sEMG replay.")
         seek = gui.add_slider("Seek [s]", 0.0, 60.0, 0.1, 0.0, hint="Jump to a time of the sEMG file.")
@@ -180,10 +191,13 @@ def teach_panel(gui, intents: Intents) -> SimpleNamespace:
             "Simulated human (tremor, jerks)", False, hint="Add a hand's tremor and involuntary jerks to your drag."
         )
         orientation = gui.add_checkbox(
-            "Teach orientation (else locked)", False,
+            "Teach orientation (else locked)",
+            False,
             hint="Locked: the tool keeps its orientation and the hand offers arrows only. Taught: rings turn the tool.",
         )
-        record = gui.add_button("Record", color="red", hint="Start a take at 100 Hz (the previous unsaved take is dropped).")
+        record = gui.add_button(
+            "Record", color="red", hint="Start a take at 100 Hz (the previous unsaved take is dropped)."
+        )
         stop = gui.add_button("Stop", hint="Stop the take; save or discard it below.")
         take = gui.add_markdown("no take")
         name = gui.add_text("Name", "my demonstration", hint="The saved recording's name (its id is made from it).")
@@ -234,11 +248,16 @@ def bind_hand(hand, intents: Intents) -> None:
         norm = float(np.linalg.norm(wxyz)) if np.all(np.isfinite(wxyz)) else 0.0
         if position.shape != (3,) or not np.all(np.isfinite(position)) or np.linalg.norm(position) > WORKSPACE_M:
             hand.position = last["position"]
-            intents.request("refused", f"hand position {position.tolist()} refused: it must be finite and within {WORKSPACE_M} m of the base")
+            intents.request(
+                "refused",
+                f"hand position {position.tolist()} refused: it must be finite and within {WORKSPACE_M} m of the base",
+            )
             return
         if wxyz.shape != (4,) or norm < 1e-6:
             hand.wxyz = last["wxyz"]
-            intents.request("refused", f"hand orientation {wxyz.tolist()} refused: a quaternion must be finite and non-zero")
+            intents.request(
+                "refused", f"hand orientation {wxyz.tolist()} refused: a quaternion must be finite and non-zero"
+            )
             return
         last["position"], last["wxyz"] = position, wxyz / norm
         intents.set(target_position=position, target_wxyz=wxyz / norm)
@@ -250,17 +269,20 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
     with gui.add_form("Optimize") as form:
         fields = {}
         for p in PANEL_PARAMETERS:
-            low, high = panel_bounds(p)
-            fields[p.name] = gui.add_slider(p.label, low, high, p.step, float(defaults[p.name]), hint=p.hint)
+            fields[p.name] = gui.add_slider(p.label, p.low, p.high, p.step, float(defaults[p.name]), hint=p.hint)
         constraint = gui.add_dropdown(
-            "Constraint", [c.value for c in ConstraintType], initial_value=str(defaults["constraint"]),
+            "Constraint",
+            [c.value for c in ConstraintType],
+            initial_value=str(defaults["constraint"]),
             hint="cylinder: deviation across the path (paper's choice); ball: in any direction; box: per axis.",
         )
         message = gui.add_markdown("Type a value and press Enter, or click Optimize.")
         apply = gui.add_button("Optimize", hint="Optimize the selected recording with these values.")
         progress = gui.add_progress_bar(0.0, animated=True, visible=False)
         summary = gui.add_markdown("")
-    handles = SimpleNamespace(form=form, fields=fields, constraint=constraint, message=message, progress=progress, summary=summary)
+    handles = SimpleNamespace(
+        form=form, fields=fields, constraint=constraint, message=message, progress=progress, summary=summary
+    )
 
     def values() -> dict:
         out = {name: handle.value for name, handle in fields.items()}
@@ -317,9 +339,13 @@ def legend_panel(gui) -> None:
 def history_panel(gui, intents: Intents) -> SimpleNamespace:
     """Earlier optimizations of the selected recording: restore one, or overlay it in the scene."""
     with gui.add_folder("History", expand_by_default=False):
-        choice = gui.add_dropdown("Optimization", ["(none yet)"], hint="Earlier optimizations of this recording, newest first.")
+        choice = gui.add_dropdown(
+            "Optimization", ["(none yet)"], hint="Earlier optimizations of this recording, newest first."
+        )
         restore = gui.add_button("Restore", hint="Show this optimization and put its parameters in Optimize.")
-        compare = gui.add_checkbox("Overlay in the scene", False, hint="Draw this optimization's spline (cyan) next to the current one.")
+        compare = gui.add_checkbox(
+            "Overlay in the scene", False, hint="Draw this optimization's spline (cyan) next to the current one."
+        )
         table = gui.add_markdown("")
 
     @restore.on_click
@@ -363,12 +389,16 @@ def guide_panel(gui, intents: Intents) -> SimpleNamespace:
     """Guidance along the optimized path, with its phase law shown and switchable while guiding."""
     with gui.add_folder("Guide", expand_by_default=False):
         law = gui.add_dropdown(
-            "Phase law", list(GUIDE_LAWS), initial_value="lqt",
+            "Phase law",
+            list(GUIDE_LAWS),
+            initial_value="lqt",
             hint="; ".join(f"{k}: {v}" for k, v in GUIDE_LAWS.items()) + ". Can be changed while guiding.",
         )
         start = gui.add_button("Start guidance", hint="The hand now drags the tool along the optimized path.")
         stop = gui.add_button("Back to teaching", hint="Leave guidance; its markers are removed.")
-        text = gui.add_markdown("Not guiding. Drag the hand after Start: the reference (green ball) follows along the path.")
+        text = gui.add_markdown(
+            "Not guiding. Drag the hand after Start: the reference (green ball) follows along the path."
+        )
         phase_folder = gui.add_folder("Phase", expand_by_default=True)
 
     @law.on_update
@@ -392,7 +422,11 @@ def export_panel(gui, intents: Intents) -> SimpleNamespace:
     with gui.add_folder("Export", expand_by_default=False):
         fmt = gui.add_dropdown("Format", list(EXPORT_FORMATS), hint="What to download.")
         rate = gui.add_number(
-            "Rate [Hz] (0 = as recorded)", 0, min=0, max=2000, step=1,
+            "Rate [Hz] (0 = as recorded)",
+            0,
+            min=0,
+            max=2000,
+            step=1,
             hint="Sample the trajectory at this rate; 0 keeps the demonstration's own times.",
         )
         download = gui.add_button("Download", hint="The file name carries the settings it was computed with.")

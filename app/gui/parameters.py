@@ -1,8 +1,8 @@
-"""The optimization parameters as the panel shows them: units, defaults, bounds and checks.
+"""The optimization parameters as the panel shows them: units, defaults, ranges and checks.
 
-Defaults and bounds are those of :class:`app.splines.OptimizationConfig` (the one source of
-both); this module only converts them to the panel's units (mm, degrees, log10 lambda) and words
-every refusal in the unit of the field the user typed in.
+Every default, unit, help text and slider range is the declaration of the field in
+:class:`app.splines.OptimizationConfig` (:func:`app.parameters.specs`); this module only shows
+lambda on a log10 scale and words every refusal in the unit of the field the user typed in.
 """
 
 from __future__ import annotations
@@ -11,13 +11,26 @@ import math
 from dataclasses import dataclass, fields
 
 from app.errors import InvalidParameterError, TeachingError
+from app.parameters import ParameterSpec, specs
 from app.splines import ConstraintType, OptimizationConfig
 
-__all__ = ["PANEL_PARAMETERS", "PanelParameter", "ParameterError", "config_bounds", "panel_config", "panel_values"]
+__all__ = ["PANEL_PARAMETERS", "PanelParameter", "ParameterError", "config_parameters", "panel_config", "panel_values"]
+
+_PANEL_FIELDS = ("rho_min", "rho_max", "rho_min_rot", "rho_max_rot", "lam")
+_PAIRS = (("rho_min", "rho_max"), ("rho_min_rot", "rho_max_rot"))
+_LOG_LAMBDA_FLOOR = -12.0
+# What each field does, for the tooltip (the declaration's help says what it is).
+_EFFECT = {
+    "rho_min": "The tube's narrowest radius, where you were stiffest (sigma = 1).",
+    "rho_max": "The tube's widest radius, where your arm was relaxed (sigma = 0).",
+    "rho_min_rot": "Taught orientations only: the narrowest orientation tolerance.",
+    "rho_max_rot": "Taught orientations only: the widest orientation tolerance.",
+    "lam": "Larger is smoother and farther from the demonstration (still inside the tube).",
+}  # lambda = 0 (no smoothing) is valid but has no log10: the slider stops here
 
 
 class ParameterError(InvalidParameterError):
-    """A panel value was refused; ``field`` names the panel field it is about."""
+    """A panel value was refused; ``field`` names the config field it is about."""
 
     def __init__(self, field: str, message: str) -> None:
         super().__init__(message)
@@ -26,91 +39,71 @@ class ParameterError(InvalidParameterError):
 
 @dataclass(frozen=True)
 class PanelParameter:
-    """One numeric field of the Optimize panel.
+    """One numeric field of the Optimize panel, from its declaration.
 
     Attributes:
-        name: the OptimizationConfig field.
+        spec: the declared parameter.
         label: the panel's label, with its unit.
-        unit: the unit shown in messages ("mm", "deg", "" for log10 lambda).
-        step: the slider's step, in the panel's unit.
-        hint: the tooltip.
+        low, high, step: the slider's range and step in the panel's unit.
     """
 
-    name: str
+    spec: ParameterSpec
     label: str
-    unit: str
+    low: float
+    high: float
     step: float
-    hint: str
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def log(self) -> bool:
+        return self.spec.slider is None  # lambda: shown as log10
+
+    @property
+    def unit(self) -> str:
+        return "" if self.log else self.spec.display_unit
+
+    @property
+    def hint(self) -> str:
+        scale = " (log10 of lambda; paper: -5)" if self.log else f" [{self.unit}]"
+        return f"{self.spec.help}{scale}. {_EFFECT.get(self.name, '')}".strip()
 
     def to_panel(self, value: float) -> float:
         """The config value (SI) in the panel's unit."""
-        if self.unit == "mm":
-            return value * 1000.0
-        if self.unit == "deg":
-            return math.degrees(value)
-        return math.log10(value) if value > 0 else -math.inf
+        if self.log:
+            return math.log10(value) if value > 0 else _LOG_LAMBDA_FLOOR
+        return value * self.spec.display_scale
 
     def to_config(self, value: float) -> float:
         """The panel value in the config's unit (SI)."""
-        if self.unit == "mm":
-            return value / 1000.0
-        if self.unit == "deg":
-            return math.radians(value)
-        return 10.0**value
+        return 10.0**value if self.log else value / self.spec.display_scale
 
     def text(self, value: float) -> str:
-        """The value with its unit, as messages show it."""
         return f"{value:g} {self.unit}".strip()
 
 
-PANEL_PARAMETERS = (
-    PanelParameter("rho_min", "rho_min [mm]", "mm", 0.1, "Tolerance where you were stiffest (sigma = 1): the tube's narrowest radius."),
-    PanelParameter("rho_max", "rho_max [mm]", "mm", 0.5, "Tolerance where your arm was relaxed (sigma = 0): the tube's widest radius."),
-    PanelParameter("rho_min_rot", "rho_min rot [deg]", "deg", 0.05, "Orientation tolerance at full stiffness (taught orientations only)."),
-    PanelParameter("rho_max_rot", "rho_max rot [deg]", "deg", 0.1, "Orientation tolerance of a relaxed hand (taught orientations only)."),
-    PanelParameter("lam", "log10 lambda", "", 0.1, "Smoothing weight of the roughness J2 (paper: 1e-5, i.e. -5). Larger is smoother."),
-)
+def _panel_parameter(spec: ParameterSpec) -> PanelParameter:
+    if spec.slider is not None:
+        low, high, step = spec.slider
+        return PanelParameter(spec, f"{spec.name} [{spec.display_unit}]", low, high, step)
+    low = math.log10(spec.low) if spec.low else _LOG_LAMBDA_FLOOR
+    high = math.log10(spec.high) if spec.high else 0.0
+    return PanelParameter(spec, f"log10 {spec.key}", max(low, _LOG_LAMBDA_FLOOR), high, 0.1)
+
+
+PANEL_PARAMETERS = tuple(_panel_parameter(s) for s in specs(OptimizationConfig) if s.name in _PANEL_FIELDS)
 _BY_NAME = {p.name: p for p in PANEL_PARAMETERS}
-_PAIRS = (("rho_min", "rho_max"), ("rho_min_rot", "rho_max_rot"))
-
-# Slider ranges in SI units, used only until OptimizationConfig carries its own bounds.
-_FALLBACK_BOUNDS = {
-    "rho_min": (0.0005, 0.020),
-    "rho_max": (0.001, 0.060),
-    "rho_min_rot": (math.radians(0.05), math.radians(5.0)),
-    "rho_max_rot": (math.radians(0.1), math.radians(10.0)),
-    "lam": (1e-9, 1e-1),
-}
-
-
-def config_bounds() -> dict[str, tuple[float, float]]:
-    """(low, high) of each panel parameter in SI units, from the config dataclass when it has them."""
-    out = dict(_FALLBACK_BOUNDS)
-    bounds_of = getattr(OptimizationConfig, "bounds", None)
-    if callable(bounds_of):
-        out.update({k: tuple(v) for k, v in bounds_of().items() if k in _BY_NAME})
-    for f in fields(OptimizationConfig):
-        if f.name in _BY_NAME and "bounds" in f.metadata:
-            out[f.name] = tuple(f.metadata["bounds"])
-    return out
-
-
-def panel_bounds(parameter: PanelParameter) -> tuple[float, float]:
-    """The slider's range in the panel's unit."""
-    low, high = config_bounds()[parameter.name]
-    if parameter.name == "lam" and low <= 0:
-        low = 1e-12
-    return round(parameter.to_panel(low), 6), round(parameter.to_panel(high), 6)
 
 
 def panel_values(config: OptimizationConfig | None = None) -> dict[str, float | str]:
-    """The panel's values for a config (default: the dataclass's defaults)."""
+    """The panel's values for a config (default: the declared defaults), kept within the sliders."""
     config = config or OptimizationConfig()
     values: dict[str, float | str] = {}
     for p in PANEL_PARAMETERS:
-        low, high = panel_bounds(p)
         value = p.to_panel(getattr(config, p.name))
-        values[p.name] = round(min(max(value, low), high), 6)
+        values[p.name] = round(min(max(value, p.low), p.high), 6)
     values["constraint"] = ConstraintType(config.constraint).value
     return values
 
@@ -120,10 +113,10 @@ def panel_config(values: dict, base: OptimizationConfig | None = None) -> Optimi
 
     Args:
         values: panel values by config field name (mm, deg, log10 lambda) and ``constraint``.
-        base: the config whose other fields (time budget, ...) are kept.
+        base: the config whose other fields (time budget, uniform stiffness, ...) are kept.
 
     Raises:
-        ParameterError: a value is not a finite number, is out of its range, or rho_max < rho_min.
+        ParameterError: a value is not a finite number, is outside its slider, or rho_max < rho_min.
     """
     checked = {}
     for p in PANEL_PARAMETERS:
@@ -132,10 +125,9 @@ def panel_config(values: dict, base: OptimizationConfig | None = None) -> Optimi
             value = float(value)
         except (TypeError, ValueError):
             raise ParameterError(p.name, f"{p.label} must be a number, got {value!r}") from None
-        low, high = panel_bounds(p)
-        if not math.isfinite(value) or not low - 1e-9 <= value <= high + 1e-9:
+        if not math.isfinite(value) or not p.low - 1e-9 <= value <= p.high + 1e-9:
             raise ParameterError(
-                p.name, f"{p.label} must be between {p.text(low)} and {p.text(high)}, got {p.text(value)}"
+                p.name, f"{p.label} must be between {p.text(p.low)} and {p.text(p.high)}, got {p.text(value)}"
             )
         checked[p.name] = value
     for low_name, high_name in _PAIRS:
@@ -143,14 +135,19 @@ def panel_config(values: dict, base: OptimizationConfig | None = None) -> Optimi
             high, low = _BY_NAME[high_name], _BY_NAME[low_name]
             raise ParameterError(
                 high_name,
-                f"{high.label.split(' [')[0]} ({high.text(checked[high_name])}) must not be smaller than "
-                f"{low.label.split(' [')[0]} ({low.text(checked[low_name])})",
+                f"{high.name} ({high.text(checked[high_name])}) must not be smaller than {low.name} ({low.text(checked[low_name])})",
             )
-    constraint = values.get("constraint", "cylinder")
-    config = {p.name: p.to_config(checked[p.name]) for p in PANEL_PARAMETERS}
-    config["constraint"] = constraint
+    chosen = {p.name: p.to_config(checked[p.name]) for p in PANEL_PARAMETERS}
+    chosen["constraint"] = values.get("constraint", "cylinder")
+    base_values = {f.name: getattr(base, f.name) for f in fields(OptimizationConfig)} if base else {}
     try:
-        base_values = {f.name: getattr(base, f.name) for f in fields(OptimizationConfig)} if base else {}
-        return OptimizationConfig(**(base_values | config))
+        return OptimizationConfig(**(base_values | chosen))
     except TeachingError as error:
         raise ParameterError("constraint", str(error)) from error
+
+
+def config_parameters(config: OptimizationConfig) -> dict:
+    """The panel's parameters of a config by HTTP key, SI units (the shared selection's form)."""
+    out = {p.spec.key: float(getattr(config, p.name)) for p in PANEL_PARAMETERS}
+    out["constraint"] = ConstraintType(config.constraint).value
+    return out

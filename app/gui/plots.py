@@ -25,7 +25,10 @@ def _rgb(key: str) -> str:
 def _plot(gui, title: str, t: np.ndarray, curves, x_label: str = "t [s]"):
     import viser.uplot as uplot
 
-    series = (uplot.Series(label=x_label), *(uplot.Series(label=label, stroke=colour, width=1.5) for label, colour, _ in curves))
+    series = (
+        uplot.Series(label=x_label),
+        *(uplot.Series(label=label, stroke=colour, width=1.5) for label, colour, _ in curves),
+    )
     axes = (uplot.Axis(label=x_label), uplot.Axis())
     return gui.add_uplot(
         (np.asarray(t, float), *(np.asarray(values, float) for _, _, values in curves)),
@@ -52,13 +55,26 @@ def result_plots(gui, result: OptimizationResult, limit: int = 1500) -> list:
     raw_accel = np.linalg.norm(np.gradient(raw_velocity, demo.t, axis=0), axis=1)[::step]
     ratio = result.position.ratios[::step]
     return [
-        _plot(gui, "Stiffness sigma and tolerance rho", t, (("sigma [0-1]", "rgb(220,30,30)", sigma), ("rho [mm]", "rgb(40,90,230)", rho_mm))),
-        _plot(gui, "Speed", t, (("demonstration [m/s]", "rgb(150,150,150)", raw_speed), ("optimized [m/s]", _rgb("constrained"), speed))),
+        _plot(
+            gui,
+            "Stiffness sigma and tolerance rho",
+            t,
+            (("sigma [0-1]", "rgb(220,30,30)", sigma), ("rho [mm]", "rgb(40,90,230)", rho_mm)),
+        ),
+        _plot(
+            gui,
+            "Speed",
+            t,
+            (("demonstration [m/s]", "rgb(150,150,150)", raw_speed), ("optimized [m/s]", _rgb("constrained"), speed)),
+        ),
         _plot(
             gui,
             "Acceleration",
             t,
-            (("demonstration [m/s^2]", "rgb(150,150,150)", raw_accel), ("optimized [m/s^2]", _rgb("constrained"), accel)),
+            (
+                ("demonstration [m/s^2]", "rgb(150,150,150)", raw_accel),
+                ("optimized [m/s^2]", _rgb("constrained"), accel),
+            ),
         ),
         _plot(gui, "Deviation / tolerance (must stay <= 1)", t, (("deviation / rho", "rgb(120,60,160)", ratio),)),
     ]

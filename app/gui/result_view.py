@@ -37,7 +37,8 @@ def legend_html() -> str:
     gradient = ",".join(f"rgb({r},{g},{b})" for r, g, b in stops)
     bar = f'<div style="height:0.7em;background:linear-gradient(to right,{gradient})"></div>'
     rows = "".join(
-        f"<tr><td>{_swatch(COLOURS[key])}</td><td><b>{label}</b>: {meaning}</td></tr>" for key, label, meaning in SPLINES
+        f"<tr><td>{_swatch(COLOURS[key])}</td><td><b>{label}</b>: {meaning}</td></tr>"
+        for key, label, meaning in SPLINES
     )
     extra = "".join(
         f"<tr><td>{_swatch(COLOURS[key])}</td><td>{text}</td></tr>"
@@ -97,7 +98,10 @@ class ResultView:
         self._put(
             "demonstration",
             scene.add_point_cloud(
-                "/demo/points", demo.position.astype(np.float32), colormap(sigma, 0, 1), point_size=0.004,
+                "/demo/points",
+                demo.position.astype(np.float32),
+                colormap(sigma, 0, 1),
+                point_size=0.004,
                 point_shape="circle",
             ),
         )
@@ -106,8 +110,11 @@ class ResultView:
             self._put(
                 "out of reach",
                 scene.add_point_cloud(
-                    "/demo/out_of_reach", demo.position[far].astype(np.float32), COLOURS["out_of_reach"],
-                    point_size=0.009, point_shape="diamond",
+                    "/demo/out_of_reach",
+                    demo.position[far].astype(np.float32),
+                    COLOURS["out_of_reach"],
+                    point_size=0.009,
+                    point_shape="diamond",
                 ),
             )
         else:
@@ -131,8 +138,15 @@ class ResultView:
             self._put(
                 "tube",
                 scene.add_batched_meshes_simple(
-                    "/tube/glyphs", box.vertices, box.faces, np.tile([1.0, 0, 0, 0], (len(positions), 1)), positions,
-                    batched_scales=scales, batched_colors=colours, opacity=0.25, wireframe=True,
+                    "/tube/glyphs",
+                    box.vertices,
+                    box.faces,
+                    np.tile([1.0, 0, 0, 0], (len(positions), 1)),
+                    positions,
+                    batched_scales=scales,
+                    batched_colors=colours,
+                    opacity=0.25,
+                    wireframe=True,
                 ),
             )
         else:
@@ -141,8 +155,14 @@ class ResultView:
             self._put(
                 "tube",
                 scene.add_batched_meshes_simple(
-                    "/tube/glyphs", cylinder.vertices, cylinder.faces, wxyz, positions,
-                    batched_scales=np.repeat(radii[:, None], 3, axis=1), batched_colors=colours, opacity=0.25,
+                    "/tube/glyphs",
+                    cylinder.vertices,
+                    cylinder.faces,
+                    wxyz,
+                    positions,
+                    batched_scales=np.repeat(radii[:, None], 3, axis=1),
+                    batched_colors=colours,
+                    opacity=0.25,
                 ),
             )
         splines = {"approximating": pos.approximating, "smoothing": pos.smoothing, "constrained": pos.spline}

@@ -70,7 +70,9 @@ def _stride(n: int, limit: int) -> int:
     return max(1, int(np.ceil(n / limit)))
 
 
-def tube_mesh(points: np.ndarray, radius: np.ndarray, rho_min: float, rho_max: float, sides: int = 14, limit: int = 900):
+def tube_mesh(
+    points: np.ndarray, radius: np.ndarray, rho_min: float, rho_max: float, sides: int = 14, limit: int = 900
+):
     """A tube of radius rho_j around the samples, coloured by precision (a trimesh with vertex colours).
 
     Args:

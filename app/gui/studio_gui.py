@@ -12,6 +12,7 @@ queue; the Studio (recordings, results, calibration) has its own lock.
 
 from __future__ import annotations
 
+import json
 import logging
 import queue
 import threading
@@ -24,7 +25,7 @@ from scipy.spatial.transform import Rotation
 from app.errors import TeachingError
 from app.gui import panels
 from app.gui.guidance import GUIDE_LAWS, GuidanceSession
-from app.gui.parameters import panel_config, panel_values
+from app.gui.parameters import config_parameters, panel_config, panel_values
 from app.gui.plots import phase_plot, result_plots
 from app.gui.recorder import TakeRecorder
 from app.gui.result_view import ResultView, frame_points, out_of_reach
@@ -33,6 +34,7 @@ from app.gui.scene import wxyz_from_matrix
 from app.gui.state import Intents, Request
 from app.gui.worker import Outcome, Worker
 from app.robot import PandaModel, SimulatedHuman, TeachingSimulation
+from app.selection import download_name
 from app.splines import OptimizationConfig, OptimizationResult
 from app.studio import Studio
 
@@ -44,6 +46,11 @@ TICK_S = 0.02  # 50 scene updates a second; physics catches up with the wall clo
 MAX_CATCH_UP_S = 0.1  # after a stall, simulated time skips ahead at most this much per tick
 TRAIL_EVERY = 5  # ticks between redraws of the recording trail
 GUI_TIME_BUDGET_S = 20.0
+
+
+def _same_config(a: OptimizationConfig, b: OptimizationConfig) -> bool:
+    """Whether two configs give the same optimization (the time budget a run was given aside)."""
+    return replace(a, time_budget_s=b.time_budget_s) == b
 
 
 class StudioGui:
@@ -66,14 +73,16 @@ class StudioGui:
         self.demo_id: str | None = None
         self.demo = None
         self.result: OptimizationResult | None = None
-        self.wanted: OptimizationConfig = panel_config(panel_values(), OptimizationConfig(time_budget_s=GUI_TIME_BUDGET_S))
+        self.stored = None  # the StoredResult drawn (its result_id names the exports)
+        self.wanted: OptimizationConfig = panel_config(
+            panel_values(), OptimizationConfig(time_budget_s=GUI_TIME_BUDGET_S)
+        )
         self.version = 0  # increments each time new splines are drawn
         self.updates = 0  # ticks whose scene updates were pushed to the clients
         self.tick_seconds = 0.0
         self.status = "ready"
         self.solve_ms = 0.0
-        self._history: list[OptimizationResult] = []  # results of the current recording, oldest first
-        self._history_labels: dict[str, OptimizationResult] = {}
+        self._history_labels: dict[str, object] = {}  # History menu label -> StoredResult
         self._failed: tuple | None = None  # (recording, config) whose optimization failed: not retried
         self._executions: dict[str, dict] = {}
         self._playback: tuple[np.ndarray, int] | None = None
@@ -92,6 +101,7 @@ class StudioGui:
         self._execution_model: PandaModel | None = None  # the jobs thread's own model (Pinocchio data is not shared)
         self._build()
         studio.listeners.append(self._on_studio_event)
+        studio.selection.listeners.append(self._on_selection)
         server.on_client_connect(self._on_connect)
         if initial is not None:
             self.intents.request("select", initial)
@@ -140,6 +150,11 @@ class StudioGui:
         """Called by the Studio from any thread: recorded as a request for the loop."""
         self.intents.request("studio", (event, recording_id))
 
+    def _on_selection(self, selection) -> None:
+        """The page changed the shared selection (any thread): the loop follows it."""
+        if selection.source != "gui":
+            self.intents.request("selection", selection)
+
     def _recording_ids(self) -> list[str]:
         return self.studio.store.ids()
 
@@ -187,7 +202,7 @@ class StudioGui:
                 except queue.Empty:
                     break
                 self._apply(outcome)
-            self._maybe_optimize()
+            self._maybe_optimize(intents)
             stiffness = self._stiffness(intents, elapsed)
             self._step(intents, stiffness, elapsed)
             self.robot.update(self._q_display)
@@ -213,7 +228,7 @@ class StudioGui:
             self.wanted = replace(value, time_budget_s=GUI_TIME_BUDGET_S)
             if self.demo_id is None:
                 self._set_status("select a recording first")
-            elif self.result is not None and self.result.config == self.wanted:
+            elif self.result is not None and _same_config(self.result.config, self.wanted):
                 self._set_status(f"{self.demo_id}: already optimized with these values")
         elif kind == "execute":
             self._start_execution(value)
@@ -233,12 +248,15 @@ class StudioGui:
             else:
                 self.view.set_visible(name, visible)
         elif kind == "restore":
-            result = self._history_result(value)
-            if result is not None:
-                self._show_result(result)
-                self.wanted = result.config
+            stored = self._history_result(value)
+            if stored is not None:
+                self._show_result(stored)
+                self.wanted = stored.result.config
         elif kind == "compare":
-            self.view.draw_compare(self._history_result(value) if value else None)
+            stored = self._history_result(value) if value else None
+            self.view.draw_compare(stored.result if stored is not None else None)
+        elif kind == "selection":
+            self._follow_selection(value)
         elif kind == "refused":
             self._set_status(f"refused: {value}")
         elif kind == "studio":
@@ -253,17 +271,21 @@ class StudioGui:
             self._select(recording_id)  # a saved or uploaded recording appears in the scene
         elif event == "deleted" and recording_id == self.demo_id:
             self.view.clear()
-            self.demo_id, self.demo, self.result, self._history = None, None, None, []
+            self.demo_id, self.demo, self.result, self.stored = None, None, None, None
+            self._refresh_history()
+            self.studio.selection.update("gui", recording_id=None, result_id=None)
             self._remove_plots()
             self._set_status(f"{recording_id} was deleted")
         elif event == "optimized" and recording_id == self.demo_id:
             try:
-                latest = self.studio.latest(recording_id)
+                latest = self.studio.result(recording_id)
             except TeachingError as error:  # deleted meanwhile
                 logger.info("optimized event for %s: %s", recording_id, error)
                 return
-            if latest is not self.result:
+            if latest.result is not self.result:
                 self._show_result(latest)
+            else:
+                self._refresh_history()
         elif event == "calibration":
             self._replay, self._replay_failed = None, None  # replay again with the new calibration
 
@@ -279,15 +301,22 @@ class StudioGui:
         except TeachingError as error:
             self._set_status(f"{recording_id}: {error}")
             return
-        self.demo_id, self.demo, self.result, self._history = recording_id, demo, None, []
+        self.demo_id, self.demo, self.result, self.stored = recording_id, demo, None, None
         self.recording.dropdown.value = recording_id
+        self.studio.selection.update("gui", recording_id=recording_id)
         far = self.view.draw_demonstration(demo)
         self.view.drop("tube", "approximating", "smoothing", "constrained", "compare")
         self._remove_plots()
         self._executions.clear()
         self.execute.figures.content = ""
         self._refresh_history()
-        stiffness = "stiffness" if demo.stiffness is not None else "tolerance" if demo.tolerance is not None else "no stiffness"
+        stiffness = {
+            "stiffness": "stiffness column",
+            "tolerance": "tolerance column",
+            "uniform": "no stiffness column: uniform stiffness = the Stiffness slider",
+        }[demo.stiffness_source]
+        if self.studio.store.semg_text(recording_id) is not None and self.studio.calibration is not None:
+            stiffness = "stiffness from its sEMG"
         reach = f"; **{far} samples out of the Panda's reach** (magenta)" if far else ""
         self.recording.summary.content = (
             f"**{recording_id}**: {demo.n_samples} samples, {demo.duration:.1f} s, {stiffness}{reach}"
@@ -314,25 +343,31 @@ class StudioGui:
 
     # ---------------------------------------------------------------- optimization
 
-    def _maybe_optimize(self) -> None:
+    def _maybe_optimize(self, intents: dict) -> None:
         if self.demo_id is None or self._optimizer.busy("optimize"):
             return
-        if self.result is not None and self.result.config == self.wanted:
+        if self.result is not None and _same_config(self.result.config, self.wanted):
             return
         if self._failed == (self.demo_id, self.wanted):
             return
         recording_id, config = self.demo_id, self.wanted
+        if self.demo.stiffness_source == "uniform":
+            config = replace(config, uniform_stiffness=float(intents["stiffness"]))
+            if self.result is not None and _same_config(self.result.config, config):
+                return
         self.optimize.progress.visible = True
-        self._optimizer.submit("optimize", lambda: self.studio.optimize(recording_id, config), tag=(recording_id, config))
+        self._optimizer.submit(
+            "optimize", lambda: self.studio.optimize(recording_id, config), tag=(recording_id, config)
+        )
 
     def _apply(self, outcome: Outcome) -> None:
-        if outcome.kind == "optimize":
+        if outcome.kind == "optimize":  # value: a StoredResult
             self.optimize.progress.visible = self._optimizer.busy("optimize")
             recording_id, config = outcome.tag
             if outcome.error is not None:
                 self._failed = (recording_id, config)
                 self._set_status(f"{recording_id}: optimization failed: {outcome.error}")
-            elif recording_id == self.demo_id and outcome.value is not self.result:
+            elif recording_id == self.demo_id and outcome.value.result is not self.result:
                 self._failed = None
                 self._show_result(outcome.value)
         elif outcome.kind == "execute":
@@ -346,10 +381,11 @@ class StudioGui:
                 client.send_file_download(name, outcome.value)
                 self.export.message.content = f"Downloaded `{name}`."
 
-    def _show_result(self, result: OptimizationResult) -> None:
-        """Draw a result, put its parameters in the panel, plot it, add it to the history."""
+    def _show_result(self, stored) -> None:
+        """Draw a stored result, put its parameters in the panel, plot it, share it with the page."""
+        result = stored.result
         self.view.draw_result(result)
-        self.result = result
+        self.result, self.stored = result, stored
         self.version += 1
         pos = result.position
         self.solve_ms = 1e3 * (pos.search_seconds + pos.solve_seconds)
@@ -357,12 +393,11 @@ class StudioGui:
         for name, handle in self.optimize.fields.items():
             handle.value = float(values[name])
         self.optimize.constraint.value = str(values["constraint"])
+        self.optimize.message.content = ""
         self.optimize.summary.content = (
-            f"**{self.demo_id}**: N + 1 = {pos.spline.n_control_points}, worst deviation / rho = "
+            f"**{self.demo_id}** ({stored.result_id}): N + 1 = {pos.spline.n_control_points}, worst deviation / rho = "
             f"{pos.max_violation_ratio:.4f}, J2 = {pos.J2:.3g}, {self.solve_ms:.0f} ms"
         )
-        if all(r is not result for r in self._history):
-            self._history.append(result)
         self._refresh_history()
         self._remove_plots()
         with self.plots_folder:
@@ -371,47 +406,64 @@ class StudioGui:
         far = int(out_of_reach(np.c_[columns["x"], columns["y"], columns["z"]]).sum())
         reach = f"; {far} optimized samples out of reach" if far else ""
         self._set_status(f"{self.demo_id}: optimized (version {self.version}){reach}")
+        self.studio.selection.update(
+            "gui", recording_id=self.demo_id, parameters=config_parameters(result.config), result_id=stored.result_id
+        )
+
+    def _follow_selection(self, selection) -> None:
+        """The page chose a recording, parameters or a result: the scene shows the same."""
+        if selection.recording_id is None or selection.recording_id != self.demo_id:
+            if selection.recording_id is not None:
+                self._select(selection.recording_id)
+            return
+        if selection.parameters:
+            try:
+                self.wanted = replace(
+                    OptimizationConfig.from_mapping(config_parameters(self.wanted) | selection.parameters),
+                    time_budget_s=GUI_TIME_BUDGET_S,
+                )
+            except TeachingError as error:
+                self._set_status(f"the page's parameters were refused: {error}")
+        if selection.result_id is not None and (self.stored is None or self.stored.result_id != selection.result_id):
+            try:
+                self._show_result(self.studio.result(self.demo_id, selection.result_id))
+            except TeachingError as error:
+                self._set_status(f"{self.demo_id}: {error}")
 
     def _remove_plots(self) -> None:
         for plot in self._plots:
             plot.remove()
         self._plots = []
 
-    def _history_results(self) -> list[OptimizationResult]:
-        history = getattr(self.studio, "history", None)
-        if callable(history) and self.demo_id is not None:
-            try:
-                return list(history(self.demo_id))
-            except TeachingError as error:
-                logger.info("history of %s: %s", self.demo_id, error)
-        return list(self._history)
-
-    def _history_label(self, k: int, result: OptimizationResult) -> str:
-        c, pos = result.config, result.position
+    def _history_label(self, k: int, stored) -> str:
+        c, pos = stored.result.config, stored.result.position
         return (
-            f"#{k + 1}: rho {c.rho_min * 1e3:g}-{c.rho_max * 1e3:g} mm, lambda {c.lam:.0e}, {c.constraint.value}, "
-            f"N+1 {pos.spline.n_control_points}, worst {pos.max_violation_ratio:.3f}, J2 {pos.J2:.3g}, "
-            f"{1e3 * (pos.search_seconds + pos.solve_seconds):.0f} ms"
+            f"#{k + 1} {stored.result_id}: rho {c.rho_min * 1e3:g}-{c.rho_max * 1e3:g} mm, lambda {c.lam:.0e}, "
+            f"{c.constraint.value}, N+1 {pos.spline.n_control_points}, worst {pos.max_violation_ratio:.3f}, "
+            f"J2 {pos.J2:.3g}, {stored.seconds * 1e3:.0f} ms"
         )
 
     def _refresh_history(self) -> None:
-        results = self._history_results()
+        results = []
+        if self.demo_id is not None:
+            try:
+                results = self.studio.history(self.demo_id)
+            except TeachingError as error:
+                logger.info("history of %s: %s", self.demo_id, error)
         labels = [self._history_label(k, r) for k, r in enumerate(results)][::-1]
         self._history_labels = dict(zip(labels, results[::-1], strict=True))
         self.history.choice.options = labels or ["(none yet)"]
         rows = "\n".join(
-            f"| {k + 1} | {r.config.rho_min * 1e3:g}-{r.config.rho_max * 1e3:g} | {r.config.lam:.0e} | "
-            f"{r.config.constraint.value} | {r.position.spline.n_control_points} | {r.position.max_violation_ratio:.3f} | "
-            f"{r.position.J2:.3g} |{' shown' if r is self.result else ''}"
+            f"| {k + 1} | {r.result.config.rho_min * 1e3:g}-{r.result.config.rho_max * 1e3:g} | {r.result.config.lam:.0e} | "
+            f"{r.result.config.constraint.value} | {r.result.position.spline.n_control_points} | "
+            f"{r.result.position.max_violation_ratio:.3f} | {r.result.position.J2:.3g} | {r.seconds * 1e3:.0f} |"
+            f"{' **shown**' if r.result is self.result else ''} |"
             for k, r in enumerate(results)
         )
-        self.history.table.content = (
-            "| # | rho [mm] | lambda | constraint | N+1 | worst dev/rho | J2 |\n|---|---|---|---|---|---|---|\n" + rows
-            if results
-            else ""
-        )
+        header = "| # | rho [mm] | lambda | constraint | N+1 | worst dev/rho | J2 | ms | |\n|---|---|---|---|---|---|---|---|---|\n"
+        self.history.table.content = header + rows if results else ""
 
-    def _history_result(self, label: str | None) -> OptimizationResult | None:
+    def _history_result(self, label: str | None):
         return self._history_labels.get(label) if label else None
 
     # ---------------------------------------------------------------- stiffness and the simulation
@@ -430,8 +482,8 @@ class StudioGui:
         return float(np.interp(self._replay_time, t, sigma))
 
     def _load_replay(self, recording_id: str) -> None:
+        from app.io import parse_semg_csv
         from app.semg import stiffness_from_semg
-        from app.store import parse_semg_csv
 
         try:
             text = self.studio.store.semg_text(recording_id)
@@ -617,24 +669,21 @@ class StudioGui:
     # ---------------------------------------------------------------- export
 
     def _start_download(self, client, fmt: str, rate: float | None) -> None:
-        if self.demo_id is None or self.result is None or client is None:
+        if self.demo_id is None or self.stored is None or client is None:
             self.export.message.content = "**Nothing to export yet:** optimize a recording first."
             return
-        recording_id, config = self.demo_id, self.result.config
-        settings = f"rho{config.rho_min * 1e3:g}-{config.rho_max * 1e3:g}mm_lam{config.lam:.0e}_{config.constraint.value}"
+        stored, studio = self.stored, self.studio
+        parameters = config_parameters(stored.result.config)
         if fmt == "csv":
-            name = f"{recording_id}_{settings}_{f'{rate:g}Hz' if rate else 'as-recorded'}_trajectory.csv"
+            name = download_name(stored.recording_id, stored.result_id, parameters, "trajectory.csv", rate)
 
             def job():
-                return self.studio.trajectory_csv(recording_id, rate).encode()
+                return studio.trajectory_csv(stored.recording_id, rate, True, stored.result_id).encode()
         else:
-            import json
-
-            name = f"{recording_id}_{settings}_report.json"
-            result = self.result
+            name = download_name(stored.recording_id, stored.result_id, parameters, "report.json")
 
             def job():
-                return json.dumps(result.report(), indent=2).encode()
+                return json.dumps(stored.report(), indent=2).encode()
 
         self.export.message.content = f"Preparing `{name}`..."
         self._jobs.submit("download", job, tag=(client, name))
@@ -651,6 +700,7 @@ class StudioGui:
         config = self.result.config if self.result is not None else self.wanted
         return {
             "recording": self.demo_id,
+            "result_id": self.stored.result_id if self.stored is not None else None,
             "version": self.version,
             "status": self.status,
             "n_control_points": pos.spline.n_control_points if pos else None,
@@ -662,7 +712,11 @@ class StudioGui:
             "solve_ms": self.solve_ms,
             "tick_ms": 1e3 * self.tick_seconds,
             "scene_updates": self.updates,
-            "recording_take": {"active": self.recorder.active, "samples": self.recorder.count, "seconds": self.recorder.elapsed},
+            "recording_take": {
+                "active": self.recorder.active,
+                "samples": self.recorder.count,
+                "seconds": self.recorder.elapsed,
+            },
             "mode": "guide" if self._guide is not None else "teach",
             "guide_law": self._guide.method if self._guide is not None else None,
         }
