@@ -1,8 +1,25 @@
 // The studio page: the viser scene in a frame, and forms that call the HTTP API.
+// The page shows the studio's shared selection (GET/PUT /api/selection) and hears of every change
+// through server-sent events (/api/events), so it and the 3D panel always show the same state.
 "use strict";
 
-const state = { selected: null };
 const $ = (id) => document.getElementById(id);
+const state = {
+  config: null, // GET /api/config
+  selection: { recording_id: null, parameters: {}, result_id: null },
+  recordings: [],
+  blocked: null, // why the actions are disabled (e.g. a failed upload), or null
+  errors: {}, // field key -> message
+};
+
+// The fields of the optimize form, in order; their defaults, units and ranges come from /api/config.
+const FORM_KEYS = ["rho_min", "rho_max", "lambda", "constraint"];
+
+// Download formats: a new format (e.g. MCAP) is one more entry.
+const EXPORT_FORMATS = [
+  { label: "trajectory CSV", file: "trajectory.csv", rate: true },
+  { label: "report JSON", file: "report.json", rate: false },
+];
 
 function status(text, isError = false) {
   const el = $("status");
@@ -19,39 +36,284 @@ async function api(path, options = {}) {
   return body;
 }
 
-function select(id) {
-  state.selected = id;
-  for (const li of document.querySelectorAll("#recordings li")) {
-    li.classList.toggle("selected", li.dataset.id === id);
+const enc = encodeURIComponent;
+const recordingName = (id) => state.recordings.find((e) => e.id === id)?.name || id;
+
+// ------------------------------------------------------------------ parameters
+
+function spec(key) {
+  return state.config.parameters.find((p) => p.key === key);
+}
+
+function display(p) {
+  // How the page shows a parameter: its display unit and range (the 3D panel's slider), else SI.
+  if (p.display) return { scale: p.display.scale, unit: p.display.unit, min: p.display.slider[0], max: p.display.slider[1] };
+  return { scale: 1, unit: p.unit, min: p.min, max: p.max };
+}
+
+function buildFields() {
+  const box = $("parameter-fields");
+  box.replaceChildren();
+  for (const key of FORM_KEYS) {
+    const p = spec(key);
+    const label = document.createElement("label");
+    label.title = p.help;
+    let input;
+    if (p.choices) {
+      input = document.createElement("select");
+      for (const choice of p.choices) input.append(new Option(choice, choice));
+      label.append(`${key} `, input);
+    } else {
+      const d = display(p);
+      input = document.createElement("input");
+      input.type = "text";
+      input.inputMode = "decimal";
+      label.append(`${key}${d.unit ? ` [${d.unit}]` : ""} `, input);
+      label.title = `${p.help}; ${d.min}-${d.max}${d.unit ? " " + d.unit : ""}; Enter or leaving the field applies it`;
+    }
+    input.name = key;
+    input.dataset.key = key;
+    const error = document.createElement("span");
+    error.className = "field-error";
+    error.id = `error-${key}`;
+    label.append(error);
+    box.append(label);
+    input.addEventListener("change", () => applyField(key)); // Enter or focus loss, not every keystroke
   }
-  $("download-csv").href = `/api/recordings/${encodeURIComponent(id)}/trajectory.csv`;
-  $("download-report").href = `/api/recordings/${encodeURIComponent(id)}/report.json`;
+  showParameters(Object.fromEntries(state.config.parameters.map((p) => [p.key, p.default])));
+}
+
+function fieldValue(key) {
+  // The field's value in SI units, or throws an Error in the field's own unit.
+  const p = spec(key);
+  const input = document.querySelector(`[data-key="${key}"]`);
+  if (p.choices) return input.value;
+  const d = display(p);
+  const text = input.value.trim();
+  const number = Number(text);
+  if (text === "" || !Number.isFinite(number)) throw new Error(`${key} must be a number, got "${text}"`);
+  const unit = d.unit ? ` ${d.unit}` : "";
+  if ((d.min != null && number < d.min) || (d.max != null && number > d.max) || (p.min_exclusive && number <= d.min)) {
+    throw new Error(`${key} must be between ${d.min} and ${d.max}${unit}, got ${number}${unit}`);
+  }
+  return number / d.scale;
+}
+
+function checkedParameters() {
+  const values = {};
+  state.errors = {};
+  for (const key of FORM_KEYS) {
+    try { values[key] = fieldValue(key); } catch (error) { state.errors[key] = error.message; }
+  }
+  if (values.rho_min != null && values.rho_max != null && values.rho_max < values.rho_min) {
+    const d = display(spec("rho_max"));
+    state.errors.rho_max =
+      `rho_max (${values.rho_max * d.scale} ${d.unit}) must not be smaller than rho_min (${values.rho_min * d.scale} ${d.unit})`;
+  }
+  for (const key of FORM_KEYS) $(`error-${key}`).textContent = state.errors[key] || "";
+  return Object.keys(state.errors).length ? null : values;
+}
+
+async function applyField(key) {
+  const values = checkedParameters();
+  if (!values) { status(state.errors[key] || Object.values(state.errors)[0], true); return; }
+  try {
+    await api("/api/selection", {
+      method: "PUT", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ parameters: { [key]: values[key] } }),
+    });
+    status(`${key} set for ${recordingName(state.selection.recording_id) || "the next optimization"}: press Optimize`);
+  } catch (error) { $(`error-${key}`).textContent = error.message; status(error.message, true); }
+}
+
+function showParameters(parameters) {
+  for (const key of FORM_KEYS) {
+    if (!(key in parameters)) continue;
+    const input = document.querySelector(`[data-key="${key}"]`);
+    if (document.activeElement === input) continue; // never overwrite what the user is typing
+    const p = spec(key);
+    input.value = p.choices ? parameters[key] : String(+(parameters[key] * display(p).scale).toPrecision(6));
+    $(`error-${key}`).textContent = "";
+  }
+}
+
+// ------------------------------------------------------------------ selection
+
+function applySelection(selection) {
+  state.selection = selection;
+  if (state.blocked && selection.source === "gui") state.blocked = null; // the scene chose: follow it
+  for (const li of document.querySelectorAll("#recordings li")) {
+    li.classList.toggle("selected", li.dataset.id === selection.recording_id);
+  }
+  showParameters(selection.parameters || {});
+  updateActions();
+  refreshHistory();
+}
+
+function updateActions() {
+  const id = state.selection.recording_id;
+  const usable = id && !state.blocked;
+  $("selected-name").textContent = id ? recordingName(id) : "(no recording selected)";
+  $("optimize-button").disabled = !usable;
+  $("optimize-button").textContent = usable ? `Optimize ${recordingName(id)}` : "Optimize";
+  $("download-button").disabled = !usable || !state.selection.result_id;
+  if (state.blocked) $("optimize-summary").textContent = state.blocked;
+}
+
+async function choose(id) {
+  state.blocked = null;
+  try {
+    applySelection(await api("/api/selection", {
+      method: "PUT", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ recording_id: id }),
+    }));
+    status(`selected ${recordingName(id)}`);
+  } catch (error) { status(error.message, true); }
 }
 
 async function refreshRecordings() {
-  const entries = await api("/api/recordings");
+  state.recordings = await api("/api/recordings");
   const list = $("recordings");
   list.replaceChildren();
-  for (const entry of entries) {
+  for (const entry of state.recordings) {
     const li = document.createElement("li");
     li.dataset.id = entry.id;
+    li.title = `select ${entry.name}: the scene shows it`;
     const label = document.createElement("span");
     label.textContent = `${entry.name} (${entry.n_samples} samples, ${entry.duration_s.toFixed(1)} s)`;
-    const remove = document.createElement("button");
-    remove.textContent = "delete";
-    remove.title = `delete ${entry.name}`;
-    remove.addEventListener("click", async (event) => {
-      event.stopPropagation();
-      if (!confirm(`Delete ${entry.name}?`)) return;
-      try { await api(`/api/recordings/${encodeURIComponent(entry.id)}`, { method: "DELETE" }); await refreshRecordings(); }
-      catch (error) { status(error.message, true); }
-    });
-    li.append(label, remove);
-    li.addEventListener("click", () => select(entry.id));
+    li.append(label);
+    if (!entry.sample) {
+      const remove = document.createElement("button");
+      remove.textContent = "delete";
+      remove.title = `delete ${entry.name} and its sEMG`;
+      remove.addEventListener("click", async (event) => {
+        event.stopPropagation();
+        if (!confirm(`Delete ${entry.name}?`)) return;
+        try { await api(`/api/recordings/${enc(entry.id)}`, { method: "DELETE" }); status(`deleted ${entry.name}`); }
+        catch (error) { status(error.message, true); }
+      });
+      li.append(remove);
+    }
+    li.addEventListener("click", () => choose(entry.id));
+    li.classList.toggle("selected", entry.id === state.selection.recording_id);
     list.append(li);
   }
-  if (entries.length && !entries.some((e) => e.id === state.selected)) select(entries[0].id);
+  updateActions();
 }
+
+async function refreshHistory() {
+  const id = state.selection.recording_id;
+  const body = document.querySelector("#history tbody");
+  if (!id) { body.replaceChildren(); $("optimize-summary").textContent = state.blocked || ""; return; }
+  let rows = [];
+  try { rows = await api(`/api/recordings/${enc(id)}/history`); } catch (error) { rows = []; }
+  body.replaceChildren();
+  rows.forEach((row, k) => {
+    const tr = document.createElement("tr");
+    const shown = row.result_id === state.selection.result_id;
+    tr.classList.toggle("shown", shown);
+    const cells = [k + 1, `${+(row.rho_min * 1e3).toPrecision(4)}-${+(row.rho_max * 1e3).toPrecision(4)}`,
+      row.lambda.toExponential(0), row.constraint, row.n_control_points, row.max_violation_ratio.toFixed(3)];
+    for (const text of cells) { const td = document.createElement("td"); td.textContent = text; tr.append(td); }
+    const td = document.createElement("td");
+    const button = document.createElement("button");
+    button.textContent = shown ? "shown" : "show";
+    button.disabled = shown;
+    button.title = "show this optimization in the scene and restore its values";
+    button.addEventListener("click", () => api("/api/selection", {
+      method: "PUT", headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ result_id: row.result_id, parameters: { rho_min: row.rho_min, rho_max: row.rho_max, lambda: row.lambda, constraint: row.constraint } }),
+    }).then(applySelection).catch((error) => status(error.message, true)));
+    td.append(button);
+    tr.append(td);
+    body.append(tr);
+  });
+  const current = rows.find((r) => r.result_id === state.selection.result_id);
+  if (!state.blocked) {
+    $("optimize-summary").textContent = current
+      ? `${recordingName(id)} (${current.result_id}): N + 1 = ${current.n_control_points}, worst deviation / rho = ` +
+        `${current.max_violation_ratio.toFixed(4)}, J2 = ${current.J2.toPrecision(3)}, ${(current.seconds * 1000).toFixed(0)} ms`
+      : `${recordingName(id)}: not optimized yet`;
+  }
+}
+
+// ------------------------------------------------------------------ actions
+
+$("optimize-form").addEventListener("submit", async (event) => {
+  event.preventDefault();
+  const id = state.selection.recording_id;
+  if (!id || state.blocked) { status(state.blocked || "select a recording first", true); return; }
+  const parameters = checkedParameters();
+  if (!parameters) { status(Object.values(state.errors)[0], true); return; }
+  status(`optimizing ${recordingName(id)}...`);
+  try {
+    const report = await api(`/api/recordings/${enc(id)}/optimize`, {
+      method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(parameters),
+    });
+    applySelection(await api("/api/selection", {
+      method: "PUT", headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ recording_id: id, parameters, result_id: report.result_id }),
+    }));
+    status(`${recordingName(id)}: optimized (${report.result_id})`);
+  } catch (error) { status(`${recordingName(id)}: ${error.message}`, true); }
+});
+
+function filename(response, fallback) {
+  const match = /filename="?([^";]+)"?/.exec(response.headers.get("content-disposition") || "");
+  return match ? match[1] : fallback;
+}
+
+$("download-button").addEventListener("click", async () => {
+  const { recording_id: id, result_id: result } = state.selection;
+  const format = EXPORT_FORMATS[$("export-format").selectedIndex];
+  const rate = $("export-rate").value.trim();
+  const message = $("download-message");
+  if (format.rate && rate && !(Number(rate) > 0 && Number(rate) <= (state.config.max_rate_hz || 2000))) {
+    message.textContent = `the rate must be between 1 and ${state.config.max_rate_hz || 2000} Hz, got ${rate}`;
+    message.className = "error";
+    return;
+  }
+  const query = new URLSearchParams({ result });
+  if (format.rate && rate) query.set("rate", rate);
+  message.textContent = `preparing ${format.label} of ${recordingName(id)}...`;
+  message.className = "";
+  try {
+    const response = await fetch(`/api/recordings/${enc(id)}/${format.file}?${query}`);
+    if (!response.ok) {
+      const body = response.headers.get("content-type")?.includes("json") ? await response.json() : {};
+      throw new Error(body.detail || `HTTP ${response.status}`);
+    }
+    const blob = await response.blob();
+    const link = document.createElement("a");
+    link.href = URL.createObjectURL(blob);
+    link.download = filename(response, `${id}_${result}_${format.file}`);
+    document.body.append(link);
+    link.click();
+    link.remove();
+    setTimeout(() => URL.revokeObjectURL(link.href), 10_000);
+    message.textContent = `downloaded ${link.download}`;
+  } catch (error) {
+    message.textContent = `not downloaded: ${error.message}`;
+    message.className = "error";
+    status(`${recordingName(id)}: download refused: ${error.message}`, true);
+  }
+});
+
+$("upload-form").addEventListener("submit", async (event) => {
+  event.preventDefault();
+  const form = new FormData(event.target);
+  if (!form.get("semg")?.size) form.delete("semg");
+  try {
+    const entry = await api("/api/recordings", { method: "POST", body: form });
+    state.blocked = null;
+    await refreshRecordings();
+    await choose(entry.id);
+    status(`uploaded ${entry.name}` + (entry.stiffness_source === "uniform" ? " (no stiffness column: uniform stiffness)" : ""));
+  } catch (error) {
+    // Never let the actions fall back silently on the recording selected before.
+    state.blocked = `upload failed: ${error.message}. Select a recording to continue.`;
+    updateActions();
+    status(`upload failed: ${error.message}`, true);
+  }
+});
 
 function plotCalibration(body) {
   const canvas = $("calibration-plot");
@@ -75,62 +337,50 @@ function plotCalibration(body) {
   ctx.stroke();
 }
 
-$("upload-form").addEventListener("submit", async (event) => {
-  event.preventDefault();
-  const form = new FormData(event.target);
-  if (!form.get("semg")?.size) form.delete("semg");
-  try {
-    const entry = await api("/api/recordings", { method: "POST", body: form });
-    await refreshRecordings();
-    select(entry.id);
-    status(`uploaded ${entry.name}`);
-  } catch (error) { status(error.message, true); }
-});
+function showCalibration(body) {
+  $("calibration-summary").textContent =
+    `e_max = ${body.e_max.toPrecision(4)} from ${body.windows.length} contractions` +
+    (body.warnings?.length ? ` (${body.warnings.join("; ")})` : "");
+  plotCalibration(body);
+}
 
 $("calibration-form").addEventListener("submit", async (event) => {
   event.preventDefault();
   try {
-    const body = await api("/api/calibration", { method: "POST", body: new FormData(event.target) });
-    $("calibration-summary").textContent =
-      `e_max = ${body.e_max.toPrecision(4)} from ${body.windows.length} contractions` +
-      (body.warnings.length ? ` (${body.warnings.join("; ")})` : "");
-    plotCalibration(body);
+    showCalibration(await api("/api/calibration", { method: "POST", body: new FormData(event.target) }));
     status("calibrated");
   } catch (error) { status(error.message, true); }
 });
 
-$("optimize-form").addEventListener("submit", async (event) => {
-  event.preventDefault();
-  if (!state.selected) { status("select a recording first", true); return; }
-  const form = new FormData(event.target);
-  const payload = {
-    rho_min: Number(form.get("rho_min")) / 1000,
-    rho_max: Number(form.get("rho_max")) / 1000,
-    lambda: Number(form.get("lambda")),
-    constraint: form.get("constraint"),
-  };
-  status("optimizing...");
-  try {
-    const report = await api(`/api/recordings/${encodeURIComponent(state.selected)}/optimize`, {
-      method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(payload),
-    });
-    $("optimize-summary").textContent =
-      `N + 1 = ${report.n_control_points}, max deviation/rho = ${report.max_violation_ratio.toFixed(6)}, ` +
-      `search ${(report.search_seconds * 1000).toFixed(0)} ms, solve ${(report.solve_seconds * 1000).toFixed(0)} ms`;
-    const rate = form.get("rate");
-    const base = `/api/recordings/${encodeURIComponent(state.selected)}/trajectory.csv`;
-    $("download-csv").href = rate ? `${base}?rate=${encodeURIComponent(rate)}` : base;
-    status("optimized");
-  } catch (error) { status(error.message, true); }
-});
+// ------------------------------------------------------------------ events and start
+
+function listen() {
+  const events = new EventSource("/api/events");
+  const data = (event) => JSON.parse(event.data);
+  events.addEventListener("selection", (event) => applySelection(data(event)));
+  for (const name of ["recording", "deleted"]) {
+    events.addEventListener(name, () => refreshRecordings().catch((error) => status(error.message, true)));
+  }
+  events.addEventListener("optimized", (event) => { if (data(event).recording_id === state.selection.recording_id) refreshHistory(); });
+  events.addEventListener("calibration", () => api("/api/calibration").then(showCalibration).catch(() => {}));
+  events.onopen = () => document.body.classList.remove("offline");
+  events.onerror = () => document.body.classList.add("offline"); // EventSource reconnects by itself
+}
+
+$("help-button").addEventListener("click", () => $("guide").showModal());
+$("guide-close").addEventListener("click", () => localStorage.setItem("teaching-studio-guide-seen", "1"));
 
 (async () => {
   try {
-    const config = await api("/api/config");
-    const url = config.viser_url || "";
-    if (url) $("viser").src = url;
+    state.config = await api("/api/config");
+    if (state.config.viser_url) $("viser").src = state.config.viser_url;
+    for (const format of EXPORT_FORMATS) $("export-format").append(new Option(format.label, format.file));
+    buildFields();
     await refreshRecordings();
-    try { plotCalibration(await api("/api/calibration")); } catch (error) { /* no calibration yet */ }
+    applySelection(await api("/api/selection"));
+    listen();
+    try { showCalibration(await api("/api/calibration")); } catch (error) { /* no calibration yet */ }
+    if (!localStorage.getItem("teaching-studio-guide-seen")) $("guide").showModal();
     status("ready");
   } catch (error) { status(error.message, true); }
 })();

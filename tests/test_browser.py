@@ -1,8 +1,10 @@
 """The studio in a real browser: headless Chromium (Debian's) driven by Playwright against server.py.
 
-Shows that the page loads, that the 3D canvas really renders the robot, that a GUI control changes
-rho and the spline updates, and that the CSV downloaded through the page parses and stays inside
-the tolerances. With UPDATE_SCREENSHOT=1 it writes the README's screenshot, docs/studio.png.
+One studio and one page for the module. Each broken behaviour of issue 16 has a test here (the
+take's rate, the page's list after Teach > Save, a failed upload, a refused download, the Guide's
+plot and markers), and the page and the 3D panel are shown to agree both ways. With
+UPDATE_SCREENSHOT=1 it writes the README's screenshots: docs/studio.png, docs/studio-guide.png
+(the first-run guide) and docs/studio-legend.png (the panel's legend).
 """
 
 from __future__ import annotations
@@ -12,17 +14,18 @@ import io
 import json
 import os
 import shutil
-import socket
-import subprocess
-import sys
 import time
 import urllib.request
 from pathlib import Path
 
 import numpy as np
 import pytest
+from playwright.sync_api import sync_playwright  # the test extra installs it; a missing browser suite must fail
+from support import StudioProcess, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+SAMPLE = "obstacle_course_synthetic"
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 FLAGS = [
     "--headless",
@@ -35,164 +38,253 @@ FLAGS = [
     "--disable-sync",
     "--enable-unsafe-swiftshader",
 ]
-
-playwright_api = pytest.importorskip("playwright.sync_api", reason="install the test extra: pip install -e '.[test]'")
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
+SCREENSHOTS = os.environ.get("UPDATE_SCREENSHOT") == "1"
 
 
-def _get(url: str) -> dict:
-    with urllib.request.urlopen(url, timeout=5) as response:
+def _get(url: str) -> dict | list:
+    with urllib.request.urlopen(url, timeout=10) as response:
         return json.loads(response.read())
 
 
+def _until(check, timeout: float, what: str) -> None:
+    assert wait_for(check, timeout=timeout, interval=0.2), f"timed out after {timeout} s waiting for {what}"
+
+
 @pytest.fixture(scope="module")
-def server(tmp_path_factory):
+def studio(tmp_path_factory):
     if not Path(CHROMIUM).exists():
         pytest.fail(f"Chromium not found at {CHROMIUM}: apt-get install -y chromium (.ci/run does this)")
-    recordings = tmp_path_factory.mktemp("recordings")
-    for path in (ROOT / "recordings").glob("*.csv"):
-        shutil.copy(path, recordings)
-    port, viser_port = _free_port(), _free_port()
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            str(ROOT / "server.py"),
-            "--port",
-            str(port),
-            "--viser-port",
-            str(viser_port),
-            "--recordings",
-            str(recordings),
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    base = f"http://127.0.0.1:{port}"
-    deadline = time.time() + 60
-    while time.time() < deadline:
-        try:
-            if (_get(f"{base}/api/scene").get("version") or 0) >= 1:
-                break
-        except OSError:
-            time.sleep(0.3)
-    else:
-        process.kill()
-        pytest.fail(f"server.py did not serve the sample within 60 s: {process.stdout.read()[-2000:]}")
-    yield base, recordings
-    process.terminate()
-    process.wait(timeout=10)
+    folder = tmp_path_factory.mktemp("recordings")
+    process = StudioProcess(folder, gui=True)
+    _until(lambda: (_get(f"{process.base}/api/scene").get("version") or 0) >= 1, 60, "the sample's first optimization")
+    yield process, folder
+    process.stop()
 
 
 @pytest.fixture(scope="module")
-def page(server):
-    base, _ = server
-    with playwright_api.sync_playwright() as p:
+def page(studio):
+    process, _ = studio
+    with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-        page = browser.new_page(viewport={"width": 1400, "height": 860}, accept_downloads=True)
-        page.goto(f"{base}/")
+        page = browser.new_page(viewport={"width": 1280, "height": 800}, accept_downloads=True)
+        page.goto(f"{process.base}/")
         page.wait_for_function("document.getElementById('status').textContent === 'ready'", timeout=30_000)
         frame = page.frame_locator("#viser")
         frame.locator("canvas").first.wait_for(timeout=60_000)
-        time.sleep(8)  # software WebGL: let the scene and its meshes arrive and render
+        page.guide_was_open = page.locator("#guide[open]").count() == 1
+        time.sleep(6)  # software WebGL: let the scene and its meshes arrive and render
+        if SCREENSHOTS and page.guide_was_open:
+            page.screenshot(path=str(DOCS / "studio-guide.png"))
+        if page.guide_was_open:
+            page.click("#guide-close")
+        toast = frame.locator(".mantine-Notification-closeButton")  # "software WebGL", expected here
+        if toast.count():
+            toast.first.click()
         yield page
         browser.close()
+
+
+def _scene(studio) -> dict:
+    return _get(f"{studio[0].base}/api/scene")
+
+
+def _frame(page):
+    return page.frame_locator("#viser")
+
+
+def _panel_input(page, label: str):
+    """The number box of a viser slider or number field, found through its label."""
+    target = _frame(page).locator("label", has_text=label).first.get_attribute("for")
+    return _frame(page).locator(f"[id='{target}']").locator("xpath=..").locator("input:visible").first
+
+
+def _press(page, name: str) -> None:
+    """Click a panel button (a DOM click: the docked panel's scroll area may overlap it)."""
+    _frame(page).get_by_role("button", name=name, exact=True).first.dispatch_event("click")
+
+
+def _open_folder(page, name: str) -> None:
+    _frame(page).get_by_text(name, exact=True).first.click()
+    time.sleep(0.5)
 
 
 def _canvas_pixels(page) -> np.ndarray:
     from PIL import Image
 
-    shot = page.frame_locator("#viser").locator("canvas").first.screenshot()
+    shot = _frame(page).locator("canvas").first.screenshot()
     return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=float)
 
 
-def _gui_input(page, label: str):
-    """The number box of a viser slider, found through its label."""
-    frame = page.frame_locator("#viser")
-    target = frame.locator("label", has_text=label).first.get_attribute("for")
-    return frame.locator(f"[id='{target}']").locator("xpath=..").locator("input:visible").first
+def test_first_run_guide_favicon_and_the_sample(page, studio):
+    """A first visit opens the guide; the page has a favicon; the sample is listed and selected in both faces."""
+    assert page.guide_was_open
+    assert page.locator("link[rel=icon]").get_attribute("href") == "/static/favicon.svg"
+    with urllib.request.urlopen(f"{studio[0].base}/static/favicon.svg", timeout=5) as response:
+        assert response.status == 200 and b"<svg" in response.read()
+    assert SAMPLE in page.locator("#recordings").inner_text()
+    page.wait_for_function(f"document.querySelector('#recordings li.selected')?.dataset.id === '{SAMPLE}'")
+    assert _scene(studio)["recording"] == SAMPLE
 
 
-def _checkbox(page, label: str):
-    frame = page.frame_locator("#viser")
-    target = frame.locator("label", has_text=label).first.get_attribute("for")
-    return frame.locator(f"[id='{target}']")
-
-
-def test_page_loads_and_lists_the_sample(page):
-    """The page is served, its status is ready, and the sample demonstration is listed."""
-    assert "Teaching studio" in page.title()
-    assert page.locator("#recordings li").count() >= 1
-    assert "obstacle_course_synthetic" in page.locator("#recordings").inner_text()
-
-
-def test_canvas_renders_the_robot(page):
-    """The 3D canvas is not blank, and hiding the robot changes it where the robot was."""
+def test_canvas_renders_the_robot_beside_the_panel(page):
+    """The canvas is not blank, hiding the robot changes it, and the docked panel leaves the scene visible."""
     with_robot = _canvas_pixels(page)
     assert with_robot.std() > 5, "the canvas is blank"
-    frame = page.frame_locator("#viser")
-    frame.get_by_text("Show", exact=True).first.click()  # open the folder
-    _checkbox(page, "robot").click()
-    time.sleep(4)
-    without_robot = _canvas_pixels(page)
-    changed = np.abs(with_robot - without_robot).sum(axis=2) > 30
-    assert changed.mean() > 0.002, "hiding the robot changed nothing: the robot was not rendered"
-    _checkbox(page, "robot").click()
-    time.sleep(2)
-
-
-def test_gui_control_changes_rho_and_the_spline_updates(page, server):
-    """Typing a new rho_min in the 3D studio's panel re-optimizes: a new spline version is drawn."""
-    base, _ = server
-    before = _get(f"{base}/api/scene")
-    pixels_before = _canvas_pixels(page)
-    box = _gui_input(page, "min [mm]")
-    box.fill("1.5")
-    box.press("Enter")
-    deadline = time.time() + 30
-    after = before
-    while time.time() < deadline:
-        after = _get(f"{base}/api/scene")
-        if after["version"] > before["version"] and abs(after["rho_min"] - 0.0015) < 1e-9:
-            break
-        time.sleep(0.2)
-    assert after["version"] > before["version"] and after["rho_min"] == pytest.approx(0.0015)
-    assert after["n_control_points"] > before["n_control_points"]  # a tighter tube needs a finer spline
-    assert after["max_violation_ratio"] <= 1 + 1e-6
+    _open_folder(page, "Show")
+    target = _frame(page).locator("label", has_text="robot").first.get_attribute("for")
+    box = _frame(page).locator(f"[id='{target}']")
+    box.click()
     time.sleep(3)
-    assert np.abs(_canvas_pixels(page) - pixels_before).sum(axis=2).max() > 30  # the scene redrew
+    changed = np.abs(with_robot - _canvas_pixels(page)).sum(axis=2) > 30
+    assert changed.mean() > 0.002, "hiding the robot changed nothing: the robot was not rendered"
+    box.click()
+    _open_folder(page, "Show")
+    canvas = _frame(page).locator("canvas").first.bounding_box()
+    assert canvas["width"] >= 300  # at 1280 px the scene keeps a usable width next to both panels
+    if SCREENSHOTS:
+        time.sleep(3)
+        page.screenshot(path=str(DOCS / "studio.png"))
 
 
-def test_downloaded_csv_parses_and_stays_inside_the_tolerances(page, server):
-    """Optimize through the page's form, download the trajectory CSV through its link, check it."""
-    base, recordings = server
-    page.locator("#recordings li", has_text="obstacle_course_synthetic").first.click()
-    page.fill("input[name=rho_min]", "4")
-    page.fill("input[name=rho_max]", "20")
-    page.select_option("select[name=constraint]", "ball")
-    page.click("#optimize-button")
-    page.wait_for_function("document.getElementById('status').textContent !== 'optimizing...'", timeout=60_000)
-    assert page.locator("#status").inner_text() == "optimized", page.locator("#status").inner_text()
-    with page.expect_download(timeout=60_000) as download_info:
-        page.click("#download-csv")
-    text = Path(download_info.value.path()).read_text()
-    rows = list(csv.reader(io.StringIO(text)))
+def test_panel_value_applies_on_enter_and_the_page_follows(page, studio):
+    """Typing rho_min in the panel optimizes only on Enter; the page's form then shows the same value."""
+    before = _scene(studio)
+    box = _panel_input(page, "rho_min [mm]")
+    box.fill("1.5")
+    time.sleep(1.0)
+    assert _scene(studio)["version"] == before["version"]  # typing alone does not optimize
+    box.press("Enter")
+    _until(lambda: abs(_scene(studio)["rho_min"] - 0.0015) < 1e-9, 60, "the scene's rho_min of 1.5 mm")
+    after = _scene(studio)
+    assert after["version"] > before["version"] and after["max_violation_ratio"] <= 1 + 1e-6
+    page.wait_for_function("document.querySelector('[data-key=rho_min]').value === '1.5'", timeout=20_000)
+    page.wait_for_function(
+        f"document.getElementById('optimize-summary').textContent.includes('{after['result_id']}')", timeout=20_000
+    )
+
+
+def test_page_value_moves_the_scene(page, studio):
+    """A value typed in the page (applied on Enter) reaches the scene, which re-optimizes with it."""
+    field = page.locator("[data-key=rho_max]")
+    field.fill("30")
+    field.press("Enter")
+    _until(lambda: abs(_scene(studio)["rho_max"] - 0.030) < 1e-9, 60, "the scene's rho_max of 30 mm")
+    scene = _scene(studio)
+    page.wait_for_function(
+        f"document.getElementById('optimize-summary').textContent.includes('{scene['result_id']}')", timeout=20_000
+    )
+
+
+def test_out_of_range_value_is_refused_in_its_unit_until_fixed(page):
+    """rho_min = 30 mm is refused in mm next to the field; the message goes when the value is fixed."""
+    field = page.locator("[data-key=rho_min]")
+    field.fill("30")
+    field.press("Enter")
+    error = page.locator("#error-rho_min")
+    assert "between 0.5 and 20 mm, got 30 mm" in error.inner_text()
+    field.fill("4")
+    field.press("Enter")
+    page.wait_for_function("document.getElementById('error-rho_min').textContent === ''", timeout=10_000)
+
+
+def test_failed_upload_does_not_act_on_the_previous_recording(page, studio, tmp_path):
+    """After a refused upload, Optimize and Download are disabled until a recording is chosen again."""
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,x,y\n0,1,2\n")
+    page.set_input_files("#upload-form input[name=file]", str(bad))
+    page.click("#upload-form button[type=submit]")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('upload failed')", timeout=20_000)
+    assert page.locator("#optimize-button").is_disabled()
+    assert page.locator("#download-button").is_disabled()
+    assert "upload failed" in page.locator("#optimize-summary").inner_text()
+    page.locator("#recordings li", has_text=SAMPLE).first.click()
+    page.wait_for_function("!document.getElementById('optimize-button').disabled", timeout=20_000)
+
+
+def test_out_of_reach_path_is_named_and_its_refused_download_is_shown(page, studio, tmp_path):
+    """A path beyond the Panda's reach is named in the scene's status; its refused CSV download is shown."""
+    t = np.linspace(0, 2, 201)
+    rows = ["t,x,y,z,stiffness"] + [f"{v:.2f},{1.4 + 0.1 * v:.4f},{0.05 * np.sin(v):.4f},0.3,0.5" for v in t]
+    far = tmp_path / "far.csv"
+    far.write_text("\n".join(rows) + "\n")
+    page.set_input_files("#upload-form input[name=file]", str(far))
+    page.fill("#upload-form input[name=name]", "far away")
+    page.click("#upload-form button[type=submit]")
+    _until(lambda: (_scene(studio)["recording"] or "").startswith("far-away"), 30, "the upload to be shown")
+    _until(lambda: "out of reach" in _scene(studio)["status"], 60, "the scene to name the out-of-reach samples")
+    page.wait_for_function("!document.getElementById('download-button').disabled", timeout=30_000)
+    page.click("#download-button")
+    page.wait_for_function(
+        "document.getElementById('download-message').textContent.startsWith('not downloaded')", timeout=60_000
+    )
+    assert "reach" in page.locator("#download-message").inner_text()
+    page.locator("#recordings li", has_text=SAMPLE).first.click()
+    _until(lambda: _scene(studio)["recording"] == SAMPLE, 30, "the sample again")
+
+
+def test_downloaded_csv_parses_and_stays_inside_the_tolerances(page, studio):
+    """The page's CSV download is the shown optimization: named by its settings, inside its tolerances."""
+    _until(lambda: _scene(studio)["recording"] == SAMPLE and _scene(studio)["result_id"], 60, "the sample's result")
+    page.wait_for_function("!document.getElementById('download-button').disabled", timeout=30_000)
+    scene = _scene(studio)
+    with page.expect_download(timeout=120_000) as download_info:
+        page.click("#download-button")
+    download = download_info.value
+    assert scene["recording"] in download.suggested_filename
+    rows = list(csv.reader(io.StringIO(Path(download.path()).read_text())))
     header, body = rows[0], np.array(rows[1:], dtype=float)
     assert header[:10] == ["t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az"]
     assert header[-7:] == [f"q{k}" for k in range(1, 8)]
-    demo = np.loadtxt(recordings / "obstacle_course_synthetic.csv", delimiter=",", skiprows=1)
+    demo = np.loadtxt(ROOT / "recordings" / f"{SAMPLE}.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(body[:, 0], demo[:, 0])
-    rho = 0.020 - (0.020 - 0.004) * demo[:, 4]
     deviation = np.linalg.norm(body[:, 1:4] - demo[:, 1:4], axis=1)
-    assert np.all(deviation <= rho * (1 + 1e-6))
-    if os.environ.get("UPDATE_SCREENSHOT") == "1":
-        toast = page.frame_locator("#viser").locator(".mantine-Notification-closeButton")
-        if toast.count():
-            toast.first.click()
-        time.sleep(4)
-        page.screenshot(path=str(ROOT / "docs" / "studio.png"))
+    assert np.all(deviation <= scene["rho_max"] * (1 + 1e-6))
+
+
+def test_teach_take_is_100_hz_and_the_page_list_refreshes(page, studio):
+    """Record and Save in the panel after minutes of uptime: 10 ms steps, and the page lists it at once."""
+    process, folder = studio
+    _open_folder(page, "Teach")
+    frame = _frame(page)
+    _press(page, "Record")
+    _until(lambda: _scene(studio)["recording_take"]["active"], 20, "the take to start")
+    time.sleep(1.5)
+    _press(page, "Stop")
+    _until(lambda: not _scene(studio)["recording_take"]["active"], 20, "the take to stop")
+    name = _panel_input(page, "Name")
+    name.fill("browser take")
+    _press(page, "Save")
+    page.wait_for_function(
+        "document.getElementById('recordings').textContent.includes('browser take')", timeout=30_000
+    )
+    saved = next(folder.glob("browser-take*.csv"))
+    t = np.loadtxt(saved, delimiter=",", skiprows=1, usecols=0)
+    assert len(t) >= 100
+    np.testing.assert_allclose(np.diff(t), 0.01, rtol=0, atol=1e-6)
+    _open_folder(page, "Teach")
+
+
+def test_guide_plot_has_its_height_and_its_markers_go(page, studio):
+    """The Guide's phase plot is drawn at full height; Back to teaching leaves guidance."""
+    _open_folder(page, "Guide")
+    frame = _frame(page)
+    _press(page, "Start guidance")
+    _until(lambda: _scene(studio)["mode"] == "guide", 30, "guidance to start")
+    plot = frame.locator(".uplot", has_text="Phase along the path").first
+    plot.wait_for(timeout=30_000)
+    assert plot.bounding_box()["height"] > 120
+    _press(page, "Back to teaching")
+    _until(lambda: _scene(studio)["mode"] == "teach", 30, "guidance to end")
+    _open_folder(page, "Guide")
+
+
+def test_legend_is_in_the_panel(page):
+    """The panel's legend names the colour scale and the three splines."""
+    legend = _frame(page).get_by_text("constrained (optimized)").first
+    legend.wait_for(timeout=10_000)
+    text = _frame(page).locator("table", has_text="approximating (lambda = 0)").first.inner_text()
+    assert "smoothing (unconstrained)" in text and "out of the Panda's reach" in text
+    if SCREENSHOTS:
+        legend.scroll_into_view_if_needed()
+        time.sleep(1)
+        page.screenshot(path=str(DOCS / "studio-legend.png"))

@@ -48,7 +48,7 @@ WORKSPACE_M = 2.0  # the hand may be dragged anywhere within this distance of th
 
 FIRST_RUN_GUIDE = """\
 **1. Teach.** Open *Teach*, press **Record** and drag the hand (the arrows at the tool) along your
-path. How stiff your arm is says how precise each part must be: the *Stiffness* slider stands in
+path. Your arm's stiffness says how precise each part must be: the *Stiffness* slider stands in
 for an armband (or replay a recorded sEMG file). **Stop**, name the take, **Save**.
 
 **2. Say how precise.** In *Optimize*, **rho_min** is the tolerance where you were stiffest,
@@ -91,7 +91,6 @@ def show_first_run_guide(client) -> None:
 
     @close.on_click
     def _(_event) -> None:
-        client.local_storage.set_item("first-run-guide-seen", "1")
         modal.close()
 
 

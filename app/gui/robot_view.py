@@ -26,19 +26,35 @@ ZONE_COLOURS = {
 }
 HAND_SCALE_LOCKED = 0.2  # larger handles when only translation is offered
 HAND_SCALE_FREE = 0.13
+VISUAL_FACES_KEPT = 0.2  # of the COLLADA meshes' triangles (about 27,000 of 134,000 for the arm)
 
 
-def visual_mesh_glb(collision_mesh: Path) -> bytes:
-    """The link's visual mesh (COLLADA, with materials) as binary glTF.
+def visual_mesh_glb(collision_mesh: Path, keep: float = VISUAL_FACES_KEPT) -> bytes:
+    """The link's visual mesh (COLLADA, with its materials' colours) as binary glTF.
+
+    The COLLADA meshes have 134,000 triangles in all, more than a browser without a GPU draws
+    smoothly; each part is reduced by quadric decimation to ``keep`` of its triangles and keeps its
+    material's base colour.
 
     Args:
         collision_mesh: the link's collision STL; its visual twin is ``../visual/<link>.dae``.
+        keep: fraction of each part's triangles kept (parts under 400 triangles are kept whole).
     """
     import trimesh
 
     visual = collision_mesh.parent.parent / "visual" / collision_mesh.with_suffix(".dae").name
     source = visual if visual.is_file() else collision_mesh  # a description without visuals: the STL
-    scene = trimesh.load(source)
+    scene = trimesh.load(source, force="scene")
+    for name, part in list(scene.geometry.items()):
+        if len(part.faces) < 400:
+            continue
+        colour = getattr(getattr(part.visual, "material", None), "baseColorFactor", None)
+        part = part.copy()
+        part.merge_vertices(merge_tex=True, merge_norm=True)  # COLLADA repeats vertices per face: weld them first
+        reduced = part.simplify_quadric_decimation(percent=1.0 - keep)
+        if colour is not None:
+            reduced.visual = trimesh.visual.ColorVisuals(reduced, face_colors=np.asarray(colour, np.uint8))
+        scene.geometry[name] = reduced
     with io.BytesIO() as buffer:
         scene.export(buffer, file_type="glb")
         return buffer.getvalue()

@@ -5,7 +5,7 @@ fixed-rate loop takes them each tick, steps the simulated Panda so that simulate
 with the wall clock, records takes, drains the outcomes of background work (optimizations,
 executions, exports: :mod:`app.gui.worker`) and pushes every scene update inside
 ``server.atomic()``. The scene and the panels are shared by every browser tab (``server.scene`` /
-``server.gui``); only the first-run guide and downloads go to one tab. Threads: the loop owns the
+``server.gui``); only the first-run guide (Help) and downloads go to one tab. Threads: the loop owns the
 simulation, the views and the handles; the workers own nothing and hand results back through a
 queue; the Studio (recordings, results, calibration) has its own lock.
 """
@@ -46,6 +46,7 @@ TICK_S = 0.02  # 50 scene updates a second; physics catches up with the wall clo
 MAX_CATCH_UP_S = 0.1  # after a stall, simulated time skips ahead at most this much per tick
 TRAIL_EVERY = 5  # ticks between redraws of the recording trail
 GUI_TIME_BUDGET_S = 20.0
+PANEL_WIDTH_PX = 300
 
 
 def _same_config(a: OptimizationConfig, b: OptimizationConfig) -> bool:
@@ -102,7 +103,6 @@ class StudioGui:
         self._build()
         studio.listeners.append(self._on_studio_event)
         studio.selection.listeners.append(self._on_selection)
-        server.on_client_connect(self._on_connect)
         if initial is not None:
             self.intents.request("select", initial)
         self._running = True
@@ -115,6 +115,8 @@ class StudioGui:
         gui = self.server.gui
         gui.configure_theme(control_width="medium", show_share_button=False, show_logo=False)
         gui.set_panel_label("Teaching studio")
+        gui.main_panel.dock_right()  # beside the scene, never over it
+        gui.main_panel.set_width(PANEL_WIDTH_PX)
         self.robot = RobotView(self.server, self.model)
         p, R = self.sim.tool_pose()
         self.robot.build(self.sim.q, p, wxyz_from_matrix(R))
@@ -132,16 +134,6 @@ class StudioGui:
         self.execute = panels.execute_panel(gui, self.intents)
         self.guide = panels.guide_panel(gui, self.intents)
         self.export = panels.export_panel(gui, self.intents)
-
-    def _on_connect(self, client) -> None:
-        """A new tab: the first-run guide unless this browser has closed it before."""
-        try:
-            seen = client.local_storage.get_item("first-run-guide-seen", timeout=5.0)
-        except (TimeoutError, RuntimeError) as error:  # a tab that closed at once, or never answered
-            logger.info("first-run guide skipped for client %s: %s", client.client_id, error)
-            return
-        if not seen:
-            panels.show_first_run_guide(client)
 
     def _toggle(self, name: str, visible: bool) -> None:
         self.intents.request("toggle", (name, visible))
