@@ -78,7 +78,12 @@ function buildFields() {
     error.id = `error-${key}`;
     label.append(error);
     box.append(label);
-    input.addEventListener("change", () => applyField(key)); // Enter or focus loss, not every keystroke
+    // A value applies on Enter or when the field loses focus, never on every keystroke; Enter does not
+    // also submit the form (Optimize is its own action).
+    input.addEventListener("change", () => applyField(key));
+    input.addEventListener("keydown", (event) => {
+      if (event.key === "Enter") { event.preventDefault(); applyField(key); }
+    });
   }
   showParameters(Object.fromEntries(state.config.parameters.map((p) => [p.key, p.default])));
 }
@@ -114,7 +119,12 @@ function checkedParameters() {
   return Object.keys(state.errors).length ? null : values;
 }
 
+const applied = {}; // key -> the text last applied (Enter then blur applies once)
+
 async function applyField(key) {
+  const text = document.querySelector(`[data-key="${key}"]`).value;
+  if (applied[key] === text) return;
+  applied[key] = text;
   const values = checkedParameters();
   if (!values) { status(state.errors[key] || Object.values(state.errors)[0], true); return; }
   try {
@@ -132,6 +142,7 @@ function showParameters(parameters) {
     if (document.activeElement === input) continue; // never overwrite what the user is typing
     const p = spec(key);
     input.value = p.choices ? parameters[key] : String(+(parameters[key] * display(p).scale).toPrecision(6));
+    applied[key] = input.value;
     $(`error-${key}`).textContent = "";
   }
 }
@@ -139,8 +150,9 @@ function showParameters(parameters) {
 // ------------------------------------------------------------------ selection
 
 function applySelection(selection) {
+  // After a failed upload the actions stay disabled until a recording is chosen (here or in the scene).
+  if (state.blocked && selection.recording_id !== state.selection.recording_id) state.blocked = null;
   state.selection = selection;
-  if (state.blocked && selection.source === "gui") state.blocked = null; // the scene chose: follow it
   for (const li of document.querySelectorAll("#recordings li")) {
     li.classList.toggle("selected", li.dataset.id === selection.recording_id);
   }

@@ -13,7 +13,6 @@ import csv
 import io
 import json
 import os
-import shutil
 import time
 import urllib.request
 from pathlib import Path
@@ -134,9 +133,11 @@ def test_canvas_renders_the_robot_beside_the_panel(page):
     target = _frame(page).locator("label", has_text="robot").first.get_attribute("for")
     box = _frame(page).locator(f"[id='{target}']")
     box.click()
-    time.sleep(3)
-    changed = np.abs(with_robot - _canvas_pixels(page)).sum(axis=2) > 30
-    assert changed.mean() > 0.002, "hiding the robot changed nothing: the robot was not rendered"
+
+    def robot_gone() -> bool:
+        return (np.abs(with_robot - _canvas_pixels(page)).sum(axis=2) > 30).mean() > 0.002
+
+    _until(robot_gone, 30, "hiding the robot to change the canvas (else the robot was not rendered)")
     box.click()
     _open_folder(page, "Show")
     canvas = _frame(page).locator("canvas").first.bounding_box()
@@ -164,15 +165,17 @@ def test_panel_value_applies_on_enter_and_the_page_follows(page, studio):
 
 
 def test_page_value_moves_the_scene(page, studio):
-    """A value typed in the page (applied on Enter) reaches the scene, which re-optimizes with it."""
+    """A value typed in the page (applied on Enter) reaches the scene, which re-optimizes with it, once."""
+    history = f"{studio[0].base}/api/recordings/{SAMPLE}/history"
+    before = len(_get(history))
     field = page.locator("[data-key=rho_max]")
     field.fill("30")
     field.press("Enter")
     _until(lambda: abs(_scene(studio)["rho_max"] - 0.030) < 1e-9, 60, "the scene's rho_max of 30 mm")
-    scene = _scene(studio)
-    page.wait_for_function(
-        f"document.getElementById('optimize-summary').textContent.includes('{scene['result_id']}')", timeout=20_000
-    )
+    summary = page.locator("#optimize-summary")
+    _until(lambda: _scene(studio)["result_id"] in summary.inner_text(), 30, "the page to show the scene's result")
+    time.sleep(1.0)
+    assert len(_get(history)) == before + 1  # Enter applied the value; the scene optimized once
 
 
 def test_out_of_range_value_is_refused_in_its_unit_until_fixed(page):
@@ -245,19 +248,16 @@ def test_teach_take_is_100_hz_and_the_page_list_refreshes(page, studio):
     """Record and Save in the panel after minutes of uptime: 10 ms steps, and the page lists it at once."""
     process, folder = studio
     _open_folder(page, "Teach")
-    frame = _frame(page)
     _press(page, "Record")
     _until(lambda: _scene(studio)["recording_take"]["active"], 20, "the take to start")
     time.sleep(1.5)
     _press(page, "Stop")
     _until(lambda: not _scene(studio)["recording_take"]["active"], 20, "the take to stop")
-    name = _panel_input(page, "Name")
-    name.fill("browser take")
-    _press(page, "Save")
+    _press(page, "Save")  # under the default name, "my demonstration"
     page.wait_for_function(
-        "document.getElementById('recordings').textContent.includes('browser take')", timeout=30_000
+        "document.getElementById('recordings').textContent.includes('my demonstration')", timeout=30_000
     )
-    saved = next(folder.glob("browser-take*.csv"))
+    saved = next(folder.glob("my-demonstration*.csv"))
     t = np.loadtxt(saved, delimiter=",", skiprows=1, usecols=0)
     assert len(t) >= 100
     np.testing.assert_allclose(np.diff(t), 0.01, rtol=0, atol=1e-6)
@@ -266,6 +266,8 @@ def test_teach_take_is_100_hz_and_the_page_list_refreshes(page, studio):
 
 def test_guide_plot_has_its_height_and_its_markers_go(page, studio):
     """The Guide's phase plot is drawn at full height; Back to teaching leaves guidance."""
+    page.locator("#recordings li", has_text=SAMPLE).first.click()  # the take above holds still: guide the sample
+    _until(lambda: _scene(studio)["recording"] == SAMPLE and _scene(studio)["result_id"], 60, "the sample's result")
     _open_folder(page, "Guide")
     frame = _frame(page)
     _press(page, "Start guidance")
@@ -280,9 +282,9 @@ def test_guide_plot_has_its_height_and_its_markers_go(page, studio):
 
 def test_legend_is_in_the_panel(page):
     """The panel's legend names the colour scale and the three splines."""
-    legend = _frame(page).get_by_text("constrained (optimized)").first
+    legend = _frame(page).locator("table", has_text="approximating (lambda = 0)").first
     legend.wait_for(timeout=10_000)
-    text = _frame(page).locator("table", has_text="approximating (lambda = 0)").first.inner_text()
+    text = legend.inner_text()
     assert "smoothing (unconstrained)" in text and "out of the Panda's reach" in text
     if SCREENSHOTS:
         legend.scroll_into_view_if_needed()

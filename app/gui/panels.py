@@ -373,7 +373,8 @@ def execute_panel(gui, intents: Intents) -> SimpleNamespace:
     with gui.add_folder("Execute", expand_by_default=False):
         gui.add_markdown(
             "Plays the path on the simulated Panda (joint PD control). **PAV** = peak absolute value over the run, "
-            "per joint: tracking error [mrad] and torque [N m]. Joints **J1-J7** count from the base (J1) to the flange (J7)."
+            "per joint: tracking error [mrad] and torque [N m]. "
+            "Joints **J1-J7** count from the base (J1) to the flange (J7)."
         )
         raw = gui.add_button("Run demonstration", hint="The raw demonstration, as recorded.")
         optimized = gui.add_button("Run optimized", hint="The constrained spline of the current optimization.")

@@ -135,7 +135,8 @@ def panel_config(values: dict, base: OptimizationConfig | None = None) -> Optimi
             high, low = _BY_NAME[high_name], _BY_NAME[low_name]
             raise ParameterError(
                 high_name,
-                f"{high.name} ({high.text(checked[high_name])}) must not be smaller than {low.name} ({low.text(checked[low_name])})",
+                f"{high.name} ({high.text(checked[high_name])}) must not be smaller than "
+                f"{low.name} ({low.text(checked[low_name])})",
             )
     chosen = {p.name: p.to_config(checked[p.name]) for p in PANEL_PARAMETERS}
     chosen["constraint"] = values.get("constraint", "cylinder")

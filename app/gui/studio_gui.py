@@ -446,13 +446,17 @@ class StudioGui:
         self._history_labels = dict(zip(labels, results[::-1], strict=True))
         self.history.choice.options = labels or ["(none yet)"]
         rows = "\n".join(
-            f"| {k + 1} | {r.result.config.rho_min * 1e3:g}-{r.result.config.rho_max * 1e3:g} | {r.result.config.lam:.0e} | "
+            f"| {k + 1} | {r.result.config.rho_min * 1e3:g}-{r.result.config.rho_max * 1e3:g} | "
+            f"{r.result.config.lam:.0e} | "
             f"{r.result.config.constraint.value} | {r.result.position.spline.n_control_points} | "
             f"{r.result.position.max_violation_ratio:.3f} | {r.result.position.J2:.3g} | {r.seconds * 1e3:.0f} |"
             f"{' **shown**' if r.result is self.result else ''} |"
             for k, r in enumerate(results)
         )
-        header = "| # | rho [mm] | lambda | constraint | N+1 | worst dev/rho | J2 | ms | |\n|---|---|---|---|---|---|---|---|---|\n"
+        header = (
+            "| # | rho [mm] | lambda | constraint | N+1 | worst dev/rho | J2 | ms | |\n"
+            "|---|---|---|---|---|---|---|---|---|\n"
+        )
         self.history.table.content = header + rows if results else ""
 
     def _history_result(self, label: str | None):
@@ -606,7 +610,8 @@ class StudioGui:
                 )
             rows.append(f"| J{k + 1} | {cells[0]} | {cells[1]} |")
         self.execute.figures.content = (
-            f"**{recording_id}**, PAV error [mrad] / torque [N m]\n\n| joint | demonstration | optimized |\n|---|---|---|\n"
+            f"**{recording_id}**, PAV error [mrad] / torque [N m]\n\n"
+            "| joint | demonstration | optimized |\n|---|---|---|\n"
             + "\n".join(rows)
         )
         self._set_status(f"{recording_id}: playing the {which} execution")
