@@ -133,7 +133,7 @@ def main() -> None:
     steps = np.diff(gui.recorder.t)
     print(
         f"Take after {uptime:.0f} s of simulated uptime: {gui.recorder.count} samples in {sim_span:.2f} s of simulated "
-        f"time = {gui.recorder.count / sim_span:.1f} per s; "
+        f"time = {(gui.recorder.count - 1) / sim_span:.1f} steps per s; "
         f"stamps {steps.min() * 1e3:.6f}-{steps.max() * 1e3:.6f} ms apart"
     )
     client.ws.close()

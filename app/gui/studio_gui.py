@@ -12,11 +12,14 @@ queue; the Studio (recordings, results, calibration) has its own lock.
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import json
 import logging
 import queue
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -100,6 +103,9 @@ class StudioGui:
         self._optimizer = Worker("studio-optimize", self._outcomes)
         self._jobs = Worker("studio-jobs", self._outcomes)
         self._execution_model: PandaModel | None = None  # the jobs thread's own model (Pinocchio data is not shared)
+        self._sources: dict[str, Callable[[], float | None]] = {}  # stiffness sources added by other panels
+        self.take_listeners: list[Callable[[str, TakeRecorder], None]] = []  # ("start" | "stop", recorder)
+        self.semg_for_take: Callable[[TakeRecorder], str | None] | None = None  # raw sEMG saved with a take
         self._build()
         studio.listeners.append(self._on_studio_event)
         studio.selection.listeners.append(self._on_selection)
@@ -125,6 +131,8 @@ class StudioGui:
         self.help = panels.help_panel(gui, self.intents)
         self.recording = panels.recording_panel(gui, self.intents, self._recording_ids())
         self.stiffness = panels.stiffness_panel(gui, self.intents, self._semg_ids())
+        if importlib.util.find_spec("app.gui.live_panel") is not None:  # live sEMG over LSL, when installed
+            importlib.import_module("app.gui.live_panel").build(gui, self)
         self.teach = panels.teach_panel(gui, self.intents)
         self.optimize = panels.optimize_panel(gui, self.intents)
         self.history = panels.history_panel(gui, self.intents)
@@ -134,6 +142,17 @@ class StudioGui:
         self.execute = panels.execute_panel(gui, self.intents)
         self.guide = panels.guide_panel(gui, self.intents)
         self.export = panels.export_panel(gui, self.intents)
+
+    def add_stiffness_source(self, name: str, read: Callable[[], float | None]) -> None:
+        """Offer another stiffness source in the Stiffness panel (call while building, before the loop runs).
+
+        Args:
+            name: the name shown in the Source menu.
+            read: called by the loop each tick; sigma in [0, 1], or None when it has no data (the slider's
+                value is used then).
+        """
+        self._sources[name] = read
+        self.stiffness.source.options = [*panels.STIFFNESS_SOURCES, *self._sources]
 
     def _toggle(self, name: str, visible: bool) -> None:
         self.intents.request("toggle", (name, visible))
@@ -322,8 +341,14 @@ class StudioGui:
         self.recorder.stop()
         self.intents.set(recording=False)
         demo = self.recorder.demonstration(with_orientation=self._orientation_taught)
+        semg = self.semg_for_take(self.recorder) if self.semg_for_take is not None else None
         try:
-            entry = self.studio.save_demonstration(demo, name or "demonstration")
+            if semg is None:
+                entry = self.studio.save_demonstration(demo, name or "demonstration")
+            else:  # the raw sEMG of the take, on the take's clock (times from t_start)
+                from app.io import demonstration_csv
+
+                entry = self.studio.add_recording(demonstration_csv(demo), name or "demonstration", semg)
         except TeachingError as error:
             self._set_status(f"take not saved: {error}")
             return
@@ -465,6 +490,9 @@ class StudioGui:
     # ---------------------------------------------------------------- stiffness and the simulation
 
     def _stiffness(self, intents: dict, elapsed: float) -> float:
+        if intents["source"] in self._sources:
+            sigma = self._sources[intents["source"]]()
+            return float(intents["stiffness"]) if sigma is None else float(np.clip(sigma, 0.0, 1.0))
         if intents["source"] != "sEMG replay":
             return float(intents["stiffness"])
         file = intents["replay_file"]
@@ -520,9 +548,11 @@ class StudioGui:
             self.robot.offer_rotation(self._orientation_taught)
         if intents["recording"] and not self.recorder.active:
             self.recorder.start(sim.time)
+            self._notify_take("start")
             self._set_status("recording a take: drag the hand, then Stop")
         elif not intents["recording"] and self.recorder.active:
             self.recorder.stop()
+            self._notify_take("stop")
             self._set_status(f"take stopped: {self.recorder.count} samples; name it and Save, or Discard")
             self.view.draw_trail(np.array(self.recorder.position) if self.recorder.count else None)
         if intents["target_position"] is not None:
@@ -540,6 +570,10 @@ class StudioGui:
                 self.recorder.add(p, R, stiffness)
         sim.hand.position = base
         self._q_display = sim.q
+
+    def _notify_take(self, event: str) -> None:
+        for listener in list(self.take_listeners):
+            listener(event, self.recorder)
 
     def _show_take(self) -> None:
         rec = self.recorder
