@@ -13,6 +13,7 @@ import csv
 import io
 import json
 import os
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -55,6 +56,11 @@ def studio(tmp_path_factory):
         pytest.fail(f"Chromium not found at {CHROMIUM}: apt-get install -y chromium (.ci/run does this)")
     folder = tmp_path_factory.mktemp("recordings")
     process = StudioProcess(folder, gui=True)
+    output: list[str] = []  # drained, so a chatty server never blocks on a full pipe; shown on failure
+    threading.Thread(
+        target=lambda: output.extend(line.decode(errors="replace") for line in process.process.stdout), daemon=True
+    ).start()
+    process.output = output
     _until(lambda: (_get(f"{process.base}/api/scene").get("version") or 0) >= 1, 60, "the sample's first optimization")
     yield process, folder
     process.stop()
