@@ -20,21 +20,23 @@ from __future__ import annotations
 
 import json
 import logging
+import multiprocessing
 import secrets
 import threading
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
 
-import numpy as np
-
 from app.errors import BudgetExceededError, BusyError, SignalError, StorageError, TeachingError
 from app.io import parse_demonstration_csv, parse_semg_csv, trajectory_csv, write_json
+from app.lsl import LiveLink
 from app.recordings import NotFoundError, Recording, RecordingStore
+from app.robot import ExportConfig, Placement, RobotTrajectory, robot_trajectory
 from app.selection import SharedSelection
 from app.semg import Calibration, CalibrationResult, calibrate, semg_stiffness_for_demonstration
-from app.splines import Demonstration, OptimizationConfig, OptimizationResult, TrajectoryOptimizer, sample_times
+from app.splines import Demonstration, OptimizationConfig, OptimizationResult, TrajectoryOptimizer
 
 __all__ = ["CALIBRATION_FILE", "StoredResult", "Studio"]
 
@@ -42,6 +44,7 @@ log = logging.getLogger(__name__)
 
 CALIBRATION_FILE = "calibration.json"  # the current calibration, in the user's recordings folder
 HISTORY_LENGTH = 20  # optimizations kept per recording
+EXPORTS_KEPT = 16  # robot trajectories (and their CSV / MCAP files) kept in memory
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,8 @@ class StoredResult:
         result: the optimized trajectory.
         created: ISO 8601 time it finished.
         seconds: how long it took, waiting included [s].
+        export: the time law and speed asked with it (its exports use them; the placement is the
+            recording's current one).
     """
 
     result_id: str
@@ -61,6 +66,7 @@ class StoredResult:
     result: OptimizationResult
     created: str
     seconds: float
+    export: ExportConfig = ExportConfig()
 
     def report(self) -> dict:
         """The report JSON (docs/formats.md) with this result's identity."""
@@ -101,10 +107,13 @@ class Studio:
         self._calibration: CalibrationResult | Calibration | None = None
         self._saved_body: dict | None = None  # the JSON of a calibration loaded from disk
         self._history: dict[str, list[StoredResult]] = {}
-        self._exports: dict[tuple, str] = {}
+        self._exports: dict[tuple, object] = {}  # (recording, result, export, kind) -> trajectory, CSV or MCAP
+        self._placements: dict[str, Placement] = {}  # placements of read-only samples (not saved)
         self._generation: dict[str, int] = {}  # bumped on delete: late results of a deleted recording are dropped
         self._slots = threading.BoundedSemaphore(max_running)
         self._admitted = threading.BoundedSemaphore(max_running + max_waiting)
+        # the one live sEMG stream (LSL), which starts with the current calibration
+        self.live = LiveLink(on_calibration=self.set_calibration_result, current_calibration=lambda: self.calibration)
         self._load_calibration()
 
     @classmethod
@@ -175,13 +184,18 @@ class Studio:
         """
         recording = parse_semg_csv(text, rate_hz)
         result = calibrate(recording.signal, recording.rate_hz, mains_hz)
+        return self.set_calibration_result(result, persist)
+
+    def set_calibration_result(self, result: CalibrationResult, persist: bool = True) -> CalibrationResult:
+        """Make a calibration (from a file or the live guided capture) the current one, also for the live stream."""
         with self._lock:
             self._calibration = result
             self._saved_body = None
+        self.live.set_calibration(result.calibration)
         if persist:
             body = self.calibration_body()
             try:
-                write_json(self.store.root / CALIBRATION_FILE, body)
+                write_json(self.store.root / CALIBRATION_FILE, body, self.store.mode)
             except OSError as error:
                 raise StorageError(f"the calibration is in use but could not be saved: {error.strerror}") from error
         self._notify("calibration")
@@ -193,13 +207,13 @@ class Studio:
         self, demonstration_text: str, name: str | None = None, semg_text: str | None = None
     ) -> Recording:
         """Validate and store an uploaded demonstration (and its sEMG)."""
-        demo = parse_demonstration_csv(demonstration_text)  # validates before anything is written
+        demo = _parse(parse_demonstration_csv, demonstration_text)  # validates before anything is written
         if semg_text is not None:
-            recording = parse_semg_csv(semg_text)
+            recording = _parse(parse_semg_csv, semg_text)
             calibration = self.calibration
             if calibration is not None:
                 semg_stiffness_for_demonstration(demo, recording, calibration)  # validates alignment
-        entry = self.store.add(demonstration_text, name, semg_text)
+        entry = self.store.add(demonstration_text, name, semg_text, demo)
         self._notify("recording", entry.id)
         return entry
 
@@ -207,7 +221,32 @@ class Studio:
         """Store a demonstration taught in the studio."""
         from app.io import demonstration_csv
 
-        entry = self.store.add(demonstration_csv(demo), name)
+        entry = self.store.add(demonstration_csv(demo), name, demonstration=demo)
+        self._notify("recording", entry.id)
+        return entry
+
+    def save_live_take(self, demo: Demonstration, name: str) -> Recording:
+        """Store a demonstration taught with the live stream connected, with the raw sEMG of the take.
+
+        Args:
+            demo: the take, ``t`` on the LSL clock (``self.live.clock()`` at its start plus k * 0.01 s).
+            name: the recording's name.
+
+        Both files are saved on that clock with its origin at the take's first sample (the sEMG starts
+        a few seconds before, at negative t, so that the filters settle on replay); with a calibration,
+        the demonstration's stiffness is the saved sEMG's at its samples, which replay and
+        ``optimize --semg`` reproduce exactly.
+        """
+        from app.io import demonstration_csv, semg_csv
+
+        segment = self.live.take_semg(float(demo.t[0]), float(demo.t[-1]))
+        origin = float(demo.t[0])
+        semg_text = semg_csv(segment.t - origin, segment.signal, exact=True)
+        take = Demonstration(demo.t - origin, demo.position, demo.quaternion, demo.stiffness, demo.tolerance)
+        calibration = self.calibration
+        if calibration is not None:
+            take = semg_stiffness_for_demonstration(take, parse_semg_csv(semg_text), calibration)
+        entry = self.store.add(demonstration_csv(take), name, semg_text)
         self._notify("recording", entry.id)
         return entry
 
@@ -220,7 +259,7 @@ class Studio:
             self._exports = {k: v for k, v in self._exports.items() if k[0] != recording_id}
         self._notify("deleted", recording_id)
 
-    def demonstration(self, recording_id: str) -> Demonstration:
+    def demonstration(self, recording_id: str, semg_alignment: str = "centred") -> Demonstration:
         """The demonstration, with stiffness from its sEMG when it has one and a calibration exists."""
         demo = self.store.demonstration(recording_id)
         semg = self.store.semg_text(recording_id)
@@ -230,13 +269,23 @@ class Studio:
                 raise SignalError(
                     f"recording {recording_id!r} takes its stiffness from sEMG: upload an MVC calibration first"
                 )
-            demo = semg_stiffness_for_demonstration(demo, parse_semg_csv(semg), calibration)
+            demo = semg_stiffness_for_demonstration(demo, parse_semg_csv(semg), calibration, semg_alignment)
         return demo
 
     # Optimizations ---------------------------------------------------------------------------
 
-    def optimize(self, recording_id: str, config: OptimizationConfig) -> StoredResult:
+    def optimize(
+        self,
+        recording_id: str,
+        config: OptimizationConfig,
+        export: ExportConfig | None = None,
+        place: Placement | None = None,
+    ) -> StoredResult:
         """Optimize a recording on the bounded pool; the result becomes its latest.
+
+        Args:
+            export: the time law and speed of this result's exports (default: the demonstration's timing).
+            place: a new placement of the recording, saved with it before the optimization (None: unchanged).
 
         Raises:
             BusyError: max_running optimizations run and max_waiting wait already.
@@ -245,7 +294,9 @@ class Studio:
         start = time.perf_counter()
         with self._lock:
             generation = self._generation.get(recording_id, 0)
-        demo = self.demonstration(recording_id)
+        demo = self.demonstration(recording_id, config.semg_alignment)
+        if place is not None:
+            self.set_placement(recording_id, place)
         if not self._admitted.acquire(blocking=False):
             raise BusyError("the studio is busy with other optimizations; try again in a moment", 2.0)
         try:
@@ -267,6 +318,7 @@ class Studio:
             result=result,
             created=datetime.now(UTC).isoformat(timespec="milliseconds"),
             seconds=time.perf_counter() - start,
+            export=export or ExportConfig(),
         )
         with self._lock:
             if self._generation.get(recording_id, 0) != generation:
@@ -301,44 +353,124 @@ class Studio:
         """The latest optimization's trajectory."""
         return self.result(recording_id).result
 
-    def trajectory_csv(
-        self, recording_id: str, rate_hz: float | None = None, joints: bool = True, result_id: str | None = None
-    ) -> str:
-        """The trajectory CSV of an optimization (default the latest), at the demonstration's times or a rate."""
-        stored = self.result(recording_id, result_id)
-        key = (recording_id, stored.result_id, rate_hz, joints)
+    # Placement and robot-ready exports ---------------------------------------------------------
+
+    def placement(self, recording_id: str) -> Placement:
+        """Where the recording is placed in the robot's frame (saved with it; identity by default)."""
+        with self._lock:
+            if recording_id in self._placements:
+                return self._placements[recording_id]
+        saved = self.store.metadata(recording_id).get("placement")
+        return Placement.from_value(saved) if saved is not None else Placement()
+
+    def set_placement(self, recording_id: str, placement: Placement) -> Placement:
+        """Place a recording; saved in its metadata (kept in memory for a read-only sample)."""
+        placement = Placement.from_value(placement)
+        if self.store.is_sample(recording_id):
+            self.store.entry(recording_id)
+            with self._lock:
+                self._placements[recording_id] = placement
+        else:
+            self.store.update_metadata(recording_id, placement=placement.to_dict())
+        self._notify("placement", recording_id)
+        return placement
+
+    def _export_config(self, stored: StoredResult, export: ExportConfig | None, **overrides) -> ExportConfig:
+        base = export or stored.export.with_placement(self.placement(stored.recording_id))
+        values = {"rate_hz": base.rate_hz, "joints": base.joints} | overrides
+        return ExportConfig(base.time_law, base.speed, base.placement, values["rate_hz"], values["joints"])
+
+    def _cached(self, stored: StoredResult, key: tuple, build):
+        key = (stored.recording_id, stored.result_id, *key)
         with self._lock:
             cached = self._exports.get(key)
         if cached is not None:
             return cached
-        demo = stored.result.demonstration
-        times = sample_times(demo.t[0], demo.duration, rate_hz) if rate_hz is not None else None
-        columns = stored.result.sample(times)
-        if joints:
-            columns |= joint_columns(columns)
-        text = trajectory_csv(columns)
+        value = build()
         with self._lock:
-            if len(self._exports) > 64:
+            if len(self._exports) > 3 * EXPORTS_KEPT:
                 self._exports.clear()
-            if stored in self._history.get(recording_id, ()):  # not deleted meanwhile
-                self._exports[key] = text
-        return text
+            if stored in self._history.get(stored.recording_id, ()):  # not deleted meanwhile
+                self._exports[key] = value
+        return value
+
+    def trajectory(
+        self, recording_id: str, result_id: str | None = None, export: ExportConfig | None = None
+    ) -> RobotTrajectory:
+        """The robot-ready trajectory of an optimization (default the latest): placement, time law,
+        joints and limit ratios (app.robot.robot_trajectory).
+
+        Args:
+            export: how to export; default: the time law and speed of the optimization, at the
+                recording's current placement.
+        """
+        stored = self.result(recording_id, result_id)
+        config = self._export_config(stored, export)
+        return self._cached(stored, (config, "trajectory"), lambda: robot_trajectory(stored.result, config))
+
+    def report(self, recording_id: str, result_id: str | None = None, export: ExportConfig | None = None) -> dict:
+        """The optimization report with the export's keys (time_law, duration_s, limit_ratios, ...)."""
+        stored = self.result(recording_id, result_id)
+        return stored.report() | self.trajectory(recording_id, stored.result_id, export).report()
+
+    def trajectory_csv(
+        self,
+        recording_id: str,
+        rate_hz: float | None = None,
+        joints: bool = True,
+        result_id: str | None = None,
+        export: ExportConfig | None = None,
+    ) -> str:
+        """The trajectory CSV of an optimization (default the latest), at the timing's samples or a rate."""
+        stored = self.result(recording_id, result_id)
+        config = self._export_config(stored, export, rate_hz=rate_hz, joints=joints)
+        return self._cached(
+            stored,
+            (config, "csv"),
+            lambda: trajectory_csv(self.trajectory(recording_id, stored.result_id, config).columns),
+        )
+
+    def trajectory_mcap(
+        self,
+        recording_id: str,
+        rate_hz: float | None = None,
+        result_id: str | None = None,
+        export: ExportConfig | None = None,
+    ) -> bytes:
+        """The trajectory as ROS 2 MCAP (JointTrajectory and Path) of an optimization (default the latest)."""
+        from app.io.mcap import trajectory_mcap
+
+        stored = self.result(recording_id, result_id)
+        config = self._export_config(stored, export, rate_hz=rate_hz)
+
+        def build() -> bytes:
+            trajectory = self.trajectory(recording_id, stored.result_id, config)
+            metadata = {"recording_id": recording_id, "result_id": stored.result_id} | {
+                k: json.dumps(v) for k, v in trajectory.report().items()
+            }
+            return trajectory_mcap(
+                trajectory.columns, trajectory.joint_velocities, trajectory.joint_accelerations, metadata
+            )
+
+        return self._cached(stored, (config, "mcap"), build)
 
 
-_MODELS = threading.local()  # one Panda model per thread: exports never queue behind each other
+_PARSE_IN_PROCESS_CHARS = 4 * 2**20  # larger texts are parsed in a child process
+_PARSER: ProcessPoolExecutor | None = None
+_PARSER_LOCK = threading.Lock()
 
 
-def joint_columns(columns: dict) -> dict:
-    """q1..q7 of the simulated Panda following trajectory columns (inverse kinematics)."""
-    from app.robot import PandaModel, trajectory_ik
-    from app.splines.orientation import rotation_matrices
+def _parse(parse, text: str):
+    """parse(text), in a child process for large texts.
 
-    model = getattr(_MODELS, "model", None)
-    if model is None:
-        model = _MODELS.model = PandaModel()
-    positions = np.c_[columns["x"], columns["y"], columns["z"]]
-    rotations = None
-    if "qw" in columns:
-        rotations = rotation_matrices(np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]])
-    q = trajectory_ik(model, positions, rotations)
-    return {f"q{k + 1}": q[:, k] for k in range(7)}
+    Parsing millions of rows is Python work that holds the GIL; in a thread of this process it
+    would starve the server's event loop (the page and /api/health would stall for seconds).
+    """
+    global _PARSER
+    if len(text) < _PARSE_IN_PROCESS_CHARS:
+        return parse(text)
+    with _PARSER_LOCK:
+        if _PARSER is None:
+            _PARSER = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        pool = _PARSER
+    return pool.submit(parse, text).result()

@@ -91,10 +91,10 @@ class TakeRecorder:
         self.quaternion.append(xyzw[[3, 0, 1, 2]])
         self.stiffness.append(float(stiffness))
 
-    def demonstration(self, with_orientation: bool) -> Demonstration:
-        """The take as a demonstration with times from 0 (subtract ``t_start`` from aligned signals)."""
+    def demonstration(self, with_orientation: bool, on_clock: bool = False) -> Demonstration:
+        """The take as a demonstration: times from 0, or on the take's clock (``on_clock``, for live sEMG)."""
         return Demonstration(
-            np.arange(self.count) / self.rate_hz,
+            self.t if on_clock else np.arange(self.count) / self.rate_hz,
             np.array(self.position),
             np.array(self.quaternion) if with_orientation else None,
             stiffness=np.array(self.stiffness),

@@ -12,8 +12,6 @@ queue; the Studio (recordings, results, calibration) has its own lock.
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import json
 import logging
 import queue
@@ -28,6 +26,7 @@ from scipy.spatial.transform import Rotation
 from app.errors import TeachingError
 from app.gui import panels
 from app.gui.guidance import GUIDE_LAWS, GuidanceSession
+from app.gui.live_panel import build_live_panel
 from app.gui.parameters import config_parameters, panel_config, panel_values
 from app.gui.plots import phase_plot, result_plots
 from app.gui.recorder import TakeRecorder
@@ -50,6 +49,7 @@ MAX_CATCH_UP_S = 0.1  # after a stall, simulated time skips ahead at most this m
 TRAIL_EVERY = 5  # ticks between redraws of the recording trail
 GUI_TIME_BUDGET_S = 20.0
 PANEL_WIDTH_PX = 300
+LIVE_SOURCE = "live sEMG"
 
 
 def _same_config(a: OptimizationConfig, b: OptimizationConfig) -> bool:
@@ -103,9 +103,8 @@ class StudioGui:
         self._optimizer = Worker("studio-optimize", self._outcomes)
         self._jobs = Worker("studio-jobs", self._outcomes)
         self._execution_model: PandaModel | None = None  # the jobs thread's own model (Pinocchio data is not shared)
-        self._sources: dict[str, Callable[[], float | None]] = {}  # stiffness sources added by other panels
-        self.take_listeners: list[Callable[[str, TakeRecorder], None]] = []  # ("start" | "stop", recorder)
-        self.semg_for_take: Callable[[TakeRecorder], str | None] | None = None  # raw sEMG saved with a take
+        self._sources: dict[str, Callable[[], float | None]] = {}  # stiffness sources besides slider and replay
+        self._source = "slider"  # the stiffness source of the last tick
         self._build()
         studio.listeners.append(self._on_studio_event)
         studio.selection.listeners.append(self._on_selection)
@@ -131,8 +130,9 @@ class StudioGui:
         self.help = panels.help_panel(gui, self.intents)
         self.recording = panels.recording_panel(gui, self.intents, self._recording_ids())
         self.stiffness = panels.stiffness_panel(gui, self.intents, self._semg_ids())
-        if importlib.util.find_spec("app.gui.live_panel") is not None:  # live sEMG over LSL, when installed
-            importlib.import_module("app.gui.live_panel").build(gui, self)
+        with gui.add_folder("Live sEMG", expand_by_default=False):
+            self.live = build_live_panel(gui, self.studio)
+        self.add_stiffness_source(LIVE_SOURCE, self.live.stiffness)
         self.teach = panels.teach_panel(gui, self.intents)
         self.optimize = panels.optimize_panel(gui, self.intents)
         self.history = panels.history_panel(gui, self.intents)
@@ -219,6 +219,7 @@ class StudioGui:
             self.robot.update(self._q_display)
             self.stiffness.gauge.value = 100.0 * stiffness
             self._show_take()
+            self.live.refresh()
             self.updates += 1
         self._ticks += 1
 
@@ -340,15 +341,13 @@ class StudioGui:
             return
         self.recorder.stop()
         self.intents.set(recording=False)
-        demo = self.recorder.demonstration(with_orientation=self._orientation_taught)
-        semg = self.semg_for_take(self.recorder) if self.semg_for_take is not None else None
+        live = self._source == LIVE_SOURCE and self.live.stiffness() is not None
+        demo = self.recorder.demonstration(with_orientation=self._orientation_taught, on_clock=live)
         try:
-            if semg is None:
+            if live:  # with the raw sEMG of the take, both on the LSL clock
+                entry = self.studio.save_live_take(demo, name or "demonstration")
+            else:
                 entry = self.studio.save_demonstration(demo, name or "demonstration")
-            else:  # the raw sEMG of the take, on the take's clock (times from t_start)
-                from app.io import demonstration_csv
-
-                entry = self.studio.add_recording(demonstration_csv(demo), name or "demonstration", semg)
         except TeachingError as error:
             self._set_status(f"take not saved: {error}")
             return
@@ -490,6 +489,7 @@ class StudioGui:
     # ---------------------------------------------------------------- stiffness and the simulation
 
     def _stiffness(self, intents: dict, elapsed: float) -> float:
+        self._source = intents["source"]
         if intents["source"] in self._sources:
             sigma = self._sources[intents["source"]]()
             return float(intents["stiffness"]) if sigma is None else float(np.clip(sigma, 0.0, 1.0))
@@ -548,11 +548,9 @@ class StudioGui:
             self.robot.offer_rotation(self._orientation_taught)
         if intents["recording"] and not self.recorder.active:
             self.recorder.start(sim.time)
-            self._notify_take("start")
             self._set_status("recording a take: drag the hand, then Stop")
         elif not intents["recording"] and self.recorder.active:
             self.recorder.stop()
-            self._notify_take("stop")
             self._set_status(f"take stopped: {self.recorder.count} samples; name it and Save, or Discard")
             self.view.draw_trail(np.array(self.recorder.position) if self.recorder.count else None)
         if intents["target_position"] is not None:
@@ -570,10 +568,6 @@ class StudioGui:
                 self.recorder.add(p, R, stiffness)
         sim.hand.position = base
         self._q_display = sim.q
-
-    def _notify_take(self, event: str) -> None:
-        for listener in list(self.take_listeners):
-            listener(event, self.recorder)
 
     def _show_take(self) -> None:
         rec = self.recorder

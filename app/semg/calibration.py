@@ -24,7 +24,7 @@ _EXPECTED = 3  # the protocol asks for three contractions
 
 @dataclass(frozen=True)
 class Calibration:
-    """The calibration JSON of shared/CONTRACT.md.
+    """The calibration JSON of docs/formats.md.
 
     Attributes:
         e_max: max over time of sum_i e_i inside the contractions (eq. 2), in the envelope's unit.
@@ -130,7 +130,9 @@ def calibrate(signal: np.ndarray, rate_hz: float, mains_hz: float = 50.0) -> Cal
     signal = np.asarray(signal, dtype=float)
     _check_signal(signal, rate_hz)
     config = EmgChainConfig(rate_hz=rate_hz, mains_hz=mains_hz)
-    env = envelope(signal, config)
+    # e_max normalizes live (causal) envelopes too: take it from the causal envelope, whose plateau
+    # inside a contraction is the one a live stream reaches; the detection below re-centres it.
+    env = envelope(signal, config, alignment="causal")
     total = env.sum(axis=1)
     t = np.arange(signal.shape[0]) / rate_hz
     windows = _contractions(env, config)

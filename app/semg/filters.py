@@ -2,8 +2,13 @@
 
 Per channel: a 50 Hz notch (60 Hz selectable) against mains hum, a 20 Hz high-pass against
 baseline wander and motion artefacts, and the root mean square over a 200 ms running window. The
-chain is causal and keeps its state, so the same object serves a replayed recording and a live
-stream: feeding a recording in chunks gives the same envelope as feeding it whole.
+chain (:class:`EmgChain`) is causal and keeps its state, so the same object serves a replayed
+recording and a live stream: feeding a recording in chunks gives the same envelope as feeding it
+whole.
+
+A causal window ending at sample k describes the muscles half a window (100 ms) earlier. Offline,
+where the whole recording is at hand, :func:`envelope` centres the window on each sample instead
+(``alignment="centred"``, the default): the same filters, the same window length, no lag.
 """
 
 from __future__ import annotations
@@ -15,7 +20,11 @@ import scipy.signal
 
 from app.errors import InvalidParameterError, SignalError
 
-__all__ = ["EmgChain", "EmgChainConfig", "envelope"]
+__all__ = ["ALIGNMENTS", "EmgChain", "EmgChainConfig", "centred_rms", "envelope"]
+
+ALIGNMENTS = ("centred", "causal")
+
+_REBASE = 2**12  # samples between re-basings of the running sums (4 s at 1 kHz)
 
 
 @dataclass(frozen=True)
@@ -116,27 +125,78 @@ class EmgChain:
             raise SignalError("the sEMG signal holds NaN or inf")
         filtered, self._zi = scipy.signal.sosfilt(self._sos, chunk, axis=0, zi=self._zi)
         squares = filtered * filtered
+        # The running sums are re-based every _REBASE samples, counted from the first sample, so
+        # that they stay small however long a live stream runs (their rounding grows with their size);
+        # splitting at those samples keeps chunked and whole processing identical.
+        parts = []
+        start = 0
+        while start < len(squares):
+            stop = min(len(squares), start + _REBASE - self._count % _REBASE)
+            parts.append(self._rms(squares[start:stop]))
+            start = stop
+            if self._count % _REBASE == 0:
+                base = self._history[0].copy()
+                self._history -= base
+                self._total = self._total - base
+        return parts[0] if len(parts) == 1 else np.vstack(parts)
+
+    def _rms(self, squares: np.ndarray) -> np.ndarray:
+        """RMS over the last window of each of these squared, filtered samples (shape (k, channels))."""
         window = self.config.window_samples
-        # Window sums from cumulative sums carried across chunks: sequential additions in the
-        # same order whatever the chunking, so chunked and whole processing agree.
-        cumulative = self._total + np.cumsum(squares, axis=0)
+        k = squares.shape[0]
+        # Window sums from cumulative sums carried across chunks: the carried total is the first
+        # term of the running sum, so the additions are the same, in the same order, whatever the
+        # chunking, and chunked and whole processing agree to the bit (adding it afterwards did not).
+        cumulative = np.cumsum(np.vstack([self._total, squares]), axis=0)[1:]
         extended = np.vstack([self._history, cumulative])  # cumulative sums of the last window + chunk
-        lagged = extended[: chunk.shape[0]]
-        counts = np.minimum(self._count + np.arange(1, chunk.shape[0] + 1), window)
+        lagged = extended[:k]
+        counts = np.minimum(self._count + np.arange(1, k + 1), window)
         if self._count < window:
             # Before a full window has passed, the lag reaches back before the first sample.
-            lag_index = self._count + np.arange(1, chunk.shape[0] + 1) - window
+            lag_index = self._count + np.arange(1, k + 1) - window
             lagged = np.where((lag_index <= 0)[:, None], 0.0, lagged)
         mean_square = np.maximum(cumulative - lagged, 0.0) / counts[:, None]
         self._history = extended[-window:]
         self._total = cumulative[-1]
-        self._count += chunk.shape[0]
+        self._count += k
         return np.sqrt(mean_square)
 
 
-def envelope(signal: np.ndarray, config: EmgChainConfig) -> np.ndarray:
-    """The RMS envelope of a whole recording, shape (n, channels), through a fresh chain."""
+def envelope(signal: np.ndarray, config: EmgChainConfig, alignment: str = "centred") -> np.ndarray:
+    """The RMS envelope of a whole recording, shape (n, channels).
+
+    Args:
+        signal: Shape (n, channels) or (n,), raw sEMG.
+        config: the chain's parameters.
+        alignment: ``centred``: the RMS over the window centred on each sample (offline, no lag);
+            ``causal``: the window ending at each sample, exactly what a live stream gets from
+            :class:`EmgChain` (half a window late).
+    """
+    if alignment not in ALIGNMENTS:
+        raise InvalidParameterError(f"the sEMG alignment must be one of {' | '.join(ALIGNMENTS)}, got {alignment!r}")
     signal = np.asarray(signal, dtype=float)
     if signal.ndim == 1:
         signal = signal[:, None]
-    return EmgChain(config, signal.shape[1]).process(signal)
+    if alignment == "causal":
+        return EmgChain(config, signal.shape[1]).process(signal)
+    if signal.shape[0] and not np.isfinite(signal).all():
+        raise SignalError("the sEMG signal holds NaN or inf")
+    filtered = scipy.signal.sosfilt(config.sos(), signal, axis=0)  # the live chain's filters
+    return centred_rms(filtered, config.window_samples)
+
+
+def centred_rms(filtered: np.ndarray, window: int) -> np.ndarray:
+    """RMS over samples k - (window - 1) // 2 .. k + window // 2 (fewer at the ends), shape (n, channels).
+
+    Args:
+        filtered: Shape (n, channels), the filtered signal.
+        window: the window length in samples, >= 1.
+    """
+    n = filtered.shape[0]
+    cumulative = np.zeros((n + 1, filtered.shape[1]))
+    np.cumsum(filtered * filtered, axis=0, out=cumulative[1:])
+    k = np.arange(n)
+    low = np.clip(k - (window - 1) // 2, 0, n)
+    high = np.clip(k + window // 2 + 1, 0, n)
+    mean_square = (cumulative[high] - cumulative[low]) / (high - low)[:, None]
+    return np.sqrt(np.maximum(mean_square, 0.0))
