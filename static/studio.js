@@ -18,6 +18,7 @@ const FORM_KEYS = ["rho_min", "rho_max", "lambda", "constraint"];
 // Download formats: a new format (e.g. MCAP) is one more entry.
 const EXPORT_FORMATS = [
   { label: "trajectory CSV", file: "trajectory.csv", rate: true },
+  { label: "trajectory MCAP (ROS 2)", file: "trajectory.mcap", rate: true },
   { label: "report JSON", file: "report.json", rate: false },
 ];
 
@@ -301,7 +302,8 @@ $("download-button").addEventListener("click", async () => {
     link.click();
     link.remove();
     setTimeout(() => URL.revokeObjectURL(link.href), 10_000);
-    message.textContent = `downloaded ${link.download}`;
+    const unreachable = response.headers.get("x-first-unreachable");
+    message.textContent = `downloaded ${link.download}` + (unreachable ? `; out of the Panda's reach from ${unreachable}` : "");
   } catch (error) {
     message.textContent = `not downloaded: ${error.message}`;
     message.className = "error";

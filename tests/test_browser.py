@@ -210,10 +210,10 @@ def test_failed_upload_does_not_act_on_the_previous_recording(page, studio, tmp_
     page.wait_for_function("!document.getElementById('optimize-button').disabled", timeout=20_000)
 
 
-def test_out_of_reach_path_is_named_and_its_refused_download_is_shown(page, studio, tmp_path):
-    """A path beyond the Panda's reach is named in the scene's status; its refused CSV download is shown."""
-    t = np.linspace(0, 2, 201)
-    rows = ["t,x,y,z,stiffness"] + [f"{v:.2f},{1.4 + 0.1 * v:.4f},{0.05 * np.sin(v):.4f},0.3,0.5" for v in t]
+def test_out_of_reach_path_is_named_and_a_refused_download_is_shown(page, studio, tmp_path):
+    """A path beyond the Panda's reach is named in the scene's status; a download the server refuses is shown."""
+    t = np.linspace(0, 3000, 7)  # 3000 s: at 2000 Hz the export would be 6 million rows, over the export bound
+    rows = ["t,x,y,z,stiffness"] + [f"{v:.1f},{1.4 + 0.00005 * v:.4f},{0.05 * np.sin(v):.4f},0.3,0.5" for v in t]
     far = tmp_path / "far.csv"
     far.write_text("\n".join(rows) + "\n")
     page.set_input_files("#upload-form input[name=file]", str(far))
@@ -222,11 +222,14 @@ def test_out_of_reach_path_is_named_and_its_refused_download_is_shown(page, stud
     _until(lambda: (_scene(studio)["recording"] or "").startswith("far-away"), 30, "the upload to be shown")
     _until(lambda: "out of reach" in _scene(studio)["status"], 60, "the scene to name the out-of-reach samples")
     page.wait_for_function("!document.getElementById('download-button').disabled", timeout=30_000)
+    page.fill("#export-rate", "2000")
     page.click("#download-button")
     page.wait_for_function(
         "document.getElementById('download-message').textContent.startsWith('not downloaded')", timeout=60_000
     )
-    assert "reach" in page.locator("#download-message").inner_text()
+    assert "rows" in page.locator("#download-message").inner_text()
+    assert "download refused" in page.locator("#status").inner_text()
+    page.fill("#export-rate", "")
     page.locator("#recordings li", has_text=SAMPLE).first.click()
     _until(lambda: _scene(studio)["recording"] == SAMPLE, 30, "the sample again")
 

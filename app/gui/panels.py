@@ -43,7 +43,7 @@ __all__ = [
 NO_RECORDING = "(none)"
 STIFFNESS_SOURCES = ["slider", "sEMG replay"]  # the live-sEMG panel appends its own source
 # Export formats offered in the panel: label -> the suffix the Studio exports (a new format is one line).
-EXPORT_FORMATS = {"trajectory CSV": "csv", "report JSON": "json"}
+EXPORT_FORMATS = {"trajectory CSV": "csv", "trajectory MCAP (ROS 2)": "mcap", "report JSON": "json"}
 WORKSPACE_M = 2.0  # the hand may be dragged anywhere within this distance of the base [m]
 
 FIRST_RUN_GUIDE = """\

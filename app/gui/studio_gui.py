@@ -639,8 +639,7 @@ class StudioGui:
             rows.append(f"| J{k + 1} | {cells[0]} | {cells[1]} |")
         self.execute.figures.content = (
             f"**{recording_id}**, PAV error [mrad] / torque [N m]\n\n"
-            "| joint | demonstration | optimized |\n|---|---|---|\n"
-            + "\n".join(rows)
+            "| joint | demonstration | optimized |\n|---|---|---|\n" + "\n".join(rows)
         )
         self._set_status(f"{recording_id}: playing the {which} execution")
 
@@ -699,16 +698,14 @@ class StudioGui:
             return
         stored, studio = self.stored, self.studio
         parameters = config_parameters(stored.result.config)
-        if fmt == "csv":
-            name = download_name(stored.recording_id, stored.result_id, parameters, "trajectory.csv", rate)
-
-            def job():
-                return studio.trajectory_csv(stored.recording_id, rate, True, stored.result_id).encode()
-        else:
-            name = download_name(stored.recording_id, stored.result_id, parameters, "report.json")
-
-            def job():
-                return json.dumps(stored.report(), indent=2).encode()
+        rec, result_id = stored.recording_id, stored.result_id
+        exporters = {  # format -> (file suffix, whether the rate applies, the bytes)
+            "csv": ("trajectory.csv", True, lambda: studio.trajectory_csv(rec, rate, True, result_id).encode()),
+            "mcap": ("trajectory.mcap", True, lambda: studio.trajectory_mcap(rec, rate, result_id)),
+            "json": ("report.json", False, lambda: json.dumps(studio.report(rec, result_id), indent=2).encode()),
+        }
+        suffix, rated, job = exporters[fmt]
+        name = download_name(rec, result_id, parameters, suffix, rate if rated else None)
 
         self.export.message.content = f"Preparing `{name}`..."
         self._jobs.submit("download", job, tag=(client, name))
