@@ -46,8 +46,17 @@ def _get(url: str) -> dict | list:
         return json.loads(response.read())
 
 
+STUDIO: list = []  # the running studio, for failure messages
+
+
 def _until(check, timeout: float, what: str) -> None:
-    assert wait_for(check, timeout=timeout, interval=0.2), f"timed out after {timeout} s waiting for {what}"
+    if wait_for(check, timeout=timeout, interval=0.2):
+        return
+    detail = ""
+    if STUDIO:
+        scene = _get(f"{STUDIO[0].base}/api/scene")
+        detail = f"\nscene: {scene}\nserver output:\n{''.join(STUDIO[0].output[-40:])}"
+    pytest.fail(f"timed out after {timeout} s waiting for {what}{detail}")
 
 
 @pytest.fixture(scope="module")
@@ -61,6 +70,7 @@ def studio(tmp_path_factory):
         target=lambda: output.extend(line.decode(errors="replace") for line in process.process.stdout), daemon=True
     ).start()
     process.output = output
+    STUDIO[:] = [process]
     _until(lambda: (_get(f"{process.base}/api/scene").get("version") or 0) >= 1, 60, "the sample's first optimization")
     yield process, folder
     process.stop()

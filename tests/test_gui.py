@@ -224,7 +224,7 @@ def test_guidance_follows_switches_law_and_leaves_no_leftovers(studio_gui):
         wait_for(lambda: "Phase s" in gui.guide.text.content, what="the phase to be shown")
         gui.intents.set(guide_method="gn")
         wait_for(lambda: gui.snapshot()["guide_law"] == "gn", what="the law to switch")
-        assert "**gn**" in gui.guide.text.content
+        wait_for(lambda: "**gn**" in gui.guide.text.content, what="the panel to name the active law")
         gui.intents.set(mode="teach")
         wait_for(lambda: gui.snapshot()["mode"] == "teach", what="guidance to end")
         removed = {m.get("name") for m in client.receive(1.0) if m["type"] == "RemoveSceneNodeMessage"}

@@ -28,17 +28,6 @@ HAND_DAMPING = 20.0  # [N s/m]
 EDS_NEAR_M = 0.25  # draw osculating centres closer than this to the path [m]
 
 
-def _admittance_step(admittance: Admittance, x, x_dot, force, mu, dt):
-    """One step of the fixture's admittance (eq. 17), the fixture's own step when it offers one."""
-    step = getattr(admittance, "step", None)
-    if step is not None:
-        return step(x, x_dot, force, mu, dt)
-    # Semi-implicit Euler of M x'' + B x' + K (x - mu) = F, as app.fixture.run_guidance integrates it.
-    x_ddot = (force - admittance.damping * x_dot - admittance.stiffness * (x - mu)) / admittance.mass
-    x_dot = x_dot + dt * x_ddot
-    return x + dt * x_dot, x_dot
-
-
 class GuidanceSession:
     """One guidance run along a result's constrained spline.
 
@@ -87,7 +76,7 @@ class GuidanceSession:
         for _ in range(max(1, int(round(seconds / DT)))):
             force = HAND_STIFFNESS * (hand - self.x) - HAND_DAMPING * self.v
             state = self.law.step(self.x, self.v)
-            self.x, self.v = _admittance_step(self.admittance, self.x, self.v, force, self.path.position(state.s), DT)
+            self.x, self.v = self.admittance.step(self.x, self.v, force, self.path.position(state.s), DT)  # eq. (17)
             self.s, self.s_dot = state.s, state.s_dot
         self.q, _ = solve_ik(self.model, self.x, None, self.q, tolerance=1e-5, max_iterations=10)
         self.reference.position = self.path.position(self.s)
