@@ -149,7 +149,7 @@ class ResultView:
                     wireframe=True,
                 ),
             )
-        else:
+        elif np.ptp(demo.position, axis=0).max() > 0:  # a take that never moves has no tangent: no cylinders
             cylinder = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=16)
             positions, wxyz, radii, colours = cylinder_glyphs(demo.position, rho, *limits)
             self._put(

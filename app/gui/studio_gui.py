@@ -206,13 +206,13 @@ class StudioGui:
         intents, requests = self.intents.take()
         with self.server.atomic():
             for request in requests:
-                self._handle(request, intents)
+                self._isolated(self._handle, request, intents)
             while True:
                 try:
                     outcome = self._outcomes.get_nowait()
                 except queue.Empty:
                     break
-                self._apply(outcome)
+                self._isolated(self._apply, outcome)
             self._maybe_optimize(intents)
             stiffness = self._stiffness(intents, elapsed)
             self._step(intents, stiffness, elapsed)
@@ -224,6 +224,16 @@ class StudioGui:
         self._ticks += 1
 
     # ---------------------------------------------------------------- requests
+
+    def _isolated(self, handle, *args) -> None:
+        """Handle one request or outcome; a failure is reported and never drops the others of the tick."""
+        try:
+            handle(*args)
+        except TeachingError as error:
+            self._set_status(f"{self.demo_id or 'studio'}: {error}")
+        except Exception:  # a bug: keep its traceback, go on with the next request
+            logger.exception("studio request %r failed", args[0])
+            self._set_status("internal error (the traceback is in the log); the studio goes on")
 
     def _handle(self, request: Request, intents: dict) -> None:
         kind, value = request.kind, request.value
