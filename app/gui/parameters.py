@@ -1,0 +1,154 @@
+"""The optimization parameters as the panel shows them: units, defaults, ranges and checks.
+
+Every default, unit, help text and slider range is the declaration of the field in
+:class:`app.splines.OptimizationConfig` (:func:`app.parameters.specs`); this module only shows
+lambda on a log10 scale and words every refusal in the unit of the field the user typed in.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from app.errors import InvalidParameterError, TeachingError
+from app.parameters import ParameterSpec, specs
+from app.splines import ConstraintType, OptimizationConfig
+
+__all__ = ["PANEL_PARAMETERS", "PanelParameter", "ParameterError", "config_parameters", "panel_config", "panel_values"]
+
+_PANEL_FIELDS = ("rho_min", "rho_max", "rho_min_rot", "rho_max_rot", "lam")
+_PAIRS = (("rho_min", "rho_max"), ("rho_min_rot", "rho_max_rot"))
+_LOG_LAMBDA_FLOOR = -12.0
+# What each field does, for the tooltip (the declaration's help says what it is).
+_EFFECT = {
+    "rho_min": "The tube's narrowest radius, where you were stiffest (sigma = 1).",
+    "rho_max": "The tube's widest radius, where your arm was relaxed (sigma = 0).",
+    "rho_min_rot": "Taught orientations only: the narrowest orientation tolerance.",
+    "rho_max_rot": "Taught orientations only: the widest orientation tolerance.",
+    "lam": "Larger is smoother and farther from the demonstration (still inside the tube).",
+}  # lambda = 0 (no smoothing) is valid but has no log10: the slider stops here
+
+
+class ParameterError(InvalidParameterError):
+    """A panel value was refused; ``field`` names the config field it is about."""
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(message)
+        self.field = field
+
+
+@dataclass(frozen=True)
+class PanelParameter:
+    """One numeric field of the Optimize panel, from its declaration.
+
+    Attributes:
+        spec: the declared parameter.
+        label: the panel's label, with its unit.
+        low, high, step: the slider's range and step in the panel's unit.
+    """
+
+    spec: ParameterSpec
+    label: str
+    low: float
+    high: float
+    step: float
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def log(self) -> bool:
+        return self.spec.slider is None  # lambda: shown as log10
+
+    @property
+    def unit(self) -> str:
+        return "" if self.log else self.spec.display_unit
+
+    @property
+    def hint(self) -> str:
+        scale = " (log10 of lambda; paper: -5)" if self.log else f" [{self.unit}]"
+        return f"{self.spec.help}{scale}. {_EFFECT.get(self.name, '')}".strip()
+
+    def to_panel(self, value: float) -> float:
+        """The config value (SI) in the panel's unit."""
+        if self.log:
+            return math.log10(value) if value > 0 else _LOG_LAMBDA_FLOOR
+        return value * self.spec.display_scale
+
+    def to_config(self, value: float) -> float:
+        """The panel value in the config's unit (SI)."""
+        return 10.0**value if self.log else value / self.spec.display_scale
+
+    def text(self, value: float) -> str:
+        return f"{value:g} {self.unit}".strip()
+
+
+def _panel_parameter(spec: ParameterSpec) -> PanelParameter:
+    if spec.slider is not None:
+        low, high, step = spec.slider
+        return PanelParameter(spec, f"{spec.name} [{spec.display_unit}]", low, high, step)
+    low = math.log10(spec.low) if spec.low else _LOG_LAMBDA_FLOOR
+    high = math.log10(spec.high) if spec.high else 0.0
+    return PanelParameter(spec, f"log10 {spec.key}", max(low, _LOG_LAMBDA_FLOOR), high, 0.1)
+
+
+PANEL_PARAMETERS = tuple(_panel_parameter(s) for s in specs(OptimizationConfig) if s.name in _PANEL_FIELDS)
+_BY_NAME = {p.name: p for p in PANEL_PARAMETERS}
+
+
+def panel_values(config: OptimizationConfig | None = None) -> dict[str, float | str]:
+    """The panel's values for a config (default: the declared defaults), kept within the sliders."""
+    config = config or OptimizationConfig()
+    values: dict[str, float | str] = {}
+    for p in PANEL_PARAMETERS:
+        value = p.to_panel(getattr(config, p.name))
+        values[p.name] = round(min(max(value, p.low), p.high), 6)
+    values["constraint"] = ConstraintType(config.constraint).value
+    return values
+
+
+def panel_config(values: dict, base: OptimizationConfig | None = None) -> OptimizationConfig:
+    """The config for the panel's values, or a :class:`ParameterError` in the field's own unit.
+
+    Args:
+        values: panel values by config field name (mm, deg, log10 lambda) and ``constraint``.
+        base: the config whose other fields (time budget, uniform stiffness, ...) are kept.
+
+    Raises:
+        ParameterError: a value is not a finite number, is outside its slider, or rho_max < rho_min.
+    """
+    checked = {}
+    for p in PANEL_PARAMETERS:
+        value = values[p.name]
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(p.name, f"{p.label} must be a number, got {value!r}") from None
+        if not math.isfinite(value) or not p.low - 1e-9 <= value <= p.high + 1e-9:
+            raise ParameterError(
+                p.name, f"{p.label} must be between {p.text(p.low)} and {p.text(p.high)}, got {p.text(value)}"
+            )
+        checked[p.name] = value
+    for low_name, high_name in _PAIRS:
+        if checked[high_name] < checked[low_name]:
+            high, low = _BY_NAME[high_name], _BY_NAME[low_name]
+            raise ParameterError(
+                high_name,
+                f"{high.name} ({high.text(checked[high_name])}) must not be smaller than "
+                f"{low.name} ({low.text(checked[low_name])})",
+            )
+    chosen = {p.name: p.to_config(checked[p.name]) for p in PANEL_PARAMETERS}
+    chosen["constraint"] = values.get("constraint", "cylinder")
+    base_values = {f.name: getattr(base, f.name) for f in fields(OptimizationConfig)} if base else {}
+    try:
+        return OptimizationConfig(**(base_values | chosen))
+    except TeachingError as error:
+        raise ParameterError("constraint", str(error)) from error
+
+
+def config_parameters(config: OptimizationConfig) -> dict:
+    """The panel's parameters of a config by HTTP key, SI units (the shared selection's form)."""
+    out = {p.spec.key: float(getattr(config, p.name)) for p in PANEL_PARAMETERS}
+    out["constraint"] = ConstraintType(config.constraint).value
+    return out
