@@ -61,6 +61,8 @@ class Recording:
         has_semg: an sEMG file was stored with it.
         has_orientation: the demonstration has qw..qz.
         sample: a bundled, read-only sample.
+        stiffness_source: where its stiffness comes from: "semg" (its sEMG file), "stiffness" or
+            "tolerance" (its columns), or "uniform" (none: the optimization's uniform stiffness).
     """
 
     id: str
@@ -71,6 +73,7 @@ class Recording:
     has_semg: bool
     has_orientation: bool
     sample: bool = False
+    stiffness_source: str = "stiffness"
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -185,13 +188,15 @@ class RecordingStore:
             if cached and cached[0] == mtime:
                 return cached[1]
         meta = self._meta(recording_id, folder)
-        if not all(k in meta for k in ("n_samples", "duration_s", "has_orientation")):
+        if not all(k in meta for k in ("n_samples", "duration_s", "has_orientation", "stiffness_source")):
             demo = self.demonstration(recording_id)
             meta |= {
                 "n_samples": demo.n_samples,
                 "duration_s": demo.duration,
                 "has_orientation": demo.quaternion is not None,
+                "stiffness_source": demo.stiffness_source,
             }
+        has_semg = self._path(recording_id, "_semg.csv", folder).is_file()
         created = meta.get("created") or datetime.fromtimestamp(mtime / 1e9, UTC).isoformat(timespec="seconds")
         entry = Recording(
             id=recording_id,
@@ -199,9 +204,10 @@ class RecordingStore:
             n_samples=int(meta["n_samples"]),
             duration_s=float(meta["duration_s"]),
             created=str(created),
-            has_semg=self._path(recording_id, "_semg.csv", folder).is_file(),
+            has_semg=has_semg,
             has_orientation=bool(meta["has_orientation"]),
             sample=folder == self.samples,
+            stiffness_source="semg" if has_semg else str(meta["stiffness_source"]),
         )
         with self._lock:
             self._entries[recording_id] = (mtime, entry)
@@ -256,6 +262,7 @@ class RecordingStore:
                 "n_samples": demo.n_samples,
                 "duration_s": demo.duration,
                 "has_orientation": demo.quaternion is not None,
+                "stiffness_source": demo.stiffness_source,
             }
             try:
                 if semg_csv is not None:

@@ -125,7 +125,8 @@ def main(argv: list[str] | None = None) -> int:
         viser_url = f"http://{shown}:{server.get_port()}"
     app = create_app(studio, viser_url, scene_state=gui.snapshot if gui else None, policy=policy)
     print(f"Teaching studio ready in {time.perf_counter() - start:.1f} s: open http://{shown}:{args.port}/", flush=True)
-    uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
+    # An open page keeps an event stream open: give it 2 s, not forever, when the studio stops.
+    uvicorn.run(app, host=args.host, port=args.port, log_level="warning", timeout_graceful_shutdown=2)
     if gui is not None:
         gui.stop()
     studio.live.close()

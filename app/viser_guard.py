@@ -9,7 +9,9 @@ before viser sees it.
 
 from __future__ import annotations
 
+import contextlib
 import http
+import io
 import threading
 from contextlib import contextmanager
 
@@ -66,6 +68,7 @@ def guarded_viser_server(policy: OriginPolicy, **kwargs):
     """A started ``viser.ViserServer(**kwargs)`` whose HTTP and websocket handshakes obey the policy."""
     import viser
 
-    with _guarded_serve(policy):
-        # ViserServer binds its socket (calling serve) before its constructor returns.
+    # ViserServer binds its socket (calling serve) before its constructor returns; it prints its
+    # own banner even when not verbose, which would give the user a second address to open.
+    with _guarded_serve(policy), contextlib.redirect_stdout(io.StringIO()):
         return viser.ViserServer(**kwargs)

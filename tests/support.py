@@ -6,6 +6,7 @@ import os
 import socket
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -78,6 +79,10 @@ class StudioProcess:
         args: more command-line arguments.
         env: more environment variables.
         script: run this Python file instead of server.py (it must call app.server.main).
+
+    Attributes:
+        output: the server's output lines so far (read continuously, so a chatty server never
+            blocks on a full pipe; tests show the tail when they fail).
     """
 
     def __init__(
@@ -101,10 +106,15 @@ class StudioProcess:
             cwd=ROOT,
         )
         self.base = f"http://127.0.0.1:{self.port}"
+        self.output: list[str] = []
+        threading.Thread(target=self._drain, daemon=True).start()
         if not wait_for(self._healthy, timeout=60, interval=0.1):
             self.stop()
-            output = self.process.stdout.read().decode(errors="replace") if self.process.stdout else ""
-            raise RuntimeError(f"the studio did not start:\n{output[-2000:]}")
+            raise RuntimeError(f"the studio did not start:\n{''.join(self.output[-40:])}")
+
+    def _drain(self) -> None:
+        for line in self.process.stdout:
+            self.output.append(line.decode(errors="replace"))
 
     def _healthy(self) -> bool:
         if self.process.poll() is not None:

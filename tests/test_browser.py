@@ -13,7 +13,6 @@ import csv
 import io
 import json
 import os
-import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -21,23 +20,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from playwright.sync_api import sync_playwright  # the test extra installs it; a missing browser suite must fail
-from support import StudioProcess, wait_for
+from support import CHROMIUM, CHROMIUM_FLAGS, StudioProcess, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 SAMPLE = "obstacle_course_synthetic"
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--enable-unsafe-swiftshader",
-]
 SCREENSHOTS = os.environ.get("UPDATE_SCREENSHOT") == "1"
 
 
@@ -64,12 +51,7 @@ def studio(tmp_path_factory):
     if not Path(CHROMIUM).exists():
         pytest.fail(f"Chromium not found at {CHROMIUM}: apt-get install -y chromium (.ci/run does this)")
     folder = tmp_path_factory.mktemp("recordings")
-    process = StudioProcess(folder, gui=True)
-    output: list[str] = []  # drained, so a chatty server never blocks on a full pipe; shown on failure
-    threading.Thread(
-        target=lambda: output.extend(line.decode(errors="replace") for line in process.process.stdout), daemon=True
-    ).start()
-    process.output = output
+    process = StudioProcess(folder, gui=True)  # its output is drained and kept in process.output
     STUDIO[:] = [process]
     _until(lambda: (_get(f"{process.base}/api/scene").get("version") or 0) >= 1, 60, "the sample's first optimization")
     yield process, folder
@@ -80,7 +62,7 @@ def studio(tmp_path_factory):
 def page(studio):
     process, _ = studio
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
         page = browser.new_page(viewport={"width": 1280, "height": 800}, accept_downloads=True)
         page.goto(f"{process.base}/")
         page.wait_for_function("document.getElementById('status').textContent === 'ready'", timeout=30_000)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import threading
 import time
 import types
@@ -15,7 +14,7 @@ from app.lsl import set_scope
 
 set_scope("machine")  # before any LSL use in this process: nothing leaves the machine
 
-from support import RECORDINGS, free_port, wait_for  # noqa: E402
+from support import CHROMIUM, CHROMIUM_FLAGS, RECORDINGS, free_port, wait_for  # noqa: E402
 
 from app.gui.live_panel import build_live_panel  # noqa: E402
 from app.io import read_semg  # noqa: E402
@@ -23,18 +22,6 @@ from app.lsl import LiveLink, stream_file  # noqa: E402
 from app.semg import calibrate  # noqa: E402
 
 playwright_api = pytest.importorskip("playwright.sync_api", reason="install the test extra: pip install -e '.[test]'")
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--enable-unsafe-swiftshader",
-]
 
 
 @pytest.fixture
@@ -73,7 +60,7 @@ def test_chromium_connects_a_stream_and_the_gauge_moves(scene):
     player.start()
     try:
         with playwright_api.sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
             page = browser.new_page(viewport={"width": 1280, "height": 860})
             page.goto(f"http://127.0.0.1:{server.get_port()}/")
             refresh = page.get_by_role("button", name="Refresh", exact=True)

@@ -6,8 +6,9 @@ from typing import Annotated
 
 from fastapi import APIRouter, File, Form, Query, Request, UploadFile
 from fastapi.concurrency import run_in_threadpool
-from fastapi.responses import Response
+from fastapi.responses import JSONResponse, Response
 
+from app.api.trajectories import result_file_name
 from app.api.schema import HTTP_DEFAULT_BUDGET_S, MAX_HTTP_BUDGET_S, OptimizeRequest
 from app.api.trajectories import export_headers
 from app.api.uploads import read_upload
@@ -96,6 +97,10 @@ async def history(request: Request, recording_id: str) -> list[dict]:
 
 
 @router.get("/{recording_id}/report.json")
-async def report(request: Request, recording_id: str, result: ResultQuery = None) -> dict:
+async def report(request: Request, recording_id: str, result: ResultQuery = None) -> JSONResponse:
     """The report of an optimization: ``?result=ID``, or the latest (the last one to finish)."""
-    return await run_in_threadpool(_studio(request).report, recording_id, result)
+    studio = _studio(request)
+    stored = await run_in_threadpool(studio.result, recording_id, result)
+    body = await run_in_threadpool(studio.report, recording_id, stored.result_id)
+    name = result_file_name(stored, "report.json")
+    return JSONResponse(body, headers={"Content-Disposition": f'inline; filename="{name}"'})

@@ -17,6 +17,7 @@ from pydantic import BaseModel, Field
 
 from app.api.schema import PLACE_DESCRIPTION
 from app.robot import TIME_LAWS, ExportConfig, Placement
+from app.selection import download_name
 from app.splines import MAX_RATE_HZ
 
 __all__ = ["export_headers", "router"]
@@ -54,6 +55,18 @@ def _studio(request: Request):
     return request.app.state.studio
 
 
+def result_file_name(stored, suffix: str, rate_hz: float | None = None) -> str:
+    """The download name of one result's file: the recording, the result and its settings."""
+    config = stored.result.config
+    parameters = {
+        "rho_min": config.rho_min,
+        "rho_max": config.rho_max,
+        "lambda": config.lam,
+        "constraint": config.constraint.value,
+    }
+    return download_name(stored.recording_id, stored.result_id, parameters, suffix, rate_hz)
+
+
 async def _download(request: Request, recording_id: str, query: ExportQuery, suffix: str) -> Response:
     """One export (``suffix`` csv or mcap) of the stored result, with the query's overrides of its export config."""
     studio = _studio(request)
@@ -66,7 +79,7 @@ async def _download(request: Request, recording_id: str, query: ExportQuery, suf
     write = studio.trajectory_csv if suffix == "csv" else studio.trajectory_mcap
     body = await run_in_threadpool(write, recording_id, rate_hz=query.rate, result_id=stored.result_id, export=export)
     trajectory = await run_in_threadpool(studio.trajectory, stored.recording_id, stored.result_id, export)
-    name = f"{stored.recording_id}_{stored.result_id}_trajectory.{suffix}"
+    name = result_file_name(stored, f"trajectory.{suffix}", query.rate)
     headers = export_headers(trajectory.report()) | {
         "Content-Disposition": f'attachment; filename="{name}"',
         "X-Result-Id": stored.result_id,
