@@ -137,13 +137,6 @@ class Studio:
             current = self._calibration
         return current.calibration if isinstance(current, CalibrationResult) else current
 
-    @property
-    def calibration_result(self) -> CalibrationResult | None:
-        """The current calibration with its envelope (None if it was loaded from a bare JSON)."""
-        with self._lock:
-            current = self._calibration
-        return current if isinstance(current, CalibrationResult) else None
-
     def calibration_body(self) -> dict | None:
         """The calibration JSON with its warnings and envelope (for the page's plot), or None."""
         with self._lock:
