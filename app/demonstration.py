@@ -14,7 +14,9 @@ import numpy as np
 
 from app.errors import DemonstrationError
 
-__all__ = ["Demonstration", "ToleranceLimits"]
+__all__ = ["MAX_COORDINATE_M", "Demonstration", "ToleranceLimits"]
+
+MAX_COORDINATE_M = 100.0  # a robot cell is a few metres; larger coordinates are a unit mistake
 
 
 class ToleranceLimits(Protocol):
@@ -60,6 +62,13 @@ class Demonstration:
             raise DemonstrationError(f"position must have shape ({n}, 3) to match t, got {position.shape}")
         _check_finite("t", t)
         _check_finite("position", position)
+        far = np.abs(position) > MAX_COORDINATE_M
+        if far.any():
+            j = int(np.argmax(far.any(axis=1)))
+            raise DemonstrationError(
+                f"sample {j} is at {position[j].tolist()} m, farther than {MAX_COORDINATE_M:g} m from the robot's base "
+                "on an axis; positions are in metres (a file in millimetres must be divided by 1000)"
+            )
         steps = np.diff(t)
         if np.any(steps <= 0):
             j = int(np.argmax(steps <= 0)) + 1

@@ -301,7 +301,16 @@ class Studio:
             try:
                 remaining = config.time_budget_s - (time.perf_counter() - start)
                 budgeted = replace(config, time_budget_s=max(remaining, 1e-3))
-                result = self.optimizer.optimize(demo, budgeted)
+                try:
+                    result = self.optimizer.optimize(demo, budgeted)
+                except BudgetExceededError as error:
+                    waited = config.time_budget_s - remaining
+                    if waited < 0.5:
+                        raise
+                    raise BudgetExceededError(
+                        f"{error} (of the time budget of {config.time_budget_s:g} s, {waited:.1f} s went by "
+                        "waiting for other optimizations to finish)"
+                    ) from error
             finally:
                 self._slots.release()
         finally:
@@ -439,9 +448,7 @@ class Studio:
 
         def build() -> bytes:
             trajectory = self.trajectory(recording_id, stored.result_id, config)
-            metadata = {"recording_id": recording_id, "result_id": stored.result_id} | {
-                k: json.dumps(v) for k, v in trajectory.report().items()
-            }
+            metadata = {"recording_id": recording_id, "result_id": stored.result_id} | trajectory.report()
             return trajectory_mcap(
                 trajectory.columns, trajectory.joint_velocities, trajectory.joint_accelerations, metadata
             )

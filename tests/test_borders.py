@@ -384,3 +384,19 @@ def test_huge_quaternion_entries_are_normalized_not_500(client):
     assert report.status_code == 200
     reference = np.array(report.json()["orientation"]["reference_quaternion_wxyz"])
     np.testing.assert_allclose(np.abs(reference), [2**-0.5, 0, 0, 2**-0.5], atol=1e-9)
+
+
+def test_coordinates_in_the_wrong_unit_are_explained(client):
+    """x = 1e300 (or millimetres) is refused with the unit, not a solver failure."""
+    text = "t,x,y,z,stiffness\n" + "".join(f"{k},{1e300 if k == 2 else 0.4},0,0.3,0.5\n" for k in range(10))
+    response = _upload(client, text)
+    assert response.status_code == 422 and "positions are in metres" in response.json()["detail"]
+
+
+def test_malformed_json_is_named_as_such(client):
+    """A body that is not JSON says so, instead of a parser's location code."""
+    entry = _upload(client).json()
+    response = client.post(
+        f"/api/recordings/{entry['id']}/optimize", content=b"{not json", headers={"Content-Type": "application/json"}
+    )
+    assert response.status_code == 422 and "not valid JSON" in response.json()["detail"]

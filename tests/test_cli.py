@@ -175,3 +175,18 @@ def test_guide_writes_log_and_report(tmp_path, demo_file):
         assert key in data and np.isfinite(data[key])
     header, body = _read_csv(log)
     assert header[:4] == ["t", "s", "s_dot", "s_ddot"] and len(body) == 2000
+
+
+def test_guide_writes_null_for_figures_that_do_not_apply(tmp_path):
+    """Target following never nears an EDS: its near-EDS figures are null in valid JSON, exit 0."""
+    report = tmp_path / "g.json"
+    args = ["guide", "--scenario", "target-following", "--method", "gn", "--duration", "2"]
+    assert main([*args, "--out", str(tmp_path / "g.csv"), "--report", str(report)]) == 0
+    data = json.loads(report.read_text())
+    assert data["near_eds_fraction"] == 0.0 and data["force_angle_rate_p95_near_eds"] is None
+
+
+def test_serve_passes_its_options_to_the_server():
+    """`python -m app serve --help` is the server's own help (the same as server.py)."""
+    proc = run_app("serve", "--help")
+    assert proc.returncode == 0 and "--recordings" in proc.stdout and "--viser-port" in proc.stdout

@@ -1,6 +1,7 @@
 """The ROS 2 MCAP export: read back with mcap and mcap-ros2-support, equal to the CSV columns."""
 
 import io
+import json
 
 import numpy as np
 import pytest
@@ -54,7 +55,7 @@ def test_mcap_is_a_ros2_profile_file_with_standard_schemas(welding):
     assert schemas == {"trajectory_msgs/msg/JointTrajectory", "nav_msgs/msg/Path"}
     assert {ch.message_encoding for ch in summary.channels.values()} == {"cdr"}
     metadata = {m.name: m.metadata for m in reader.iter_metadata()}
-    assert metadata["trajectory"] == {"time_law": "x"}
+    assert {k: json.loads(v) for k, v in metadata["trajectory"].items()} == {"time_law": "x"}  # JSON text
     again = trajectory_mcap(welding.columns, welding.joint_velocities, welding.joint_accelerations, {"time_law": "x"})
     assert again == data  # the same trajectory gives the same bytes (no wall-clock times inside)
 

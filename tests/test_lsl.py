@@ -563,3 +563,12 @@ def test_a_take_late_in_a_long_session_replays_like_live(whole_course, calibrati
     for take in (50_000, 300_000, 590_000):
         replay = stiffness(EmgChain(EmgChainConfig(), 8).process(session[take - 5000 : take + 8000]), calibration.e_max)
         np.testing.assert_allclose(replay[5000:], live[take : take + 8000], rtol=0, atol=1e-9)
+
+
+def test_an_absurd_channel_range_is_refused_at_once():
+    """1-100000000 is a typing mistake: refused with the valid range, without building the list."""
+    from app.lsl.config import parse_channels
+
+    with pytest.raises(InvalidParameterError, match=r"within 1\.\.1024"):
+        parse_channels("1-100000000")
+    assert parse_channels("1-4,7") == (1, 2, 3, 4, 7)

@@ -38,6 +38,9 @@ ROUTERS = (recordings.router, trajectories.router, calibration.router, streams.r
 def _validation_message(error: RequestValidationError) -> str:
     parts = []
     for item in error.errors():
+        if item.get("type") == "json_invalid":
+            parts.append(f"the request body is not valid JSON ({item.get('ctx', {}).get('error', 'unreadable')})")
+            continue
         where = ".".join(str(p) for p in item.get("loc", []) if p not in ("body", "query", "path"))
         parts.append(f"{where or 'request'}: {item.get('msg', 'invalid')}")
     return "; ".join(parts) or "invalid request"

@@ -52,8 +52,9 @@ class HostOriginGuard:
         if not self.policy.host_allowed(_header(scope, b"host")):
             if scope["type"] == "websocket":
                 return await send({"type": "websocket.close", "code": 1008})
+            port = (scope.get("server") or ("", 8000))[1]
             return await _send_json(
-                send, 421, "this studio answers only to its own address (open it at http://127.0.0.1:PORT/)"
+                send, 421, f"this studio answers only to its own address: open it at http://127.0.0.1:{port}/"
             )
         state_changing = scope["type"] == "websocket" or scope.get("method") in _STATE_CHANGING
         if state_changing and not self.policy.origin_allowed(_header(scope, b"origin")):

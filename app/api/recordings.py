@@ -8,9 +8,8 @@ from fastapi import APIRouter, File, Form, Query, Request, UploadFile
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
-from app.api.trajectories import result_file_name
 from app.api.schema import HTTP_DEFAULT_BUDGET_S, MAX_HTTP_BUDGET_S, OptimizeRequest
-from app.api.trajectories import export_headers
+from app.api.trajectories import export_headers, result_file_name
 from app.api.uploads import read_upload
 from app.errors import InvalidParameterError
 from app.robot import ExportConfig, Placement

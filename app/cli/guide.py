@@ -3,8 +3,29 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from app.cli.options import positive_float
+
+MAX_DURATION_S = 600.0  # 10 minutes at 1 kHz
+
+
+def _duration(text: str) -> float:
+    value = positive_float(text)
+    if value > MAX_DURATION_S:
+        raise argparse.ArgumentTypeError(f"{text!r} is longer than {MAX_DURATION_S:g} s")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return value
+
 
 __all__ = ["register"]
 
@@ -23,8 +44,14 @@ def register(sub) -> None:
     guide.add_argument("--path", metavar="REPORT.json", help="use the optimized spline of this report as the fixture")
     guide.add_argument("--out", required=True, metavar="LOG.csv", help="write the time log here")
     guide.add_argument("--report", required=True, metavar="R.json", help="write the Table I figures here")
-    guide.add_argument("--duration", type=positive_float, metavar="S", help="length of the run [s]")
-    guide.add_argument("--seed", type=int, default=0, help="seed of the simulated user's tremor")
+    guide.add_argument(
+        "--duration",
+        type=_duration,
+        metavar="S",
+        help=f"length of the run [s], at most {MAX_DURATION_S:g} (the scenario's own: 12 s center reaching, "
+        "50 s target following)",
+    )
+    guide.add_argument("--seed", type=_seed, default=0, help="seed of the simulated user's tremor, >= 0 (0)")
     guide.set_defaults(handler=run)
 
 
@@ -38,6 +65,8 @@ def run(args: argparse.Namespace) -> None:
         path = ArcLengthPath.from_spline(_placed(read_report_spline(args.path), args.path))
     log, report, used = run_scenario(args.scenario, args.method, path, args.duration, seed=args.seed)
     report |= {"scenario": args.scenario, "method": args.method}
+    # A figure that does not apply to this run (e.g. near the EDS, when the run never comes near one) is null.
+    report = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in report.items()}
     atomic_write_text(args.out, trajectory_csv(log.columns()))
     write_json(args.report, report)
     print(

@@ -73,9 +73,8 @@ def run(args: argparse.Namespace) -> None:
         if Path(args.out).suffix.lower() == ".mcap":
             from app.io import trajectory_mcap
 
-            metadata = {k: str(v) for k, v in trajectory.report().items()}
             data = trajectory_mcap(
-                trajectory.columns, trajectory.joint_velocities, trajectory.joint_accelerations, metadata
+                trajectory.columns, trajectory.joint_velocities, trajectory.joint_accelerations, trajectory.report()
             )
             atomic_write_bytes(args.out, data)
         else:

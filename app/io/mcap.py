@@ -13,6 +13,7 @@ stores them.
 from __future__ import annotations
 
 import io
+import json
 
 import numpy as np
 
@@ -85,7 +86,7 @@ def trajectory_mcap(
     columns: dict[str, np.ndarray],
     joint_velocities: np.ndarray | None = None,
     joint_accelerations: np.ndarray | None = None,
-    metadata: dict[str, str] | None = None,
+    metadata: dict | None = None,
 ) -> bytes:
     """The MCAP file of a trajectory.
 
@@ -94,7 +95,7 @@ def trajectory_mcap(
             qw, qx, qy, qz, and q1..q7 [rad] (the joint trajectory is written when present).
         joint_velocities: Shape (k, 7) [rad/s], or None (then not written).
         joint_accelerations: Shape (k, 7) [rad/s^2], or None.
-        metadata: string pairs stored as the file's ``trajectory`` metadata record.
+        metadata: values stored as JSON text in the file's ``trajectory`` metadata record.
 
     Returns:
         The file's bytes.
@@ -140,7 +141,7 @@ def trajectory_mcap(
     schema = writer.register_msgdef("nav_msgs/msg/Path", PATH_SCHEMA)
     writer.write_message(PATH_TOPIC, schema, {"header": header, "poses": poses}, log_time=0, publish_time=0)
     if metadata:
-        writer.add_metadata("trajectory", {str(k): str(v) for k, v in metadata.items()})
+        writer.add_metadata("trajectory", {str(k): json.dumps(v, default=str) for k, v in metadata.items()})
     writer.finish()
     return buffer.getvalue()
 

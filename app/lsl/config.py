@@ -57,6 +57,9 @@ class LiveConfig:
             raise InvalidParameterError(f"gap_factor must be > 1 sample period, got {self.gap_factor}")
 
 
+MAX_CHANNEL = 1024  # no armband has more; bigger numbers are typing mistakes
+
+
 def parse_channels(text: str | None) -> tuple[int, ...] | None:
     """Channel numbers from text such as ``1-4,7`` (1 = the first channel); None for ``''`` or ``all``."""
     if text is None or str(text).strip().lower() in ("", "all"):
@@ -65,7 +68,12 @@ def parse_channels(text: str | None) -> tuple[int, ...] | None:
     try:
         for part in str(text).split(","):
             first, sep, last = part.strip().partition("-")
-            channels += list(range(int(first), int(last) + 1)) if sep else [int(first)]
+            low, high = int(first), int(last) if sep else int(first)
+            if not 1 <= low <= high <= MAX_CHANNEL:
+                raise InvalidParameterError(
+                    f"channel range {part.strip()[:40]!r} is not within 1..{MAX_CHANNEL} (low to high)"
+                )
+            channels += list(range(low, high + 1))
     except ValueError:
         raise InvalidParameterError(
             f"cannot read the channels {text!r}; write channel numbers from 1, e.g. 1-4,7 (or all)"

@@ -128,8 +128,8 @@ def calibrate(signal: np.ndarray, rate_hz: float, mains_hz: float = 50.0) -> Cal
         SignalError: empty, NaN, flat or saturated signal, or no contraction found.
     """
     signal = np.asarray(signal, dtype=float)
+    config = EmgChainConfig(rate_hz=rate_hz, mains_hz=mains_hz)  # refuses rates too low for sEMG first
     _check_signal(signal, rate_hz)
-    config = EmgChainConfig(rate_hz=rate_hz, mains_hz=mains_hz)
     # e_max normalizes live (causal) envelopes too: take it from the causal envelope, whose plateau
     # inside a contraction is the one a live stream reaches; the detection below re-centres it.
     env = envelope(signal, config, alignment="causal")
