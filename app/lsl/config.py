@@ -65,17 +65,17 @@ def parse_channels(text: str | None) -> tuple[int, ...] | None:
     if text is None or str(text).strip().lower() in ("", "all"):
         return None
     channels: list[int] = []
-    try:
-        for part in str(text).split(","):
-            first, sep, last = part.strip().partition("-")
+    for part in str(text).split(","):
+        first, sep, last = part.strip().partition("-")
+        try:
             low, high = int(first), int(last) if sep else int(first)
-            if not 1 <= low <= high <= MAX_CHANNEL:
-                raise InvalidParameterError(
-                    f"channel range {part.strip()[:40]!r} is not within 1..{MAX_CHANNEL} (low to high)"
-                )
-            channels += list(range(low, high + 1))
-    except ValueError:
-        raise InvalidParameterError(
-            f"cannot read the channels {text!r}; write channel numbers from 1, e.g. 1-4,7 (or all)"
-        ) from None
+        except ValueError:
+            raise InvalidParameterError(
+                f"cannot read the channels {str(text)[:60]!r}; write channel numbers from 1, e.g. 1-4,7 (or all)"
+            ) from None
+        if not 1 <= low <= high <= MAX_CHANNEL:
+            raise InvalidParameterError(
+                f"channel range {part.strip()[:40]!r} is not within 1..{MAX_CHANNEL} (low to high)"
+            )
+        channels += list(range(low, high + 1))
     return LiveConfig(channels=tuple(channels)).channels  # checks they are distinct and >= 1
