@@ -55,7 +55,10 @@ def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
         rate = measured if rate_hz is None else float(rate_hz)
     else:
         if rate_hz is None:
-            raise SignalError("the sEMG file has no t column; give its sampling rate (--semg-rate HZ)")
+            raise SignalError(
+                "the sEMG file has no t column; give its sampling rate "
+                "(--semg-rate HZ on the command line, the rate field over HTTP)"
+            )
         rate = float(rate_hz)
         if not np.isfinite(rate) or rate <= 0:
             raise InvalidParameterError(f"the sEMG rate must be > 0 Hz, got {rate_hz}")

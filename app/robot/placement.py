@@ -55,10 +55,13 @@ class Placement:
         try:
             values = [float(p) for p in parts]
         except ValueError:
-            raise InvalidParameterError(f"--place must be X,Y,Z[,YAW_DEG] numbers, got {text!r}") from None
+            raise InvalidParameterError(
+                f"the placement (--place, or place over HTTP) must be X,Y,Z[,YAW_DEG] numbers, got {text!r}"
+            ) from None
         if len(values) not in (3, 4):
             raise InvalidParameterError(
-                f"--place must be X,Y,Z[,YAW_DEG] (3 or 4 numbers), got {len(values)}: {text!r}"
+                f"the placement (--place, or place over HTTP) must be X,Y,Z[,YAW_DEG] (3 or 4 numbers), "
+                f"got {len(values)}: {text!r}"
             )
         return cls(tuple(values[:3]), values[3] if len(values) == 4 else 0.0)
 

@@ -171,7 +171,7 @@ def _frames(cache: FitCache, rho: np.ndarray, config: OptimizationConfig, descri
 def _spline_result(cache, problem, solution, approximating, constraints, config, search, solve_seconds) -> SplineResult:
     final = solution.control_points
     rho = constraints.tolerance
-    roughness = problem.roughness(final)
+    roughness = max(0.0, problem.roughness(final))  # an integral of a square: roundoff must not make it negative
     if solution.ratios is not None:  # the solve measured every sample already
         ratios = solution.ratios
         approximation = max(0.0, problem.quadratic_cost(final, config.lam) - config.lam * roughness)
