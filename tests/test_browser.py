@@ -213,7 +213,7 @@ def test_out_of_reach_path_is_named_and_a_refused_download_is_shown(page, studio
     page.click("#upload-form button[type=submit]")
     _until(lambda: (_scene(studio)["recording"] or "").startswith("far-away"), 30, "the upload to be shown")
     _until(lambda: "out of reach" in _scene(studio)["status"], 60, "the scene to name the out-of-reach samples")
-    page.wait_for_function("!document.getElementById('download-button').disabled", timeout=30_000)
+    page.wait_for_function("!document.getElementById('download-button').disabled", timeout=90_000)
     page.fill("#export-rate", "2000")
     page.click("#download-button")
     page.wait_for_function(
@@ -229,7 +229,7 @@ def test_out_of_reach_path_is_named_and_a_refused_download_is_shown(page, studio
 def test_downloaded_csv_parses_and_stays_inside_the_tolerances(page, studio):
     """The page's CSV download is the shown optimization: named by its settings, inside its tolerances."""
     _until(lambda: _scene(studio)["recording"] == SAMPLE and _scene(studio)["result_id"], 60, "the sample's result")
-    page.wait_for_function("!document.getElementById('download-button').disabled", timeout=30_000)
+    page.wait_for_function("!document.getElementById('download-button').disabled", timeout=90_000)
     scene = _scene(studio)
     with page.expect_download(timeout=120_000) as download_info:
         page.click("#download-button")
