@@ -569,6 +569,6 @@ def test_an_absurd_channel_range_is_refused_at_once():
     """1-100000000 is a typing mistake: refused with the valid range, without building the list."""
     from app.lsl.config import parse_channels
 
-    with pytest.raises(InvalidParameterError, match=r"within 1\.\.1024"):
+    with pytest.raises(InvalidParameterError, match=r"within 1\.\.1024: channel numbers >= 1"):
         parse_channels("1-100000000")
     assert parse_channels("1-4,7") == (1, 2, 3, 4, 7)

@@ -75,7 +75,8 @@ def parse_channels(text: str | None) -> tuple[int, ...] | None:
             ) from None
         if not 1 <= low <= high <= MAX_CHANNEL:
             raise InvalidParameterError(
-                f"channel range {part.strip()[:40]!r} is not within 1..{MAX_CHANNEL} (low to high)"
+                f"channel range {part.strip()[:40]!r} is not within 1..{MAX_CHANNEL}: "
+                "channel numbers >= 1, low to high"
             )
         channels += list(range(low, high + 1))
     return LiveConfig(channels=tuple(channels)).channels  # checks they are distinct and >= 1
