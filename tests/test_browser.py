@@ -215,7 +215,9 @@ def test_out_of_reach_path_is_named_and_a_refused_download_is_shown(page, studio
     _until(lambda: "out of reach" in _scene(studio)["status"], 60, "the scene to name the out-of-reach samples")
     page.wait_for_function("!document.getElementById('download-button').disabled", timeout=90_000)
     page.fill("#export-rate", "2000")
-    page.click("#download-button")
+    # The scene may still be re-optimizing the new recording (the button is off until its result is shown).
+    page.wait_for_function("!document.getElementById('download-button').disabled", timeout=90_000)
+    page.click("#download-button", timeout=90_000)
     page.wait_for_function(
         "document.getElementById('download-message').textContent.startsWith('not downloaded')", timeout=60_000
     )
