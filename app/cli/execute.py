@@ -6,6 +6,8 @@ import argparse
 
 import numpy as np
 
+from app.cli.options import add_place_option
+
 __all__ = ["register"]
 
 
@@ -20,11 +22,7 @@ def register(sub) -> None:
     exe.add_argument("demo", metavar="DEMO.csv", help="demonstration CSV")
     exe.add_argument("--report", metavar="REPORT.json", help="optimization report whose trajectory is also executed")
     exe.add_argument("--out", required=True, metavar="R.json", help="write the execution figures here")
-    exe.add_argument(
-        "--place",
-        metavar="X,Y,Z[,YAW_DEG]",
-        help="place the demonstration in the robot's frame first (rotation about z, then translation [m])",
-    )
+    add_place_option(exe)
     exe.set_defaults(handler=run)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.cli.options import add_config_options, positive_float
+from app.cli.options import add_config_options, add_place_option, positive_float
 
 __all__ = ["register"]
 
@@ -40,11 +40,7 @@ def register(sub) -> None:
     opt.add_argument("--report", metavar="REPORT.json", help="write the optimization report JSON here")
     opt.add_argument("--no-joints", action="store_true", help="leave out the q1..q7 columns (skips inverse kinematics)")
     add_config_options(opt, ExportConfig)
-    opt.add_argument(
-        "--place",
-        metavar="X,Y,Z[,YAW_DEG]",
-        help="place the demonstration in the robot's frame: rotate it by YAW_DEG about z, then move it by X,Y,Z [m]",
-    )
+    add_place_option(opt)
     opt.set_defaults(handler=run)
 
 

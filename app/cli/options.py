@@ -8,7 +8,7 @@ import math
 from app.errors import InvalidParameterError
 from app.parameters import specs
 
-__all__ = ["add_config_options", "positive_float"]
+__all__ = ["add_config_options", "add_place_option", "positive_float"]
 
 
 def _number(text: str) -> float:
@@ -41,6 +41,15 @@ def _checked(spec):
 
     convert.__name__ = spec.key  # argparse names the type in its messages
     return convert
+
+
+def add_place_option(parser: argparse.ArgumentParser) -> None:
+    """``--place X,Y,Z[,YAW_DEG]``: where the demonstration goes in the robot's frame (parsed by Placement.parse)."""
+    parser.add_argument(
+        "--place",
+        metavar="X,Y,Z[,YAW_DEG]",
+        help="place the demonstration in the robot's frame: rotate it by YAW_DEG about z, then move it by X,Y,Z [m]",
+    )
 
 
 def add_config_options(parser: argparse.ArgumentParser, cls: type, skip: tuple[str, ...] = ()) -> None:
