@@ -30,12 +30,14 @@ import scipy.linalg
 from app.errors import BudgetExceededError, InfeasibleError
 from app.splines.bspline import clamped_uniform_knots
 from app.splines.constraints import SampleConstraints
+from app.splines.moments import BinnedMoments
 from app.splines.smoothing import SplineFitProblem, basis_rows, combine_rows
 
 __all__ = ["FitCache", "SearchResult", "minimum_control_points"]
 
 _SINGULAR = object()
 _WITNESSES = 16  # samples kept per N: the fit's worst under the last constraints checked
+_COARSE = 256  # the first subset checked (with the previous N's witnesses): every 256th sample
 _STRIDE = 16  # the sparse subset checked before a full evaluation: every 16th sample
 
 
@@ -70,6 +72,15 @@ class FitCache:
         self._lock = threading.Lock()
         self.lock = threading.RLock()  # held by the optimization using these fits (optimizer.py)
         self.memo: dict = {}  # data derived from the samples alone (tangents), kept with the fits
+        self._moments: BinnedMoments | None = None
+
+    @property
+    def moments(self) -> BinnedMoments:
+        """The samples' binned power sums, from which every N's normal equations follow."""
+        with self._lock:
+            if self._moments is None:
+                self._moments = BinnedMoments.of(self.u, self.weights, self.points)
+            return self._moments
 
     @property
     def n_samples(self) -> int:
@@ -83,7 +94,7 @@ class FitCache:
             if problem is not None:
                 self._problems.move_to_end(n_control_points)
                 return problem
-        problem = SplineFitProblem(self.u, self.points, self.weights, n_control_points, self.degree)
+        problem = SplineFitProblem(self.u, self.points, self.weights, n_control_points, self.degree, self.moments)
         self._keep_problem(problem)
         return problem
 
@@ -228,8 +239,8 @@ def minimum_control_points(
     n_tried = 0
     workers = max(1, min(_WORKERS, n_max))
     candidates = range(max(n_start, cache.degree), n_max + 1)
-    stride = np.arange(0, cache.n_samples, _STRIDE)
-    hint: tuple[np.ndarray, ...] = (stride,)
+    subsets = _subsets(cache.n_samples)
+    previous: np.ndarray | None = None  # the witnesses of the N checked last
     pool = _pool() if workers > 1 else _Inline()
     position = 0
     while position < len(candidates):
@@ -241,8 +252,7 @@ def minimum_control_points(
                 position += skipped
                 if witness_best is not None and (best is None or witness_best[0] < best[0]):
                     best = witness_best
-                kept = cache.witnesses(candidates[position - 1] + 1)
-                hint = (stride, kept[0])
+                previous = cache.witnesses(candidates[position - 1] + 1)[0]
                 if position >= len(candidates):
                     break
         n = candidates[position]
@@ -252,7 +262,7 @@ def minimum_control_points(
             # the first feasible one is the answer, exactly as in a sequential scan.
             batch = [m for m in candidates[position : position + workers] if not cache.is_fitted(m + 1)]
             problems = dict(zip(batch, pool.map(lambda m: cache.fit(m + 1), batch), strict=True))
-        outcome = _check(cache, ratios, n, problems.get(n), hint)
+        outcome = _check(cache, ratios, n, problems.get(n), previous, subsets)
         n_tried += 1
         position += 1
         if outcome is not None:
@@ -262,7 +272,7 @@ def minimum_control_points(
             if best is None or ratio < best[0]:
                 best = (ratio, n, worst)
             kept = cache.witnesses(n + 1)
-            hint = (stride,) if kept is None else (stride, kept[0])  # for the next N
+            previous = None if kept is None else kept[0]
         if deadline is not None and time.perf_counter() > deadline:
             where = (
                 f"; the closest was N = {best[1]}, off by {best[0]:.3g}x at sample {best[2]} ({tolerance_of(best[2])})"
@@ -297,45 +307,54 @@ def _pool() -> ThreadPoolExecutor:
         return _POOL
 
 
+def _subsets(n_samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """The sparse subsets checked before a full evaluation: every _COARSE-th sample, every _STRIDE-th."""
+    return np.arange(0, n_samples, _COARSE), np.arange(0, n_samples, _STRIDE)
+
+
 def _check(
     cache: FitCache,
     constraints: SampleConstraints | Callable[[np.ndarray], np.ndarray],
     n: int,
     problem: SplineFitProblem | None,
-    hint: tuple[np.ndarray, ...],
+    previous: np.ndarray | None,
+    subsets: tuple[np.ndarray, np.ndarray],
 ) -> tuple[float, int, bool] | None:
     """(largest ratio found, its sample, whether every sample was evaluated), None if singular.
 
     A ratio above 1 at any sample proves the fit infeasible, so the cheap checks come first: the
-    witnesses kept for this N, then the hint samples (the previous N's witnesses and a sparse
-    subset, evaluated from their own basis values); only a fit that passes both is evaluated at
-    every sample.
+    witnesses kept for this N, then the previous N's witnesses with a coarse subset (the worst
+    samples of neighbouring N are mostly the same), then a sparse subset, each evaluated from its
+    own basis values; only a fit that passes them all is evaluated at every sample.
     """
     n_cp = n + 1
-    subsets = isinstance(constraints, SampleConstraints)
-    kept = cache.witnesses(n_cp)
-    if subsets and kept is not None:
-        r = constraints.ratios(kept[1], kept[0])
-        worst = int(np.argmax(r))
-        if r[worst] > 1.0:
-            return float(r[worst]), int(kept[0][worst]), False
-        hint = (*hint, kept[0])
-    hint = np.concatenate(hint)  # a repeated sample does no harm: any violation refutes
+    if isinstance(constraints, SampleConstraints):
+        kept = cache.witnesses(n_cp)
+        if kept is not None:
+            r = constraints.ratios(kept[1], kept[0])
+            worst = int(np.argmax(r))
+            if r[worst] > 1.0:
+                return float(r[worst]), int(kept[0][worst]), False
+        control_points = cache.approximating(n_cp)
+        if control_points is None:
+            return None
+        coarse, stride = subsets
+        first = [coarse] + [w for w in (previous, None if kept is None else kept[0]) if w is not None]
+        for samples in (np.concatenate(first), stride):  # a repeated sample does no harm
+            if problem is not None:
+                dev = problem.evaluate_at(samples, control_points) - cache.points[samples]
+            else:
+                dev = _evaluate_at(cache, n_cp, samples, control_points) - cache.points[samples]
+            r = constraints.ratios(dev, samples)
+            if r.max() > 1.0:
+                return _remember(cache, n_cp, samples, dev, r)
+        dev = (problem or cache.problem(n_cp)).deviations(control_points)
+        return _remember(cache, n_cp, None, dev, constraints.ratios(dev))
     control_points = cache.approximating(n_cp)
     if control_points is None:
         return None
-    if subsets:
-        if problem is not None:
-            dev = problem.evaluate_at(hint, control_points) - cache.points[hint]
-        else:
-            dev = _evaluate_at(cache, n_cp, hint, control_points) - cache.points[hint]
-        r = constraints.ratios(dev, hint)
-        if r.max() > 1.0:
-            return _remember(cache, n_cp, hint, dev, r)
-    problem = problem or cache.problem(n_cp)
-    dev = problem.deviations(control_points)
-    r = constraints.ratios(dev) if subsets else constraints(dev)
-    return _remember(cache, n_cp, None, dev, r)
+    dev = (problem or cache.problem(n_cp)).deviations(control_points)
+    return _remember(cache, n_cp, None, dev, constraints(dev))
 
 
 def _refuted_run(

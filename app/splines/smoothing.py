@@ -19,6 +19,7 @@ import scipy.sparse as sp
 from app.errors import InvalidParameterError
 from app.metrics import approximation_error
 from app.splines.bspline import BSpline, basis_functions, clamped_uniform_knots, roughness_matrix
+from app.splines.moments import BinnedMoments
 
 __all__ = ["SplineFitProblem", "basis_rows", "combine_rows", "derivative_rows", "smoothing_spline"]
 
@@ -43,7 +44,8 @@ class SplineFitProblem:
     weights: np.ndarray
     n_control_points: int
     degree: int = 3
-    spans: np.ndarray = field(init=False, repr=False)
+    moments: BinnedMoments | None = field(default=None, repr=False, compare=False)
+    _spans: np.ndarray | None = field(init=False, repr=False, default=None)
     _basis_t: np.ndarray | None = field(init=False, repr=False, default=None)
     _design: sp.csr_matrix | None = field(init=False, repr=False, default=None)
     _normal_band: np.ndarray = field(init=False, repr=False)
@@ -54,37 +56,27 @@ class SplineFitProblem:
     def __post_init__(self) -> None:
         p = self.degree
         n_cp = self.n_control_points
-        knots = clamped_uniform_knots(n_cp, p)
-        n_spans = n_cp - p
         uniform = p == 3 and n_cp >= 8 and self.u.shape[0] > 1 and bool(np.all(np.diff(self.u) >= 0))
-        if not uniform:
-            self.spans, self._basis_t = basis_rows(knots, self.u, p)
-            self._normal_band, self._moment = _normal_equations(self.spans - p, self._basis_t, self.weights,
-                                                                self.points, n_cp, p)  # fmt: skip
+        if uniform:
+            # Clamped uniform cubic knots: the normal equations from binned power sums of the local
+            # parameter (app.splines.moments), without the basis at every sample.
+            if self.moments is None:
+                self.moments = BinnedMoments.of(self.u, self.weights, self.points)
+            self._normal_band, self._moment = self.moments.normal_equations(n_cp)
             return
-        local = self.u * n_spans
-        index = np.clip(local.astype(np.int64), 0, n_spans - 1)  # as in basis_rows
-        self.spans = index + p
-        # The uniform spans (all but two at each end) from power sums of the local parameter t: the
-        # uniform cubic basis is a fixed polynomial in t, so sum_j w_j B_a(t_j) B_b(t_j) over a span is
-        # a fixed combination of sum_j w_j t_j^m (m <= 6), and likewise for the moments; the end
-        # spans from the basis values themselves.
-        lo, hi = np.searchsorted(index, 2), np.searchsorted(index, n_spans - 2)
-        band = np.zeros((p + 1, n_cp))
-        moment = np.zeros((n_cp, self.points.shape[1]))
-        if hi > lo:
-            _uniform_normal_equations(index[lo:hi], local[lo:hi] - index[lo:hi], self.weights[lo:hi],
-                                      self.points[lo:hi], band, moment)  # fmt: skip
-        for part in (slice(0, lo), slice(hi, None)):
-            if len(self.u[part]):
-                spans, rows = basis_rows(knots, self.u[part], p)
-                end_band, end_moment = _normal_equations(
-                    spans - p, rows, self.weights[part], self.points[part], n_cp, p
-                )
-                band += end_band
-                moment += end_moment
-        self._normal_band = band
-        self._moment = moment
+        knots = clamped_uniform_knots(n_cp, p)
+        self._spans, self._basis_t = basis_rows(knots, self.u, p)
+        self._normal_band, self._moment = _normal_equations(self._spans - p, self._basis_t, self.weights,
+                                                            self.points, n_cp, p)  # fmt: skip
+
+    @property
+    def spans(self) -> np.ndarray:
+        """Shape (n + 1,), the knot span of every sample (computed when first needed)."""
+        if self._spans is None:
+            n_spans = self.n_control_points - self.degree
+            index = np.clip((self.u * n_spans).astype(np.int64), 0, n_spans - 1)  # as in basis_rows
+            self._spans = index + self.degree
+        return self._spans
 
     @property
     def basis_t(self) -> np.ndarray:
@@ -220,45 +212,6 @@ class SplineFitProblem:
             mx[:-k] += band[p - k, k:][:, None] * x[k:]
             mx[k:] += band[p - k, k:][:, None] * x[:-k]
         return float(np.sum(x * mx) - 2.0 * np.sum(rhs * x) + self.memo[key])
-
-
-# The uniform cubic B-spline basis as polynomials in the span's local parameter t:
-# B_a(t) = sum_k _CUBIC[a, k] t^k (B_0 = (1 - t)^3 / 6, ..., B_3 = t^3 / 6).
-_CUBIC = np.array([[1, -3, 3, -1], [4, 0, -6, 3], [1, 3, 3, -3], [0, 0, 0, 1]], dtype=float) / 6.0
-_PAIRS = [(a, b) for a in range(4) for b in range(a, 4)]
-# B_a B_b = sum_m _PRODUCTS[pair, m] t^m, m = 0..6.
-_PRODUCTS = np.array([np.convolve(_CUBIC[a], _CUBIC[b]) for a, b in _PAIRS])
-
-
-def _uniform_normal_equations(
-    index: np.ndarray, t: np.ndarray, weights: np.ndarray, points: np.ndarray, band: np.ndarray, moment: np.ndarray
-) -> None:
-    """Add the uniform spans' share of B^T W B (banded) and B^T W q from power sums of t.
-
-    Args:
-        index: Shape (k,), sorted span indices (first control point of each sample's span).
-        t: Shape (k,), the local parameter in [0, 1].
-        weights, points: Shapes (k,) and (k, d).
-        band, moment: the accumulators, shapes (4, N + 1) and (N + 1, d).
-    """
-    dim = points.shape[1]
-    rows = np.empty((7 + 4 * dim, t.shape[0]))
-    rows[0] = weights
-    for m in range(1, 7):
-        np.multiply(rows[m - 1], t, out=rows[m])  # w t^m
-    for c in range(dim):
-        for k in range(4):
-            np.multiply(rows[k], points[:, c], out=rows[7 + 4 * c + k])  # w t^k q_c
-    starts = np.flatnonzero(np.r_[True, index[1:] != index[:-1]])
-    present = index[starts]
-    sums = np.add.reduceat(rows, starts, axis=1)
-    pair_sums = _PRODUCTS @ sums[:7]
-    for k, (a, b) in enumerate(_PAIRS):
-        band[3 - (b - a), present + b] += pair_sums[k]
-    for c in range(dim):
-        basis_moments = _CUBIC @ sums[7 + 4 * c : 7 + 4 * c + 4]  # (4, spans)
-        for a in range(4):
-            moment[present + a, c] += basis_moments[a]
 
 
 def _normal_equations(
