@@ -93,16 +93,20 @@ def _clarabel_objective(u, q, rho, n_control_points, kind, frames, lam):
     return float(np.sum(dev * dev) + lam * np.einsum("ad,ab,bd->", control, G, control))
 
 
+@pytest.mark.parametrize("warm_ratios", [False, True], ids=["ratios-evaluated", "ratios-screened"])
 @pytest.mark.parametrize("kind", list(ConstraintType))
-def test_constrained_solution_matches_clarabel_and_holds_everywhere(kind):
-    """Every sample is within (1 + 1e-6) rho_j and Clarabel's objective agrees to 1e-6 relative."""
+def test_constrained_solution_matches_clarabel_and_holds_everywhere(kind, warm_ratios):
+    """Every sample is within (1 + 1e-6) rho_j and Clarabel's objective agrees to 1e-6 relative, also
+    when the rounds screen the samples with the warm start's ratios instead of evaluating them all."""
     u, q, rho = _fixture()
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
     cache = FitCache(u, q, np.ones(len(u)))
     search = minimum_control_points(cache, lambda d: violation_ratios(d, rho, kind, frames), str)
     problem = cache.problem(search.n_control_points)
-    solution = solve_constrained(problem, LAM, rho, kind, frames, search.control_points)
+    warm = search.ratios if warm_ratios else None
+    solution = solve_constrained(problem, LAM, rho, kind, frames, search.control_points, warm_ratios=warm)
     ratios = violation_ratios(problem.deviations(solution.control_points), rho, kind, frames)
+    np.testing.assert_allclose(solution.ratios, ratios, rtol=1e-12, atol=1e-12)  # exact in the result
     assert ratios.max() <= 1 + 1e-6
     assert solution.optimal and solution.feasible
     # Constraints must really be active on this fixture, or the test proves nothing.
@@ -110,6 +114,33 @@ def test_constrained_solution_matches_clarabel_and_holds_everywhere(kind):
     assert violation_ratios(problem.deviations(unconstrained), rho, kind, frames).max() > 1.05
     reference = _clarabel_objective(u, q, rho, search.n_control_points, kind, frames, LAM)
     assert solution.objective == pytest.approx(reference, rel=1e-6)
+
+
+@pytest.mark.parametrize("kind", list(ConstraintType))
+def test_screened_ratios_bound_the_true_ones_and_are_exact_where_they_matter(kind):
+    """updated_ratios: never below the true ratio, and equal to it wherever the true one exceeds 0.95
+    (there the working set needs it), for moves of the spline from tiny to large."""
+    from app.splines.solve import _NEAR, _WorkingSetQP
+
+    u, q, rho = _fixture()
+    frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
+    constraints = SampleConstraints(rho, kind, frames, 1.5 if kind is ConstraintType.CYLINDER else 1.0)
+    problem = SplineFitProblem(u, q, np.ones(len(u)), 30)
+    qp = _WorkingSetQP(problem, LAM, constraints)
+    start = problem.solve(0.0)
+    known = qp.ratios(start)
+    rng = np.random.default_rng(3)
+    for scale in (1e-5, 1e-4, 1e-3, 5e-3):
+        moved = start + scale * rng.normal(size=start.shape)
+        moved[[0, -1]] = start[[0, -1]]
+        screened, exact = qp.updated_ratios(moved, start, known)
+        truth = qp.ratios(moved)
+        assert np.all(screened >= truth - 1e-12)
+        near = truth > _NEAR
+        np.testing.assert_allclose(screened[near], truth[near], rtol=1e-12)
+        if exact:
+            np.testing.assert_allclose(screened, truth, rtol=1e-12)
+        start, known = moved, screened  # bounds of bounds stay bounds
 
 
 def _solve_at(problem, rho, kind, frames, lam=LAM):

@@ -122,7 +122,12 @@ class TrajectoryOptimizer:
         problem = cache.problem(search.n_control_points)
         start = time.perf_counter()
         solution = solve_constrained(
-            problem, config.lam, constraints, warm_start=search.control_points, deadline=deadline
+            problem,
+            config.lam,
+            constraints,
+            warm_start=search.control_points,
+            deadline=deadline,
+            warm_ratios=search.ratios,
         )
         solve_seconds = time.perf_counter() - start
         paper = _spline_result(

@@ -43,19 +43,15 @@ def _constraint_matrix(
     p: int,
 ) -> tuple[sp.csc_matrix, np.ndarray]:
     """Rows s_i d_i^T (B_I(u_j) X - target_j), as A x - c with x the internal control points by axis."""
-    dim = directions.shape[1]
-    rows, cols, vals = [], [], []
-    for a in range(p + 1):
-        index = spans - p + a - 1  # column among the internal control points
-        keep = (index >= 0) & (index < n_interior)
-        for c in range(dim):
-            rows.append(np.flatnonzero(keep))
-            cols.append(c * n_interior + index[keep])
-            vals.append((directions[:, c] * basis_t[a] * scales)[keep])
-    matrix = sp.csc_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-        shape=(len(spans), dim * n_interior),
-    )
+    dim, m = directions.shape[1], len(spans)
+    # Row i holds, for every axis c and basis a, column c (N - 1) + (span - p + a - 1) when that control
+    # point is internal: built row by row in increasing column order (CSR), without sorting.
+    index = (spans - p - 1)[:, None] + np.arange(p + 1)  # (m, p + 1)
+    columns = (np.arange(dim)[None, :, None] * n_interior + index[:, None, :]).reshape(m, -1)
+    values = (directions[:, :, None] * (basis_t.T * scales[:, None])[:, None, :]).reshape(m, -1)
+    keep = np.tile((index >= 0) & (index < n_interior), (1, dim))
+    indptr = np.r_[0, np.cumsum(keep.sum(axis=1))]
+    matrix = sp.csr_matrix((values[keep], columns[keep], indptr), shape=(m, dim * n_interior)).tocsc()
     offset = scales * np.einsum("jc,jc->j", directions, target)
     return matrix, offset
 

@@ -203,6 +203,7 @@ class SearchResult:
         max_violation_ratio: its largest deviation / rho, <= 1.
         n_tried: how many values of N were checked.
         seconds: wall time of the search.
+        ratios: Shape (n + 1,), that spline's violation ratios at every sample (with sample constraints).
     """
 
     n_control_points: int
@@ -210,6 +211,7 @@ class SearchResult:
     max_violation_ratio: float
     n_tried: int
     seconds: float
+    ratios: np.ndarray | None = None
 
 
 def minimum_control_points(
@@ -266,9 +268,10 @@ def minimum_control_points(
         n_tried += 1
         position += 1
         if outcome is not None:
-            ratio, worst, full = outcome
-            if ratio <= 1.0 and full:
-                return SearchResult(n + 1, cache.approximating(n + 1), ratio, n_tried, time.perf_counter() - start)
+            ratio, worst, every = outcome
+            if ratio <= 1.0 and every is not None:
+                seconds = time.perf_counter() - start
+                return SearchResult(n + 1, cache.approximating(n + 1), ratio, n_tried, seconds, every)
             if best is None or ratio < best[0]:
                 best = (ratio, n, worst)
             kept = cache.witnesses(n + 1)
@@ -319,8 +322,8 @@ def _check(
     problem: SplineFitProblem | None,
     previous: np.ndarray | None,
     subsets: tuple[np.ndarray, np.ndarray],
-) -> tuple[float, int, bool] | None:
-    """(largest ratio found, its sample, whether every sample was evaluated), None if singular.
+) -> tuple[float, int, np.ndarray | None] | None:
+    """(largest ratio found, its sample, the ratios if every sample was evaluated), None if singular.
 
     A ratio above 1 at any sample proves the fit infeasible, so the cheap checks come first: the
     witnesses kept for this N, then the previous N's witnesses with a coarse subset (the worst
@@ -387,13 +390,14 @@ def _evaluate_at(cache: FitCache, n_cp: int, samples: np.ndarray, control_points
     return combine_rows(spans, rows, control_points)
 
 
-def _remember(cache, n_cp, samples, dev, r) -> tuple[float, int, bool]:
+def _remember(cache, n_cp, samples, dev, r) -> tuple[float, int, np.ndarray | None]:
+    """Keep the worst samples as this N's witnesses: (largest ratio, its sample, r if every sample)."""
     k = min(_WITNESSES, len(r))
     top = np.argpartition(r, len(r) - k)[len(r) - k :]
     chosen = top if samples is None else samples[top]
     cache.keep_witnesses(n_cp, chosen, dev[top].copy())
     worst = int(np.argmax(r))
-    return float(r[worst]), int(worst if samples is None else samples[worst]), samples is None
+    return float(r[worst]), int(worst if samples is None else samples[worst]), r if samples is None else None
 
 
 class _Inline:

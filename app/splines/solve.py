@@ -21,6 +21,7 @@ saying so), and then reports the N as infeasible.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
@@ -56,6 +57,7 @@ _SHRINK = 1e-8  # the QP aims slightly inside the tolerance, so rounding never l
 _CONVERGED = 1e-7  # a relaxation this close to feasible is accepted as the optimum
 _NEARLY = 1.05  # a QP spline this close to feasible: skip the next round's LP (it runs if the QP fails)
 _NEAR = 0.95  # samples above this ratio join the working set before they are violated
+_ROUNDING = 1e-9  # added to the bounds of updated_ratios, for the rounding of their arithmetic
 SOLVER_NAME = "casadi/piqp (working set)"
 
 
@@ -129,6 +131,7 @@ def solve_constrained(
     deadline: float | None = None,
     max_rounds: int = 60,
     along: float = 1.0,
+    warm_ratios: np.ndarray | None = None,
 ) -> ConstrainedSolution:
     """The constrained smoothing B-spline at a fixed number of control points.
 
@@ -144,6 +147,9 @@ def solve_constrained(
         deadline: time.perf_counter() value after which the solve stops.
         max_rounds: the largest number of working-set rounds.
         along: the cylinder's along-path half-length as a factor of rho_j (eq. 14).
+        warm_ratios: Shape (n + 1,), the warm start's violation ratios (or upper bounds of them), if
+            known: then the samples far inside their tolerance are not evaluated again (see
+            ``updated_ratios``).
 
     Raises:
         InfeasibleError: no spline with these N + 1 control points meets every constraint (proven
@@ -154,7 +160,7 @@ def solve_constrained(
     constraints = _constraints(tolerance, kind, frames, along)
     qp = _WorkingSetQP(problem, lam, constraints)
     try:
-        return _working_set_solve(qp, problem, lam, warm_start, deadline, max_rounds)
+        return _working_set_solve(qp, problem, lam, warm_start, deadline, max_rounds, warm_ratios)
     except _InfeasibleSignal as proof:
         worst = ", ".join(str(int(j)) for j in proof.samples[:5])
         raise InfeasibleError(
@@ -204,6 +210,7 @@ def decide_feasibility(
     qp.extend(control_points, ratios, cap=cap)
     qp.add_rows(prior_rows)
     solves = 0
+    previous = control_points  # the spline whose ratios are known
     near = False  # the last QP solution was within _NEARLY of feasible
     for rounds in range(1, max_rounds + 1):
         # The LP first: an infeasible working set is proven so at once, and the QP, which an
@@ -228,9 +235,12 @@ def decide_feasibility(
                     f"N + 1 = {problem.n_control_points}, although the phase-1 LP finds those rows feasible"
                 ) from None
         solves += 1
-        ratios = qp.ratios(control_points)
+        ratios, exact = qp.updated_ratios(control_points, previous, ratios)
+        previous = control_points
         near = ratios.max() <= _NEARLY
         if ratios.max() <= 1.0 + _CONVERGED:
+            if not exact:
+                ratios = qp.ratios(control_points)  # exact at every sample, for the result
             objective = problem.quadratic_cost(control_points, lam)
             solution = ConstrainedSolution(
                 control_points, objective, float(ratios.max()), True, rounds,
@@ -271,21 +281,23 @@ def _no_active_solution(problem, lam, control_points, ratios) -> ConstrainedSolu
     )
 
 
-def _working_set_solve(
-    qp, problem, lam, warm_start, deadline, max_rounds, cap=None, start=None, extended=False
-) -> ConstrainedSolution:
-    control_points = qp.unconstrained() if start is None else start
-    ratios = qp.ratios(control_points)
+def _working_set_solve(qp, problem, lam, warm_start, deadline, max_rounds, warm_ratios=None) -> ConstrainedSolution:
+    control_points = qp.unconstrained()
+    if warm_start is not None and warm_ratios is not None and warm_ratios.max() > _NEAR:
+        # (a warm start well inside every tolerance most likely leaves no constraint active, and then
+        # every ratio is needed exactly at once)
+        ratios, exact = qp.updated_ratios(control_points, warm_start, warm_ratios)
+    else:
+        ratios, exact = qp.ratios(control_points), True
     if ratios.max() <= 1.0:
-        return _no_active_solution(problem, lam, control_points, ratios)
+        return _no_active_solution(problem, lam, control_points, ratios if exact else qp.ratios(control_points))
     rounds = 0
     converged = False
     while rounds < max_rounds:
         if deadline is not None and time.perf_counter() > deadline:
             break
-        if not extended:
-            qp.extend(control_points, ratios, cap=cap)
-        extended = False
+        qp.extend(control_points, ratios)
+        previous = control_points
         try:
             control_points = qp.solve(control_points)
         except _QPFailedSignal as failure:
@@ -297,10 +309,12 @@ def _working_set_solve(
                 "although the phase-1 LP finds those rows feasible"
             ) from None
         rounds += 1
-        ratios = qp.ratios(control_points)
+        ratios, exact = qp.updated_ratios(control_points, previous, ratios)
         if ratios.max() <= 1.0 + _CONVERGED:
             converged = True
             break
+    if not exact:
+        ratios = qp.ratios(control_points)  # exact at every sample, for the result
     status = f"optimal after {rounds} working-set rounds" if converged else ""
     if not converged or ratios.max() > 1.0 + FEASIBILITY_TOLERANCE:
         if warm_start is None or qp.ratios(warm_start).max() > 1.0:
@@ -395,6 +409,41 @@ class _WorkingSetQP:
         r = self.constraints.ratios(self.problem.deviations(control_points))
         r[[0, -1]] = 0.0  # interpolated exactly by construction
         return r
+
+    def updated_ratios(
+        self, control_points: np.ndarray, previous: np.ndarray, previous_ratios: np.ndarray
+    ) -> np.ndarray:
+        """Ratios exact wherever they may exceed _NEAR, upper bounds below it elsewhere.
+
+        The basis is non-negative and sums to one, so a sample's deviation moves by at most the
+        largest move of its span's p + 1 control points, and its ratio by at most that times
+        ``_lipschitz``. Only the samples whose bound exceeds _NEAR are evaluated again: the rest can
+        neither be violated nor join the working set (extend takes ratios above _NEAR), so the
+        rounds are the same as with exact ratios everywhere, at a fraction of the cost.
+
+        Args:
+            control_points: Shape (N + 1, d), the new spline.
+            previous: Shape (N + 1, d), a spline whose ratios (or upper bounds) are known.
+            previous_ratios: Shape (n + 1,), those ratios, or upper bounds of them.
+        """
+        p = self.problem.degree
+        move = np.sqrt(np.sum((control_points - previous) ** 2, axis=1))
+        span_move = np.lib.stride_tricks.sliding_window_view(move, p + 1).max(axis=1)
+        bound = previous_ratios + (span_move[self.problem.spans - p] * self._lipschitz + _ROUNDING)
+        uncertain = np.flatnonzero(bound > _NEAR)
+        if len(uncertain) > bound.shape[0] // 4:
+            return self.ratios(control_points), True
+        dev = self.problem.evaluate_at(uncertain, control_points) - self.problem.points[uncertain]
+        bound[uncertain] = self.constraints.ratios(dev, uncertain)
+        bound[[0, -1]] = 0.0
+        return bound, False
+
+    @functools.cached_property
+    def _lipschitz(self) -> np.ndarray:
+        """Shape (n + 1,): the largest change of sample j's ratio per unit change of its deviation."""
+        rho = self.tolerance if self.tolerance.ndim == 1 else self.tolerance.min(axis=1)
+        factor = max(1.0, 1.0 / self.constraints.along) if self.kind is ConstraintType.CYLINDER else 1.0
+        return factor / rho
 
     def extend(
         self, control_points: np.ndarray, ratios: np.ndarray, cap: int | None = None, extra: np.ndarray | None = None
