@@ -229,4 +229,4 @@ def _to_casadi(matrix: sp.spmatrix) -> casadi.DM:
     matrix = sp.csc_matrix(matrix)
     matrix.sort_indices()
     sparsity = casadi.Sparsity(matrix.shape[0], matrix.shape[1], matrix.indptr.tolist(), matrix.indices.tolist())
-    return casadi.DM(sparsity, matrix.data)
+    return casadi.DM(sparsity, matrix.data.tolist())

@@ -386,11 +386,11 @@ class _WorkingSetQP:
         self._gradient = -2.0 * self.rhs.T.ravel()
 
     @property
-    def _hessian(self) -> casadi.DM:
+    def _hessian(self) -> tuple[casadi.DM, casadi.Sparsity]:
         key = ("qp_hessian", self._lam)
         if key not in self.problem.memo:  # built once per N and lambda, reused by every re-run
-            hessian = sp.block_diag([2.0 * _dense_band_to_sparse(self.band)] * self.dim, format="csc")
-            self.problem.memo[key] = _to_casadi(hessian)
+            hessian = _to_casadi(sp.block_diag([2.0 * _dense_band_to_sparse(self.band)] * self.dim, format="csc"))
+            self.problem.memo[key] = (hessian, hessian.sparsity())
         return self.problem.memo[key]
 
     @property
@@ -560,15 +560,16 @@ class _WorkingSetQP:
         n_rows = matrix.shape[0]
         bound = 1.0 - _SHRINK
         a_casadi = _to_casadi(matrix)
+        hessian, hessian_sparsity = self._hessian
         try:
             solver = casadi.conic(
                 "constrained_spline",
                 "piqp",
-                {"h": self._hessian.sparsity(), "a": a_casadi.sparsity()},
+                {"h": hessian_sparsity, "a": a_casadi.sparsity()},
                 options or _PIQP_OPTIONS,
             )
             out = solver(
-                h=self._hessian,
+                h=hessian,
                 g=self._gradient,
                 a=a_casadi,
                 lba=offset - bound,
