@@ -95,9 +95,11 @@ class BinnedMoments:
 
     @classmethod
     def of(cls, u: np.ndarray, weights: np.ndarray, points: np.ndarray) -> BinnedMoments:
-        """The binning for these samples: G near sqrt(64 n), a power of two, balances the bins'
-        work (O(G)) against the samples of cut bins (O(N n / G)) for N up to a few hundred."""
-        bins = 2 ** int(np.clip(np.round(np.log2(np.sqrt(64.0 * max(u.shape[0], 1)))), 4, 16))
+        """The binning for these samples: G near sqrt(64 n) balances the bins' work (O(G)) against the
+        samples of cut bins (O(N n / G)) for N up to a few hundred, and no fewer than about 25
+        samples per bin keep a bin's work below its samples' (measured on this project's machines)."""
+        n = max(u.shape[0], 1)
+        bins = 2 ** int(np.round(np.log2(max(1.0, min(np.sqrt(64.0 * n), n / 25.0)))))
         return cls(u, weights, points, bins)
 
     def normal_equations(self, n_control_points: int) -> tuple[np.ndarray, np.ndarray]:
