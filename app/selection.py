@@ -41,10 +41,17 @@ class Selection:
 
 
 class SharedSelection:
-    """The current :class:`Selection` under one lock, with listeners called after each change."""
+    """The current :class:`Selection` under one lock, with listeners called after each change.
+
+    Listeners hear of the changes one at a time and in the order of their versions, even when the
+    page (a server thread) and the panel (the GUI loop) change the selection at the same moment.
+    They are called outside the selection's lock (``get`` works in them) and must be quick: the
+    studio's only queue the change.
+    """
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
+        self._notify = threading.RLock()  # held from a change to its last listener: versions in order
         self._current = Selection()
         self.listeners: list = []  # called with the new Selection, outside the lock
 
@@ -57,6 +64,10 @@ class SharedSelection:
 
         Selecting another recording forgets the shown result unless one is given with it.
         """
+        with self._notify:
+            return self._update(source, changes)
+
+    def _update(self, source: str, changes: dict[str, Any]) -> Selection:
         with self._lock:
             current = self._current
             values = {k: v for k, v in changes.items() if k in ("recording_id", "parameters", "result_id")}

@@ -6,7 +6,7 @@
 const $ = (id) => document.getElementById(id);
 const state = {
   config: null, // GET /api/config
-  selection: { recording_id: null, parameters: {}, result_id: null },
+  selection: { recording_id: null, parameters: {}, result_id: null, version: -1 },
   recordings: [],
   blocked: null, // why the actions are disabled (e.g. a failed upload), or null
   errors: {}, // field key -> message
@@ -150,7 +150,12 @@ function showParameters(parameters) {
 
 // ------------------------------------------------------------------ selection
 
-function applySelection(selection) {
+function applySelection(selection, fresh = false) {
+  // Answers to PUT /api/selection and the server-sent events come on different connections, so an
+  // answer can arrive after the event of a newer change (the scene has meanwhile shown its result):
+  // the page keeps the newest selection by its version. A new event stream starts afresh (a
+  // restarted studio counts its versions from 0 again).
+  if (!fresh && selection.version < state.selection.version) { updateActions(); return; }
   // After a failed upload the actions stay disabled until a recording is chosen (here or in the scene).
   if (state.blocked && selection.recording_id !== state.selection.recording_id) state.blocked = null;
   state.selection = selection;
@@ -212,12 +217,16 @@ async function refreshRecordings() {
   updateActions();
 }
 
+let historyRequests = 0; // only the newest refresh draws: their answers may come back out of order
+
 async function refreshHistory() {
+  const request = ++historyRequests;
   const id = state.selection.recording_id;
   const body = document.querySelector("#history tbody");
   if (!id) { body.replaceChildren(); $("optimize-summary").textContent = state.blocked || ""; return; }
   let rows = [];
   try { rows = await api(`/api/recordings/${enc(id)}/history`); } catch (error) { rows = []; }
+  if (request !== historyRequests) return;
   body.replaceChildren();
   rows.forEach((row, k) => {
     const tr = document.createElement("tr");
@@ -371,13 +380,14 @@ $("calibration-form").addEventListener("submit", async (event) => {
 function listen() {
   const events = new EventSource("/api/events");
   const data = (event) => JSON.parse(event.data);
-  events.addEventListener("selection", (event) => applySelection(data(event)));
+  let opened = false; // the first event of each connection is the studio's current selection
+  events.addEventListener("selection", (event) => { applySelection(data(event), opened); opened = false; });
   for (const name of ["recording", "deleted"]) {
     events.addEventListener(name, () => refreshRecordings().catch((error) => status(error.message, true)));
   }
   events.addEventListener("optimized", (event) => { if (data(event).recording_id === state.selection.recording_id) refreshHistory(); });
   events.addEventListener("calibration", () => api("/api/calibration").then(showCalibration).catch(() => {}));
-  events.onopen = () => document.body.classList.remove("offline");
+  events.onopen = () => { opened = true; document.body.classList.remove("offline"); };
   events.onerror = () => document.body.classList.add("offline"); // EventSource reconnects by itself
 }
 

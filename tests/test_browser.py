@@ -247,6 +247,46 @@ def test_downloaded_csv_parses_and_stays_inside_the_tolerances(page, studio):
     assert np.all(deviation <= scene["rho_max"] * (1 + 1e-6))
 
 
+def test_a_late_answer_never_undoes_the_newer_selection(page, studio):
+    """The answer to the page's PUT /api/selection may arrive after the event of the scene's newer result.
+
+    The page chooses the far-away recording; its answer (that recording, no result yet) is held back
+    until the scene has optimized it and the page has heard so; then the late answer arrives. The page
+    keeps the newest selection: Download stays on, for the result the scene shows.
+    """
+    far = next(e for e in _get(f"{studio[0].base}/api/recordings") if e["id"].startswith("far-away"))
+    held = []
+
+    def hold(route):  # runs inside the Playwright calls below
+        if route.request.method == "PUT":
+            held.append((route, route.fetch()))  # the studio has changed the selection; its answer waits
+        else:
+            route.continue_()
+
+    page.route("**/api/selection", hold)
+    shows_far = (  # the scene's result for the far-away recording has reached the page
+        f"document.querySelector('#recordings li.selected')?.dataset.id === '{far['id']}'"
+        " && !document.getElementById('download-button').disabled"
+    )
+    try:
+        page.locator("#recordings li", has_text=far["name"]).first.click()
+        # page.evaluate, not a sleep, between the polls: Playwright runs the route handler only inside its calls
+        _until(lambda: page.evaluate(shows_far), 60, "the page to show the far-away recording's result")
+        scene = _scene(studio)
+        assert len(held) == 1 and scene["recording"] == far["id"] and scene["result_id"]
+        route, answer = held[0]
+        route.fulfill(response=answer)
+        answered = f"document.getElementById('status').textContent === 'selected {far['name']}'"
+        _until(lambda: page.evaluate(answered), 20, "the late answer to reach the page")
+        assert page.evaluate(shows_far), "the late answer undid the newer selection"
+        summary = page.locator("#optimize-summary")
+        _until(lambda: scene["result_id"] in summary.inner_text(), 20, "the page to name the scene's result")
+    finally:
+        page.unroute("**/api/selection")
+    page.locator("#recordings li", has_text=SAMPLE).first.click()
+    _until(lambda: _scene(studio)["recording"] == SAMPLE and _scene(studio)["result_id"], 60, "the sample's result")
+
+
 def test_teach_take_is_100_hz_and_the_page_list_refreshes(page, studio):
     """Record and Save in the panel after minutes of uptime: 10 ms steps, and the page lists it at once."""
     process, folder = studio

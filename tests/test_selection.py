@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 import threading
 import urllib.request
 
@@ -74,3 +75,31 @@ def test_the_page_hears_of_an_upload_through_server_sent_events(tmp_path):
         stream.close()
     finally:
         server.stop()
+
+
+def test_listeners_hear_of_concurrent_changes_in_version_order():
+    """The page's threads and the panel's loop change the selection at once: every listener hears each
+    version once and in order (the page keeps the newest version it has heard of)."""
+    from app.selection import SharedSelection
+
+    selection = SharedSelection()
+    heard: list[int] = []
+    selection.listeners.append(lambda s: heard.append(s.version))
+    start = threading.Barrier(8)
+
+    def change(k: int) -> None:
+        start.wait()
+        for n in range(200):
+            selection.update(f"thread {k}", result_id=f"{k}-{n}")
+
+    threads = [threading.Thread(target=change, args=(k,)) for k in range(8)]
+    switch = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # the threads take turns as often as they can
+    try:
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+    finally:
+        sys.setswitchinterval(switch)
+    assert heard == list(range(1, 8 * 200 + 1))

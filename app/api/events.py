@@ -2,7 +2,8 @@
 
 ``GET /api/events`` is an ``text/event-stream`` of events named ``recording``, ``deleted``,
 ``optimized``, ``calibration`` (data: ``{"recording_id": ...}``) and ``selection`` (data: the
-selection), with a comment line every 15 s to keep the connection open.
+selection; each stream sends the current one first, then every newer one in version order), with a
+comment line every 15 s to keep the connection open.
 """
 
 from __future__ import annotations
@@ -29,29 +30,37 @@ async def events(request: Request) -> StreamingResponse:
     """The studio's changes as server-sent events."""
     studio = request.app.state.studio
     loop = asyncio.get_running_loop()
-    queue: asyncio.Queue[str] = asyncio.Queue(QUEUE_LIMIT)
+    queue: asyncio.Queue[tuple[int | None, str]] = asyncio.Queue(QUEUE_LIMIT)  # (selection version, frame)
 
-    def put(frame: str) -> None:
+    def put(item: tuple[int | None, str]) -> None:
         if not queue.full():
-            queue.put_nowait(frame)
+            queue.put_nowait(item)
 
     def on_studio(event: str, recording_id: str | None) -> None:  # any thread
-        loop.call_soon_threadsafe(put, _frame(event, {"recording_id": recording_id}))
+        loop.call_soon_threadsafe(put, (None, _frame(event, {"recording_id": recording_id})))
 
-    def on_selection(selection) -> None:  # any thread
-        loop.call_soon_threadsafe(put, _frame("selection", selection.to_dict()))
+    def on_selection(selection) -> None:  # any thread; the selection calls its listeners in version order
+        loop.call_soon_threadsafe(put, (selection.version, _frame("selection", selection.to_dict())))
 
     studio.listeners.append(on_studio)
     studio.selection.listeners.append(on_selection)
 
     async def stream():
         try:
-            yield _frame("selection", studio.selection.get().to_dict())
+            current = studio.selection.get()
+            shown = current.version  # a change queued before this first frame is older: never sent after it
+            yield _frame("selection", current.to_dict())
             while not await request.is_disconnected():
                 try:
-                    yield await asyncio.wait_for(queue.get(), HEARTBEAT_S)
+                    version, frame = await asyncio.wait_for(queue.get(), HEARTBEAT_S)
                 except TimeoutError:
                     yield ": still here\n\n"
+                    continue
+                if version is not None:
+                    if version <= shown:
+                        continue
+                    shown = version
+                yield frame
         finally:
             studio.listeners.remove(on_studio)
             studio.selection.listeners.remove(on_selection)
