@@ -79,3 +79,16 @@ def test_search_with_sample_constraints_equals_a_brute_force_scan(kind):
         expected = _brute_force_n(u, q, rho, kind, frames)
         found = minimum_control_points(cache, SampleConstraints(rho, kind, frames), str)
         assert found.n_control_points == expected
+
+
+def test_bins_wider_than_a_span_keep_their_accuracy():
+    """Bursts of samples (a bin's samples inside one span, far from the bin's left edge) with many
+    more spans than bins: the shift to the span's parameter must not cancel."""
+    rng = np.random.default_rng(0)
+    u = np.sort(np.r_[0.0, 1.0, rng.uniform(0.2, 0.2001, 1000), rng.uniform(0.7, 0.7001, 998)])
+    w, q = np.ones(len(u)), np.c_[np.sin(3 * u), np.cos(2 * u), u]
+    for n_control_points in (100, 1000, 1999):
+        band, rhs = BinnedMoments(u, w, q, 64).normal_equations(n_control_points)
+        ref_band, ref_rhs = _reference(u, w, q, n_control_points)
+        np.testing.assert_allclose(band, ref_band, rtol=0, atol=1e-12 * np.abs(ref_band).max())
+        np.testing.assert_allclose(rhs, ref_rhs, rtol=0, atol=1e-12 * np.abs(ref_rhs).max())

@@ -6,9 +6,10 @@ fixed sets on the two spans at each end), so the span's share of B^T W B and B^T
 combination of the power sums sum_j w_j t_j^m (m <= 6) and sum_j w_j q_j t_j^m (m <= 3).
 
 The samples are sorted into G fine bins of u once, and each bin keeps its power sums in its own
-local parameter s (u = (b + s) / G). For a given N, a bin that lies inside one knot span has
-t = delta + r s with r = (N - 2) / G, so its power sums in t follow from its own by the binomial
-theorem (delta and r s are both at most about 1, so nothing cancels); only the samples of the
+local parameter s (u = (u_first + s) / G, u_first the bin's first sample). For a given N, a bin
+that lies inside one knot span has t = delta + r s with r = (N - 2) / G, so its power sums in t
+follow from its own by the binomial theorem (delta, the first sample's t, is in [0, 1] and r s is
+at most 1, whatever r, so nothing cancels); only the samples of the
 few bins that a knot cuts are summed one by one. One N then costs O(G + N n / G) instead of
 O(n): at 57,000 samples and N = 200, a few thousand samples instead of 57,000.
 """
@@ -76,12 +77,15 @@ class BinnedMoments:
         self.bins = bins
         scaled = u * bins
         self.bin_of = np.clip(scaled.astype(np.int64), 0, bins - 1)
-        s = scaled - self.bin_of
         self.starts = np.searchsorted(self.bin_of, np.arange(bins + 1))
         occupied = np.flatnonzero(self.starts[1:] > self.starts[:-1])
         self.occupied = occupied
         self.first = self.starts[occupied]
         self.last = self.starts[occupied + 1] - 1
+        # Each bin's power sums about its own first sample (s in [0, 1)), so that for a bin inside one
+        # knot span t = delta + r s has delta = t of that first sample in [0, 1] and r s <= 1 for any r.
+        self.origin = scaled[self.first]
+        s = scaled - scaled[self.starts[self.bin_of]]
         dim = points.shape[1]
         rows = np.empty((_POWERS + (_DEGREE + 1) * dim, u.shape[0]))
         _power_rows(s, weights, points, rows)
@@ -120,7 +124,7 @@ class BinnedMoments:
         if whole.any():
             span = span_first[whole]
             r = n_spans / self.bins
-            delta = self.occupied[whole] * r - span  # t at the bin's left edge
+            delta = self.origin[whole] * r - span  # t at the bin's first sample, in [0, 1]
             t_power = _shifted(self.power[:, whole], delta, r, _POWERS)  # (7, bins)
             t_moment = _shifted(self.moment[:, whole], delta, r, _DEGREE + 1)  # (4 d, bins)
             starts = np.flatnonzero(np.r_[True, span[1:] != span[:-1]])

@@ -73,10 +73,14 @@ class FitCache:
         self.lock = threading.RLock()  # held by the optimization using these fits (optimizer.py)
         self.memo: dict = {}  # data derived from the samples alone (tangents), kept with the fits
         self._moments: BinnedMoments | None = None
+        self._binned = degree == 3 and u.shape[0] > 1 and bool(np.all(np.diff(u) >= 0))
 
     @property
-    def moments(self) -> BinnedMoments:
-        """The samples' binned power sums, from which every N's normal equations follow."""
+    def moments(self) -> BinnedMoments | None:
+        """The samples' binned power sums, from which every N's normal equations follow (None where
+        they do not apply: another degree than 3, or unsorted u)."""
+        if not self._binned:
+            return None
         with self._lock:
             if self._moments is None:
                 self._moments = BinnedMoments.of(self.u, self.weights, self.points)
@@ -337,7 +341,7 @@ def _check(
             r = constraints.ratios(kept[1], kept[0])
             worst = int(np.argmax(r))
             if r[worst] > 1.0:
-                return float(r[worst]), int(kept[0][worst]), False
+                return float(r[worst]), int(kept[0][worst]), None
         control_points = cache.approximating(n_cp)
         if control_points is None:
             return None
