@@ -346,3 +346,44 @@ def test_cylinder_along_factor_scales_the_axial_limit_only(along):
     radial = np.hypot(np.sum(e * frames[1], axis=1), np.sum(e * frames[2], axis=1))
     assert np.all(axial <= along * rho * (1 + 1e-6)) and np.all(radial <= rho * (1 + 1e-6))
     assert solution.feasible and solution.optimal
+
+
+def test_a_polished_round_equals_piqp_on_the_same_rows():
+    """At the paper's size the cylinder's later rounds only refine a few cuts; the polish (one
+    equality-constrained solve on the last active rows, KKT checked) must then give PIQP's optimum
+    of the same working set, and the whole solve must stay within every tolerance."""
+    from app.splines.solve import _WorkingSetQP
+    from app.synthetic import obstacle_course
+
+    d = obstacle_course(n_samples=57_000, duration=57.45, seed=0)
+    u = (d.t - d.t[0]) / (d.t[-1] - d.t[0])
+    rho = tolerance_from_stiffness(d.stiffness, 0.005, 0.025)
+    constraints = SampleConstraints(rho, ConstraintType.CYLINDER, cylinder_frames(d.position))
+    cache = FitCache(u, d.position, np.ones(len(u)))
+    search = minimum_control_points(cache, constraints, str)
+    problem = cache.problem(search.n_control_points)
+    qp = _WorkingSetQP(problem, 1e-5, constraints)
+    control_points = qp.unconstrained()
+    ratios = qp.ratios(control_points)
+    compared = 0
+    for _ in range(6):
+        qp.extend(control_points, ratios)
+        polished = qp.polish(control_points)
+        reference = qp.solve(control_points)  # PIQP on the same rows
+        if polished is not None:
+            compared += 1
+            scale = np.abs(reference - problem.points.mean(axis=0)).max()
+            np.testing.assert_allclose(polished, reference, rtol=0, atol=1e-7 * scale)
+            assert problem.quadratic_cost(polished, 1e-5) == pytest.approx(
+                problem.quadratic_cost(reference, 1e-5), rel=1e-9
+            )
+        control_points = reference
+        ratios = qp.ratios(control_points)
+        if ratios.max() <= 1 + 1e-7:
+            break
+    assert compared >= 1, "no round was polished: the test proves nothing"
+    solution = solve_constrained(
+        problem, 1e-5, constraints, warm_start=search.control_points, warm_ratios=search.ratios
+    )
+    assert solution.max_violation_ratio <= 1 + 1e-6
+    assert solution.objective == pytest.approx(problem.quadratic_cost(control_points, 1e-5), rel=1e-8)

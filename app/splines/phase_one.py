@@ -47,8 +47,8 @@ def _constraint_matrix(
     # Row i holds, for every axis c and basis a, column c (N - 1) + (span - p + a - 1) when that control
     # point is internal: built row by row in increasing column order (CSR), without sorting.
     index = (spans - p - 1)[:, None] + np.arange(p + 1)  # (m, p + 1)
-    columns = (np.arange(dim)[None, :, None] * n_interior + index[:, None, :]).reshape(m, -1)
-    values = (directions[:, :, None] * (basis_t.T * scales[:, None])[:, None, :]).reshape(m, -1)
+    columns = (np.arange(dim)[None, :, None] * n_interior + index[:, None, :]).reshape(m, dim * (p + 1))
+    values = (directions[:, :, None] * (basis_t.T * scales[:, None])[:, None, :]).reshape(m, dim * (p + 1))
     keep = np.tile((index >= 0) & (index < n_interior), (1, dim))
     indptr = np.r_[0, np.cumsum(keep.sum(axis=1))]
     matrix = sp.csr_matrix((values[keep], columns[keep], indptr), shape=(m, dim * n_interior)).tocsc()

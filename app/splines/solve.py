@@ -58,6 +58,7 @@ _CONVERGED = 1e-7  # a relaxation this close to feasible is accepted as the opti
 _NEARLY = 1.05  # a QP spline this close to feasible: skip the next round's LP (it runs if the QP fails)
 _NEAR = 0.95  # samples above this ratio join the working set before they are violated
 _ROUNDING = 1e-9  # added to the bounds of updated_ratios, for the rounding of their arithmetic
+_POLISH_ROWS = 2000  # the most active rows of a polish (a dense m x m system)
 SOLVER_NAME = "casadi/piqp (working set)"
 
 
@@ -299,7 +300,8 @@ def _working_set_solve(qp, problem, lam, warm_start, deadline, max_rounds, warm_
         qp.extend(control_points, ratios)
         previous = control_points
         try:
-            control_points = qp.solve(control_points)
+            polished = qp.polish(control_points) if rounds else None
+            control_points = polished if polished is not None else qp.solve(control_points)
         except _QPFailedSignal as failure:
             margin, certificate = qp.phase_one(*qp.center_and_radius())
             if certificate is not None:
@@ -384,6 +386,9 @@ class _WorkingSetQP:
         self._lam = float(lam)
         self._center: tuple[np.ndarray, float] | None = None
         self._gradient = -2.0 * self.rhs.T.ravel()
+        self._multipliers: np.ndarray | None = None  # of the rows, by the last solve (> 0: upper bound)
+        self._built: tuple | None = None  # (row blocks, matrix, offsets, samples) of _matrix
+        self._unconstrained: np.ndarray | None = None
 
     @property
     def _hessian(self) -> tuple[casadi.DM, casadi.Sparsity]:
@@ -398,12 +403,14 @@ class _WorkingSetQP:
         return int(self._constrained.sum())
 
     def unconstrained(self) -> np.ndarray:
-        try:
-            interior = scipy.linalg.solveh_banded(self.band, self.rhs, check_finite=False)
-        except np.linalg.LinAlgError:  # lambda = 0 and a basis function without samples: any minimizer
-            dense = _dense_band_to_sparse(self.band).toarray()
-            interior = np.linalg.lstsq(dense, self.rhs, rcond=None)[0]
-        return self._full(interior)
+        if self._unconstrained is None:
+            try:
+                interior = scipy.linalg.solveh_banded(self.band, self.rhs, check_finite=False)
+            except np.linalg.LinAlgError:  # lambda = 0 and a basis function without samples: any minimizer
+                dense = _dense_band_to_sparse(self.band).toarray()
+                interior = np.linalg.lstsq(dense, self.rhs, rcond=None)[0]
+            self._unconstrained = self._full(interior)
+        return self._unconstrained.copy()
 
     def ratios(self, control_points: np.ndarray) -> np.ndarray:
         r = self.constraints.ratios(self.problem.deviations(control_points))
@@ -527,11 +534,20 @@ class _WorkingSetQP:
 
     def _matrix(self) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
         """The scaled rows: (A, shape (m, d (N - 1)); offsets c, shape (m,); row index, shape (m,))."""
-        samples, directions, scales = self.rows()
+        blocks = len(self._rows)
+        if self._built is not None and self._built[0] == blocks:
+            return self._built[1:]
+        done = 0 if self._built is None else self._built[0]
+        samples, directions, scales = (np.concatenate([r[k] for r in self._rows[done:]]) for k in range(3))
         matrix, offset = _constraint_matrix(
             self.problem.spans[samples], self.problem.basis_t[:, samples], self._target(samples),
             directions, scales, self.n_interior, self.problem.degree,
         )  # fmt: skip
+        if done:  # the rows of earlier rounds are kept built
+            _, old_matrix, old_offset, old_samples = self._built
+            matrix = sp.vstack([old_matrix, matrix], format="csc")
+            offset, samples = np.r_[old_offset, offset], np.r_[old_samples, samples]
+        self._built = (blocks, matrix, offset, samples)
         return matrix, offset, samples
 
     def _target(self, samples: np.ndarray) -> np.ndarray:
@@ -581,8 +597,65 @@ class _WorkingSetQP:
         stats = solver.stats()
         if not stats.get("success", False):
             raise _QPFailedSignal(str(stats.get("return_status")), n_rows)
+        self._multipliers = np.asarray(out["lam_a"]).ravel()
         interior = np.asarray(out["x"]).reshape(self.dim, self.n_interior).T
         return self._full(interior)
+
+    def polish(self, control_points: np.ndarray) -> np.ndarray | None:
+        """The QP's optimum from the last solve's active rows, by one equality-constrained solve.
+
+        After a round that only added a few rows (cuts refined where a curved constraint is still
+        violated), the new optimum mostly keeps the last one's active rows plus the new violated ones.
+        With those rows A_a held at their bounds b_a, the optimum is x = x0 - H^-1 A_a^T y with
+        (A_a H^-1 A_a^T) y = A_a x0 - b_a, x0 the unconstrained minimizer and H banded. It is the QP's
+        exact optimum if the KKT conditions hold, which are checked: every row within its bounds and
+        every multiplier of the right sign. Otherwise None (then solve() runs PIQP).
+
+        Args:
+            control_points: Shape (N + 1, d), the current spline (to find the violated new rows).
+        """
+        if self._multipliers is None:
+            return None
+        matrix, offset, samples = self._matrix()
+        matrix = matrix.tocsr()
+        known = len(self._multipliers)
+        bound = 1.0 - _SHRINK
+        scale = np.abs(self._multipliers).max(initial=0.0)
+        side = np.zeros(matrix.shape[0])
+        side[:known] = np.sign(self._multipliers) * (np.abs(self._multipliers) > 1e-8 * scale)
+        if known < matrix.shape[0]:  # rows added since: active where the current spline violates them,
+            value = matrix[known:] @ control_points[1:-1].T.ravel() - offset[known:]
+            side[known:] = np.sign(value) * (np.abs(value) > bound)
+            # and a refined cut takes over from its sample's earlier cuts (nearly parallel to it)
+            refined = np.isin(samples[:known], samples[known:][side[known:] != 0])
+            if refined.any():
+                directions = self.rows()[1][:known]
+                if self.kind is ConstraintType.CYLINDER:  # the along rows stay
+                    tangents = self.frames[0, samples[:known]]
+                    refined &= np.abs(np.sum(directions * tangents, axis=1)) < 0.5
+                side[:known][refined] = 0.0
+        active = np.flatnonzero(side)
+        if len(active) == 0 or len(active) > _POLISH_ROWS:
+            return None
+        a = matrix[active].toarray()  # (m, d (N - 1))
+        ni = self.n_interior
+        x0 = self.unconstrained()[1:-1].T.ravel()
+        try:  # H = 2 blockdiag(M): H^-1 A_a^T block by block
+            z = np.vstack(
+                [0.5 * scipy.linalg.solveh_banded(self.band, a[:, c * ni : (c + 1) * ni].T, check_finite=False)
+                 for c in range(self.dim)]
+            )  # fmt: skip
+            factor = scipy.linalg.cho_factor(a @ z, check_finite=False)
+            y = scipy.linalg.cho_solve(factor, a @ x0 - (offset[active] + side[active] * bound), check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+        x = x0 - z @ y
+        if np.any(side[active] * y < 0) or np.abs(matrix @ x - offset).max() > 1.0:
+            return None
+        multipliers = np.zeros(matrix.shape[0])
+        multipliers[active] = y
+        self._multipliers = multipliers
+        return self._full(x.reshape(self.dim, ni).T)
 
     def center_and_radius(self) -> tuple[np.ndarray, float]:
         """The least-squares spline at this N and the radius around it holding every feasible spline."""
