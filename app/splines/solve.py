@@ -57,7 +57,7 @@ _SHRINK = 1e-8  # the QP aims slightly inside the tolerance, so rounding never l
 _CONVERGED = 1e-7  # a relaxation this close to feasible is accepted as the optimum
 _NEARLY = 1.05  # a QP spline this close to feasible: skip the next round's LP (it runs if the QP fails)
 _NEAR = 0.95  # samples above this ratio join the working set before they are violated
-_ROUNDING = 1e-9  # added to the bounds of updated_ratios, for the rounding of their arithmetic
+_ROUNDING = 1e-9  # added to every move in updated_ratios (units of the samples), for rounding
 _POLISH_ROWS = 2000  # the most active rows of a polish (a dense m x m system)
 SOLVER_NAME = "casadi/piqp (working set)"
 
@@ -435,8 +435,10 @@ class _WorkingSetQP:
         """
         p = self.problem.degree
         move = np.sqrt(np.sum((control_points - previous) ** 2, axis=1))
-        span_move = np.lib.stride_tricks.sliding_window_view(move, p + 1).max(axis=1)
-        bound = previous_ratios + (span_move[self.problem.spans - p] * self._lipschitz + _ROUNDING)
+        span_move = np.lib.stride_tricks.sliding_window_view(move, p + 1).max(axis=1) + _ROUNDING
+        bound = span_move[self._first_control_point]
+        bound *= self._lipschitz
+        bound += previous_ratios
         uncertain = np.flatnonzero(bound > _NEAR)
         if len(uncertain) > bound.shape[0] // 4:
             return self.ratios(control_points), True
@@ -444,6 +446,11 @@ class _WorkingSetQP:
         bound[uncertain] = self.constraints.ratios(dev, uncertain)
         bound[[0, -1]] = 0.0
         return bound, False
+
+    @functools.cached_property
+    def _first_control_point(self) -> np.ndarray:
+        """Shape (n + 1,): the first of the p + 1 control points each sample's span sees."""
+        return self.problem.spans - self.problem.degree
 
     @functools.cached_property
     def _lipschitz(self) -> np.ndarray:
