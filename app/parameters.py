@@ -49,6 +49,12 @@ class ParameterSpec:
     display_unit: str = ""
     slider: tuple[float, float, float] | None = None
 
+    def __post_init__(self) -> None:
+        if not self.key:  # a spec declared on its own (not a dataclass field) names itself
+            object.__setattr__(self, "key", self.name)
+        if not self.flag:
+            object.__setattr__(self, "flag", "--" + self.key.replace("_", "-"))
+
     def check(self, value: Any) -> None:
         """Raise InvalidParameterError unless value is valid; the message names the valid range."""
         if self.choices is not None:
@@ -59,19 +65,32 @@ class ParameterSpec:
             return
         if isinstance(self.default, bool):
             return
+        valid = self.range_text()
+        kind, finite = (f"{text} {valid}".rstrip() for text in (self.kind(), "a finite number"))
         try:
+            if isinstance(value, bool):  # True is not a number, whatever Python says
+                raise TypeError
             number = float(value)
         except (TypeError, ValueError):
-            raise InvalidParameterError(f"{self.key} must be a number, got {str(value)[:40]!r}") from None
-        valid = self.range_text()
+            shown = repr(value[:40]) if isinstance(value, str) else str(value)[:40]
+            raise InvalidParameterError(f"{self.key} must be {kind}, got {shown}") from None
         if not math.isfinite(number):
-            raise InvalidParameterError(f"{self.key} must be a finite number {valid}, got {value}")
-        if isinstance(self.default, int) and number != int(number):
-            raise InvalidParameterError(f"{self.key} must be a whole number {valid}, got {value}")
+            raise InvalidParameterError(f"{self.key} must be {finite}, got {value}")
+        if self.whole and number != int(number):
+            raise InvalidParameterError(f"{self.key} must be {kind}, got {value}")
         too_low = self.low is not None and (number < self.low or (self.low_open and number <= self.low))
         too_high = self.high is not None and number > self.high
         if too_low or too_high:
             raise InvalidParameterError(f"{self.key} must be {valid}, got {number:g}{self._unit()}")
+
+    @property
+    def whole(self) -> bool:
+        """Only whole numbers are valid (an int default)."""
+        return isinstance(self.default, int) and not isinstance(self.default, bool)
+
+    def kind(self) -> str:
+        """'a whole number' or 'a number'."""
+        return "a whole number" if self.whole else "a number"
 
     def _unit(self) -> str:
         return f" {self.unit}" if self.unit else ""
@@ -85,6 +104,15 @@ class ParameterSpec:
         if self.high is not None:
             return f"<= {self.high:g}{self._unit()}"
         return ""
+
+    def json_schema(self) -> dict:
+        """The declared bounds as JSON Schema keywords (minimum / exclusiveMinimum, maximum)."""
+        out: dict = {}
+        if self.low is not None:
+            out["exclusiveMinimum" if self.low_open else "minimum"] = self.low
+        if self.high is not None:
+            out["maximum"] = self.high
+        return out
 
     def to_dict(self) -> dict:
         """The JSON description served to the page."""

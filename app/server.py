@@ -22,7 +22,7 @@ SAMPLES = ROOT / "recordings"
 SAMPLE = "obstacle_course_synthetic"
 SAMPLE_CALIBRATION = "mvc_calibration_synthetic_semg.csv"
 
-__all__ = ["default_recordings_folder", "main", "parse_args"]
+__all__ = ["build_parser", "default_recordings_folder", "main", "parse_args"]
 
 
 def default_recordings_folder() -> Path:
@@ -33,11 +33,16 @@ def default_recordings_folder() -> Path:
     return data / "emg-teaching-studio" / "recordings"
 
 
-def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python server.py", description="Start the teaching studio.")
+def build_parser() -> argparse.ArgumentParser:
+    """The server's options (``python server.py --help``, ``python -m app serve --help``)."""
+    from app.cli.options import PORT, OneLineParser, add_parameter_option
+
+    parser = OneLineParser(prog="python server.py", description="Start the teaching studio.")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind both servers to (127.0.0.1)")
-    parser.add_argument("--port", type=int, default=8000, help="HTTP port of the page and API (8000)")
-    parser.add_argument("--viser-port", type=int, default=8080, help="port of the 3D scene (8080)")
+    add_parameter_option(parser, PORT, "HTTP port of the page and API", metavar="PORT", default=8000)
+    add_parameter_option(
+        parser, PORT, "port of the 3D scene", metavar="PORT", dest="viser_port", default=8080, flag="--viser-port"
+    )
     parser.add_argument(
         "--recordings",
         default=str(default_recordings_folder()),
@@ -60,7 +65,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="where live sEMG streams (LSL) are discovered: machine (default: this computer only), link, site, "
         "organization, global, or the path of an lsl_api.cfg",
     )
-    return parser.parse_args(argv)
+    return parser
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    return build_parser().parse_args(argv)
 
 
 def _check_ports(args: argparse.Namespace) -> str | None:

@@ -157,7 +157,7 @@ class Studio:
             return
         try:
             body = json.loads(path.read_text(encoding="utf-8"))
-            calibration = Calibration.from_dict(body)
+            calibration = Calibration.from_dict(body, str(path))
         except (OSError, ValueError, TeachingError) as error:
             log.warning("ignoring the saved calibration %s: %s", path, error)
             return
@@ -177,6 +177,12 @@ class Studio:
         """
         recording = parse_semg_csv(text, rate_hz)
         result = calibrate(recording.signal, recording.rate_hz, mains_hz)
+        if rate_hz is not None and recording.timed:
+            note = (
+                f"the rate {rate_hz:g} Hz has no effect: the file has a t column, whose times give its rate "
+                f"({recording.rate_hz:g} Hz); a rate applies to a file without a t column"
+            )
+            result = replace(result, warnings=[*result.warnings, note])
         return self.set_calibration_result(result, persist)
 
     def set_calibration_result(self, result: CalibrationResult, persist: bool = True) -> CalibrationResult:

@@ -280,7 +280,7 @@ $("download-button").addEventListener("click", async () => {
   const rate = $("export-rate").value.trim();
   const message = $("download-message");
   if (format.rate && rate && !(Number(rate) > 0 && Number(rate) <= (state.config.max_rate_hz || 2000))) {
-    message.textContent = `the rate must be between 1 and ${state.config.max_rate_hz || 2000} Hz, got ${rate}`;
+    message.textContent = `the rate must be a finite number in (0, ${state.config.max_rate_hz || 2000}] Hz (blank: the demonstration's own times), got ${rate}`;
     message.className = "error";
     return;
   }

@@ -30,7 +30,6 @@ def test_health_config_docs_and_page(client):
     assert client.get("/api/health").json() == {"status": "ok"}
     assert client.get("/api/config").json()["viser_url"] == "http://127.0.0.1:8080"
     assert "/api/recordings/{recording_id}/optimize" in client.get("/openapi.json").json()["paths"]
-    assert client.get("/docs").status_code == 200
     page = client.get("/")
     assert page.status_code == 200 and "Teaching studio" in page.text
 
@@ -139,6 +138,75 @@ def test_bad_rate_is_422(client):
     for rate in (0, -5, 5000, "fast"):
         response = client.get(f"/api/recordings/{entry['id']}/trajectory.csv", params={"rate": rate})
         assert response.status_code == 422
+
+
+@pytest.mark.parametrize("suffix", ["csv", "mcap"])
+@pytest.mark.parametrize(
+    ("query", "message"),
+    [
+        ({"rate": "nan"}, "rate must be a finite number in (0, 2000] Hz, got nan"),
+        ({"rate": "NaN"}, "rate must be a finite number in (0, 2000] Hz, got NaN"),
+        ({"rate": "inf"}, "rate must be a finite number in (0, 2000] Hz, got inf"),
+        ({"rate": "5000"}, "rate must be in (0, 2000] Hz, got 5000 Hz"),
+        ({"rate": "0"}, "rate must be in (0, 2000] Hz, got 0 Hz"),
+        ({"rate": "fast"}, "rate must be a number in (0, 2000] Hz, got 'fast'"),
+        ({"speed": "nan"}, "speed must be a finite number in (0, 1.7] m/s, got nan"),
+        ({"speed": "0"}, "speed must be in (0, 1.7] m/s, got 0 m/s"),
+    ],
+)
+def test_a_bad_export_rate_or_speed_says_the_finite_range(client, suffix, query, message):
+    """?rate=nan (inf, too high, text) and ?speed=nan: 422 saying a finite number in the valid range."""
+    response = client.get(f"/api/recordings/any/trajectory.{suffix}", params=query)
+    assert response.status_code == 422
+    assert response.json() == {"detail": message}
+
+
+@pytest.mark.parametrize(
+    ("payload", "message"),
+    [
+        ({"rho_min": "abc"}, "rho_min must be a number in [1e-05, 1] m, got 'abc'"),
+        ({"n_start": 3.5}, "n_start must be a whole number in [3, 100000], got 3.5"),
+        ({"n_start": True}, "n_start must be a whole number in [3, 100000], got True"),
+        ({"lambda": "NaN"}, "lambda must be a finite number in [0, 1000], got NaN"),
+    ],
+)
+def test_a_body_number_that_is_not_one_names_its_range(client, payload, message):
+    """A number field holding text, a fraction for a whole number or true: 422 with the field's range."""
+    response = client.post("/api/recordings/any/optimize", json=payload)
+    assert response.status_code == 422
+    assert response.json() == {"detail": message}
+
+
+def test_a_calibration_rate_for_a_file_with_times_is_not_used_and_says_so(client):
+    """POST /api/calibration with rate=2000 for a 1 kHz file with t: the calibration is the file's own
+    (rate_hz 1000, the same e_max and windows) and its warnings say the rate had no effect."""
+    mvc = (RECORDINGS / "mvc_calibration_synthetic_semg.csv").read_bytes()
+    plain = client.post("/api/calibration", files={"file": ("mvc.csv", mvc, "text/csv")}).json()
+    odd = client.post("/api/calibration", files={"file": ("mvc.csv", mvc, "text/csv")}, data={"rate": "2000"}).json()
+    assert odd["rate_hz"] == plain["rate_hz"] == 1000.0
+    assert (odd["e_max"], odd["windows"]) == (plain["e_max"], plain["windows"])
+    assert odd["warnings"] == [
+        *plain["warnings"],
+        "the rate 2000 Hz has no effect: the file has a t column, whose times give its rate (1000 Hz); a rate "
+        "applies to a file without a t column",
+    ]
+
+
+def test_docs_work_offline_and_point_to_the_schema(client):
+    """/docs is the studio's own page (no CDN: nothing loaded from another host) listing every route and
+    linking /openapi.json; FastAPI's Swagger and ReDoc pages are off."""
+    import re
+
+    page = client.get("/docs")
+    assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
+    assert re.findall(r"""(?:src|href)=["']?(?:https?:)?//""", page.text) == []
+    assert "<script" not in page.text
+    assert 'href="/openapi.json"' in page.text and "docs/api.md" in page.text
+    for path, operations in client.get("/openapi.json").json()["paths"].items():
+        for method in operations:
+            assert f"<code>{method.upper()}</code></td><td><code>{path}</code>" in page.text
+    assert client.get("/redoc").status_code == 404
+    assert client.get("/docs/oauth2-redirect").status_code == 404
 
 
 def test_recordings_persist_across_restarts(tmp_path):

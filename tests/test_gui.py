@@ -283,3 +283,65 @@ def test_websocket_values_are_validated_and_every_tab_keeps_working(studio_gui):
     finally:
         attacker.close()
         watcher.close()
+
+
+class _FakeHandle:
+    """A GUI control of the fake panel builder: a value and the click handlers registered on it."""
+
+    def __init__(self, value=None) -> None:
+        self.value, self.content, self.clicks = value, "", []
+
+    def on_click(self, handler):
+        self.clicks.append(handler)
+        return handler
+
+
+class _FakeGui:
+    """Just enough of viser's GUI API for the export panel, without a server."""
+
+    def __init__(self) -> None:
+        self.handles: dict[str, _FakeHandle] = {}
+
+    def add_folder(self, *args, **kwargs):
+        import contextlib
+
+        return contextlib.nullcontext()
+
+    def _add(self, label, value=None, *args, **kwargs):
+        self.handles[label] = _FakeHandle(value[0] if isinstance(value, list) else value)
+        return self.handles[label]
+
+    add_dropdown = add_number = add_button = add_markdown = _add
+
+
+_OR_ZERO = " (or 0 for the demonstration's own times)"
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        (math.nan, "**Refused:** rate must be a finite number in (0, 2000] Hz, got nan" + _OR_ZERO),
+        (5000.0, "**Refused:** rate must be in (0, 2000] Hz, got 5000 Hz" + _OR_ZERO),
+        (-1.0, "**Refused:** rate must be in (0, 2000] Hz, got -1 Hz" + _OR_ZERO),
+    ],
+)
+def test_the_export_panel_refuses_a_bad_rate_with_the_valid_range(value, message):
+    """A NaN, too high or negative rate: the panel says a finite number in (0, 2000] Hz (or 0) and downloads nothing;
+    a valid rate and 0 are requested."""
+    from types import SimpleNamespace
+
+    from app.gui.panels import export_panel
+    from app.gui.state import Intents
+
+    gui, intents = _FakeGui(), Intents()
+    panel = export_panel(gui, intents)
+    (click,) = gui.handles["Download"].clicks
+    panel.rate.value = value
+    click(SimpleNamespace(client=None))
+    assert panel.message.content == message
+    assert intents.take()[1] == []
+    for good, sent in ((250, 250.0), (0, None)):
+        panel.rate.value = good
+        click(SimpleNamespace(client=None))
+        (request,) = intents.take()[1]
+        assert (request.kind, request.value) == ("download", ("csv", sent))

@@ -129,13 +129,18 @@ def test_binding_elsewhere_warns_and_defaults_are_loopback():
 
     assert parse_args([]).host == "127.0.0.1"
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "server.py"), "--host", "0.0.0.0", "--port", "0"],
+        [sys.executable, str(ROOT / "server.py"), "--host", "0.0.0.0", "--port", "8123", "--viser-port", "8123"],
         capture_output=True,
         text=True,
         timeout=60,
     )
     assert "warning: binding to 0.0.0.0" in proc.stderr
-    assert proc.returncode != 0 and "port number" in proc.stderr
+    assert proc.returncode != 0 and "--port and --viser-port must differ" in proc.stderr
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "server.py"), "--port", "0"], capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 2
+    assert proc.stderr == "error: python server.py: argument --port: port must be in [1, 65535], got 0 (see --help)\n"
 
 
 def test_no_route_reads_outside_static_and_recordings(tmp_path):

@@ -271,6 +271,71 @@ def test_calibration_json_round_trip_and_errors(tmp_path):
         read_calibration(path)
 
 
+_PAIR = "must be a pair [t_start, t_end] of finite numbers in s with t_start < t_end"
+_GOOD_CALIBRATION = '{"e_max": 1.5, "channels": 8, "rate_hz": 1000.0, "mains_hz": 50.0, "windows": [[1, 2], [3, 4]]}'
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("channels", '"eight"', 'channels must be a whole number in [1, 1024], got the string "eight"'),
+        ("channels", '"8"', 'channels must be a whole number in [1, 1024], got the string "8"'),
+        ("channels", "[1, 2]", "channels must be a whole number in [1, 1024], got a list [1, 2]"),
+        ("channels", "null", "channels must be a whole number in [1, 1024], got null"),
+        ("channels", "true", "channels must be a whole number in [1, 1024], got true"),
+        ("channels", "8.5", "channels must be a whole number in [1, 1024], got 8.5"),
+        ("channels", "0", "channels must be in [1, 1024], got 0"),
+        ("channels", "1e30", "channels must be in [1, 1024], got 1e+30"),
+        ("channels", "NaN", "channels must be a finite number in [1, 1024], got nan"),
+        ("channels", "Infinity", "channels must be a finite number in [1, 1024], got inf"),
+        ("e_max", '"big"', 'e_max must be a number > 0, got the string "big"'),
+        ("e_max", "-1", "e_max must be > 0, got -1"),
+        ("e_max", "NaN", "e_max must be a finite number > 0, got nan"),
+        ("rate_hz", "{}", "rate_hz must be a number > 0 Hz, got an object {}"),
+        ("rate_hz", "-5", "rate_hz must be > 0 Hz, got -5 Hz"),
+        ("mains_hz", "55", "mains_hz must be 50 or 60 [Hz], got 55"),
+        ("mains_hz", "NaN", "mains_hz must be 50 or 60 [Hz], got NaN"),
+        ("mains_hz", '"50"', 'mains_hz must be 50 or 60 [Hz], got the string "50"'),
+        ("windows", '"none"', 'windows must be a list of [t_start, t_end] pairs in s, got the string "none"'),
+        ("windows", "[1, 2]", f"windows[0] {_PAIR}, got 1"),
+        ("windows", "[[1, 2], [3, 4, 5]]", f"windows[1] {_PAIR}, got a list [3, 4, 5]"),
+        ("windows", "[[2, 1]]", f"windows[0] {_PAIR}, got a list [2, 1]"),
+        ("windows", "[[NaN, 1]]", f"windows[0] {_PAIR}, got a list [NaN, 1]"),
+    ],
+)  # fmt: skip
+def test_a_wrong_calibration_field_is_named_with_what_was_found_and_what_is_valid(tmp_path, field, value, message):
+    """Wrong types, NaN, out-of-range values and malformed windows: the file, the field, what it holds and
+    what is valid, in one message (never a raw TypeError, ValueError or OverflowError)."""
+    path = tmp_path / "cal.json"
+    body = json.loads(_GOOD_CALIBRATION)
+    path.write_text(json.dumps(body).replace(f'"{field}": {json.dumps(body[field])}', f'"{field}": {value}'))
+    assert f'"{field}": {value}' in path.read_text()
+    with pytest.raises(InvalidParameterError) as error:
+        read_calibration(path)
+    assert str(error.value) == f"{path}: {message}"
+
+
+def test_a_good_calibration_reads_with_normalized_values(tmp_path):
+    """The same file with valid fields reads back (whole floats as ints, pairs as float lists)."""
+    path = tmp_path / "cal.json"
+    path.write_text(_GOOD_CALIBRATION.replace('"channels": 8', '"channels": 8.0'))
+    calibration = read_calibration(path)
+    assert calibration == Calibration(e_max=1.5, channels=8, rate_hz=1000.0, windows=[[1.0, 2.0], [3.0, 4.0]])
+    assert isinstance(calibration.channels, int)
+
+
+def test_stiffness_with_a_wrong_calibration_fails_in_one_line(tmp_path):
+    """`stiffness --calibration` with channels "eight": exit 2, one line naming the file and the field."""
+    from support import run_app
+
+    path = tmp_path / "cal.json"
+    path.write_text(_GOOD_CALIBRATION.replace('"channels": 8', '"channels": "eight"'))
+    proc = run_app("stiffness", str(RECORDINGS / "obstacle_course_synthetic_semg.csv"), "--calibration", str(path),
+                   "--out", str(tmp_path / "s.csv"))  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr == f'error: {path}: channels must be a whole number in [1, 1024], got the string "eight"\n'
+
+
 def test_low_rates_cannot_carry_the_notch():
     """A rate too low for the 50 Hz notch is refused with the valid range."""
     with pytest.raises(InvalidParameterError, match="must be above"):

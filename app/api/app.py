@@ -11,11 +11,12 @@ Nothing slow runs on the event loop: parsing, optimizing and exporting run in wo
 
 from __future__ import annotations
 
+import html
 from pathlib import Path
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import FileResponse, JSONResponse
+from fastapi.responses import FileResponse, HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from app.api import calibration, events, recordings, selection, streams, trajectories
@@ -29,7 +30,7 @@ from app.security import OriginPolicy
 from app.splines import MAX_RATE_HZ, OptimizationConfig
 from app.studio import Studio
 
-__all__ = ["ROUTERS", "create_app"]
+__all__ = ["ROUTERS", "api_index", "create_app"]
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
 ROUTERS = (recordings.router, trajectories.router, calibration.router, streams.router, selection.router, events.router)
@@ -41,9 +42,34 @@ def _validation_message(error: RequestValidationError) -> str:
         if item.get("type") == "json_invalid":
             parts.append(f"the request body is not valid JSON ({item.get('ctx', {}).get('error', 'unreadable')})")
             continue
+        cause = item.get("ctx", {}).get("error")
+        if isinstance(cause, TeachingError):  # a declared parameter's own check: its message names the field
+            parts.append(str(cause))
+            continue
         where = ".".join(str(p) for p in item.get("loc", []) if p not in ("body", "query", "path"))
         parts.append(f"{where or 'request'}: {item.get('msg', 'invalid')}")
     return "; ".join(parts) or "invalid request"
+
+
+def api_index(schema: dict) -> str:
+    """The /docs page: every route of the OpenAPI schema with its summary, self-contained (works offline)."""
+    rows = []
+    for path, operations in schema.get("paths", {}).items():
+        for method, operation in operations.items():
+            summary = (operation.get("description") or operation.get("summary", "")).split("\n\n")[0]
+            rows.append(
+                f"<tr><td><code>{method.upper()}</code></td><td><code>{html.escape(path)}</code></td>"
+                f"<td>{html.escape(summary)}</td></tr>"
+            )
+    title = html.escape(schema.get("info", {}).get("title", "API"))
+    return (
+        f'<!doctype html><html lang="en"><head><meta charset="utf-8"><title>{title}</title>'
+        "<style>body{font:15px/1.4 sans-serif;margin:2em;max-width:60em}td{padding:2px 12px 2px 0}</style>"
+        f"</head><body><h1>{title}</h1><p>The request and response formats, with every field's range, are in the "
+        'OpenAPI schema <a href="/openapi.json">/openapi.json</a> (for any OpenAPI viewer or client generator) '
+        "and described in the project's <code>docs/api.md</code>. The interactive Swagger page is not served: it "
+        f"loads its scripts from the internet.</p><table>{''.join(rows)}</table></body></html>"
+    )
 
 
 def _detail(status: int, error: Exception, headers: dict | None = None) -> JSONResponse:
@@ -59,10 +85,14 @@ def create_app(studio: Studio, viser_url: str = "", scene_state=None, policy: Or
         scene_state: a callable returning what the 3D scene shows (GET /api/scene), if a GUI runs.
         policy: the Host/Origin policy; None checks neither (an app under test without a server).
     """
+    # FastAPI's Swagger UI and ReDoc pages load their scripts from a CDN, which an offline machine cannot
+    # reach: both are off, and /docs is a plain page of our own (api_index) over /openapi.json.
     app = FastAPI(
         title="Teaching studio API",
         description="Programming by demonstration with an sEMG accuracy channel (docs/api.md).",
         version="0.2.0",
+        docs_url=None,
+        redoc_url=None,
     )
     app.state.studio = studio
     for router in ROUTERS:
@@ -108,6 +138,10 @@ def create_app(studio: Studio, viser_url: str = "", scene_state=None, policy: Or
         if scene_state is None:
             raise NotFoundError("no 3D scene runs in this server")
         return scene_state()
+
+    @app.get("/docs", include_in_schema=False)
+    async def docs() -> HTMLResponse:
+        return HTMLResponse(api_index(app.openapi()))
 
     @app.get("/", include_in_schema=False)
     async def index() -> FileResponse:

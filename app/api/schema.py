@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field, create_model
+from typing import Annotated, Any
 
-from app.parameters import specs
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, create_model
+
+from app.parameters import ParameterSpec, specs
 from app.robot import ExportConfig
 from app.splines import OptimizationConfig
 
-__all__ = ["MAX_HTTP_BUDGET_S", "PLACE_DESCRIPTION", "OptimizeRequest", "request_model"]
+__all__ = ["MAX_HTTP_BUDGET_S", "PLACE_DESCRIPTION", "OptimizeRequest", "checked_number", "request_model"]
 
 MAX_HTTP_BUDGET_S = 60.0  # an HTTP caller waits at most this long
 HTTP_DEFAULT_BUDGET_S = 30.0
@@ -25,24 +27,42 @@ class _Body(BaseModel):
 def request_model(name: str, *configs: type, overrides: dict | None = None) -> type[BaseModel]:
     """A pydantic model with one optional field per declared parameter of the configs.
 
-    Bounds are checked by the dataclasses themselves (their messages name the valid range); the
-    schema documents them.
+    A number is checked against its declared range as the body is read (checked_number), a choice by
+    the dataclass itself; both messages name what is valid, and the schema documents it.
     """
     overrides = overrides or {}
     fields = {}
     for config in configs:
         for spec in specs(config):
             default = overrides.get(spec.name, spec.default)
-            # A choice is a plain string here: the dataclass's own message lists the valid names.
-            kind = str if spec.choices is not None else type(spec.default)
-            unit = f" [{spec.unit}]" if spec.unit else ""
-            valid = " | ".join(spec.choices) if spec.choices is not None else (spec.range_text() or "any")
-            description = f"{spec.help}{unit}; {valid}; default {default}"
-            extra = {"enum": list(spec.choices)} if spec.choices is not None else None
             alias = spec.key if spec.key != spec.name else None
-            field = Field(None, description=description, alias=alias, json_schema_extra=extra)
-            fields[spec.name] = (kind | None, field)
+            if spec.choices is None:
+                fields[spec.name] = (checked_number(spec, f"default {default}"), Field(None, alias=alias))
+                continue
+            # A choice is a plain string here: the dataclass's own message lists the valid names.
+            description = f"{spec.help}; {' | '.join(spec.choices)}; default {default}"
+            field = Field(None, description=description, alias=alias, json_schema_extra={"enum": list(spec.choices)})
+            fields[spec.name] = (str | None, field)
     return create_model(name, __base__=_Body, **fields)
+
+
+def checked_number(spec: ParameterSpec, description: str | None = None) -> Any:
+    """An optional number field checked by a declared parameter (None: not given); description is added to
+    the spec's help, unit and range.
+
+    A bad value (not a number, NaN, inf, out of range) is refused with the spec's own message, which names
+    the valid range, instead of pydantic's; the schema carries the bounds (minimum / exclusiveMinimum, maximum).
+    """
+
+    def check(value: Any) -> Any:
+        if value is not None:
+            spec.check(value)
+        return value
+
+    kind = int if spec.whole else float
+    unit = f" [{spec.unit}]" if spec.unit else ""
+    text = f"{spec.help}{unit}; {spec.range_text() or 'any'}" + (f"; {description}" if description else "")
+    return Annotated[kind | None, BeforeValidator(check), Field(description=text, json_schema_extra=spec.json_schema())]
 
 
 PLACE_DESCRIPTION = (

@@ -15,10 +15,11 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
 from pydantic import BaseModel, Field
 
-from app.api.schema import PLACE_DESCRIPTION
+from app.api.schema import PLACE_DESCRIPTION, checked_number
+from app.parameters import specs
 from app.robot import TIME_LAWS, ExportConfig, Placement
 from app.selection import download_name
-from app.splines import MAX_RATE_HZ
+from app.splines import RATE
 
 __all__ = ["export_headers", "router"]
 
@@ -30,12 +31,12 @@ _MEDIA_TYPES = {"csv": "text/csv", "mcap": "application/octet-stream"}
 class ExportQuery(BaseModel):
     """The query of both exports: which optimization, at which rate, with which time law."""
 
-    rate: float | None = Field(None, gt=0, le=MAX_RATE_HZ, description="sample rate [Hz]")
+    rate: checked_number(RATE) = None
     result: str | None = Field(None, max_length=40, description="an optimization's result_id (default: the latest)")
     time_law: str | None = Field(
         None, max_length=40, description=f"time law ({' | '.join(TIME_LAWS)}; default: the optimization's)"
     )
-    speed: float | None = Field(None, gt=0, description="tool speed of the constant-speed law [m/s]")
+    speed: checked_number(next(s for s in specs(ExportConfig) if s.name == "speed")) = None
 
 
 def export_headers(report: dict) -> dict[str, str]:

@@ -11,6 +11,7 @@ import argparse
 import importlib
 import sys
 
+from app.cli.options import OneLineParser
 from app.errors import TeachingError
 
 __all__ = ["COMMANDS", "build_parser", "main"]
@@ -18,20 +19,13 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 COMMANDS = ("optimize", "execute", "calibrate", "stiffness", "semg-stream", "guide", "reproduce", "serve")
 
 
-class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line on stderr, as for every other failure."""
-
-    def error(self, message: str):
-        self.exit(2, f"error: {self.prog}: {message} (see --help)\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every subcommand."""
-    parser = _Parser(
+    parser = OneLineParser(
         prog="python -m app",
         description="Programming by demonstration with an sEMG accuracy channel (paper 000, 001).",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND", parser_class=OneLineParser)
     for name in COMMANDS:
         importlib.import_module(f"app.cli.{name.replace('-', '_')}").register(sub)
     return parser

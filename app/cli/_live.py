@@ -27,7 +27,6 @@ __all__ = [
 def add_scope_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--lsl-scope",
-        default="machine",
         metavar="SCOPE",
         help="where LSL discovery looks: machine (default: this computer only), link, site, organization, "
         "global, or the path of an lsl_api.cfg",
@@ -51,7 +50,7 @@ def use_scope(args: argparse.Namespace) -> None:
     """Fix the LSL scope from ``--lsl-scope`` before anything touches LSL."""
     from app.lsl import set_scope
 
-    set_scope(args.lsl_scope)
+    set_scope(args.lsl_scope or "machine")
 
 
 def _connect(args: argparse.Namespace, calibration=None):
@@ -126,4 +125,38 @@ def check_source(args: argparse.Namespace) -> str:
         )
     if args.stream is None and args.channels is not None:
         raise InvalidParameterError("--channels picks channels of a --stream; a file uses all its channels")
-    return "stream" if args.stream is not None else "file"
+    source = "stream" if args.stream is not None else "file"
+    _warn_unused_source_options(args, source)
+    return source
+
+
+def _warn_unused_source_options(args: argparse.Namespace, source: str) -> None:
+    """Warn of the options of the other source: the live ones with a file, the file ones with --stream."""
+    from app.cli.options import warn_no_effect
+
+    if source == "file":
+        use_stream = "give --stream SELECTOR instead of SEMG.csv to use a live stream"
+        if getattr(args, "duration", None) is not None:
+            warn_no_effect(
+                f"--duration {args.duration:g}",
+                f"it says how long to record a live --stream, and the recording {args.semg} is used whole",
+                use_stream,
+            )
+        if args.lsl_scope is not None:
+            warn_no_effect(
+                f"--lsl-scope {args.lsl_scope}",
+                "it says where to look for a live --stream, and none is used",
+                use_stream,
+            )
+        return
+    use_file = "it applies to a recording (SEMG.csv instead of --stream)"
+    if args.semg_rate is not None:
+        warn_no_effect(
+            f"--semg-rate {args.semg_rate:g}", "a live stream's samples come at the stream's own rate", use_file
+        )
+    if getattr(args, "semg_alignment", None) is not None:
+        warn_no_effect(
+            f"--semg-alignment {args.semg_alignment}",
+            "a live stream's RMS window always ends at the newest sample (causal)",
+            use_file,
+        )

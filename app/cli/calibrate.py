@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from app.cli._live import add_stream_options, calibrate_from_stream, check_source
-from app.cli.options import positive_float
+from app.cli.options import SEMG_RATE, add_parameter_option
 
 __all__ = ["register"]
 
@@ -23,7 +23,7 @@ def register(sub) -> None:
         "semg", nargs="?", metavar="SEMG.csv", help="sEMG recording (t, ch1..chN; header and t column optional)"
     )
     cal.add_argument("--out", required=True, metavar="CAL.json", help="write the calibration JSON here")
-    cal.add_argument("--semg-rate", type=positive_float, metavar="HZ", help="rate of a file without a t column")
+    add_parameter_option(cal, SEMG_RATE, metavar="HZ")
     cal.add_argument("--mains", type=float, choices=(50.0, 60.0), default=50.0, help="mains frequency to notch (50)")
     add_stream_options(cal)
     cal.set_defaults(handler=run)
@@ -31,13 +31,14 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> None:
     """Calibrate and write the calibration JSON."""
-    from app.io import read_semg, write_json
+    from app.cli.semg_input import read_semg_file
+    from app.io import write_json
     from app.semg import calibrate
 
     if check_source(args) == "stream":
         result = calibrate_from_stream(args)
     else:
-        recording = read_semg(args.semg, args.semg_rate)
+        recording = read_semg_file(args.semg, args.semg_rate)
         result = calibrate(recording.signal, recording.rate_hz, args.mains)
     write_json(args.out, result.calibration.to_dict())
     for warning in result.warnings:

@@ -5,27 +5,14 @@ from __future__ import annotations
 import argparse
 import math
 
-from app.cli.options import positive_float
+from app.cli.options import add_parameter_option
+from app.parameters import ParameterSpec
 
 MAX_DURATION_S = 600.0  # 10 minutes at 1 kHz
-
-
-def _duration(text: str) -> float:
-    value = positive_float(text)
-    if value > MAX_DURATION_S:
-        raise argparse.ArgumentTypeError(f"{text!r} is longer than {MAX_DURATION_S:g} s")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
-    return value
-
+DURATION = ParameterSpec(
+    name="duration", default=None, help="length of the run", unit="s", low=0.0, low_open=True, high=MAX_DURATION_S
+)
+SEED = ParameterSpec(name="seed", default=0, help="seed of the simulated user's tremor", low=0)
 
 __all__ = ["register"]
 
@@ -44,14 +31,13 @@ def register(sub) -> None:
     guide.add_argument("--path", metavar="REPORT.json", help="use the optimized spline of this report as the fixture")
     guide.add_argument("--out", required=True, metavar="LOG.csv", help="write the time log here")
     guide.add_argument("--report", required=True, metavar="R.json", help="write the Table I figures here")
-    guide.add_argument(
-        "--duration",
-        type=_duration,
+    add_parameter_option(
+        guide,
+        DURATION,
         metavar="S",
-        help=f"length of the run [s], at most {MAX_DURATION_S:g} (the scenario's own: 12 s center reaching, "
-        "50 s target following)",
+        default_text="default: the scenario's own, 12 s center reaching, 50 s target following",
     )
-    guide.add_argument("--seed", type=_seed, default=0, help="seed of the simulated user's tremor, >= 0 (0)")
+    add_parameter_option(guide, SEED, metavar="K", default=0)
     guide.set_defaults(handler=run)
 
 

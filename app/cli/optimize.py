@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.cli.options import add_config_options, add_place_option, positive_float
+from app.cli.options import SEMG_RATE, add_config_options, add_parameter_option, add_place_option, given, warn_no_effect
 
 __all__ = ["register"]
 
@@ -12,7 +12,7 @@ __all__ = ["register"]
 def register(sub) -> None:
     """Add the optimize subcommand."""
     from app.robot import ExportConfig
-    from app.splines import OptimizationConfig
+    from app.splines import RATE, OptimizationConfig
 
     opt = sub.add_parser(
         "optimize",
@@ -23,19 +23,20 @@ def register(sub) -> None:
     opt.add_argument("demo", metavar="DEMO.csv", help="demonstration CSV (t,x,y,z[,qw,qx,qy,qz][,stiffness|tolerance])")
     opt.add_argument("--semg", metavar="SEMG.csv", help="sEMG recording giving the stiffness (with --calibration)")
     opt.add_argument("--calibration", metavar="CAL.json", help="MVC calibration JSON for --semg")
-    opt.add_argument("--semg-rate", type=positive_float, metavar="HZ", help="rate of an sEMG file without a t column")
+    add_parameter_option(opt, SEMG_RATE, metavar="HZ")
     add_config_options(opt, OptimizationConfig)
     opt.add_argument(
         "--out",
         metavar="TRAJ.csv|TRAJ.mcap",
         help="write the robot-ready trajectory here: CSV, or ROS 2 MCAP (JointTrajectory + Path) for a .mcap name",
     )
-    opt.add_argument(
-        "--rate",
-        type=positive_float,
+    add_parameter_option(
+        opt,
+        RATE,
+        "sample the trajectory at this rate",
         metavar="HZ",
-        help="sample the trajectory at this rate (default: the demonstration's times, or its mean rate "
-        "under another time law)",
+        dest="rate",
+        default_text="default: the demonstration's times, or its mean rate under another time law",
     )
     opt.add_argument("--report", metavar="REPORT.json", help="write the optimization report JSON here")
     opt.add_argument("--no-joints", action="store_true", help="leave out the q1..q7 columns (skips inverse kinematics)")
@@ -56,9 +57,22 @@ def run(args: argparse.Namespace) -> None:
 
     config = OptimizationConfig.from_mapping(vars(args))
     export = ExportConfig.from_mapping(vars(args), rate_hz=args.rate, joints=not args.no_joints)
+    _warn_unused_export_options(args, export)
+    if not (args.semg or args.calibration):
+        warn_no_effect(
+            given(args, "semg_alignment", "semg_rate"),
+            "there is no sEMG recording (--semg) to take the stiffness from",
+            "add --semg SEMG.csv --calibration CAL.json to use one",
+        )
     demo = read_demonstration(args.demo)
     if args.semg or args.calibration:
         demo = with_semg_stiffness(demo, args)
+    if demo.stiffness_source != "uniform":
+        warn_no_effect(
+            given(args, "uniform_stiffness"),
+            f"the stiffness comes from {'--semg' if args.semg else 'the ' + demo.stiffness_source + ' column'}",
+            "it applies to a plain t,x,y,z demonstration",
+        )
     result = optimize_demonstration(demo, config)
     report = result.report()
     trajectory = None
@@ -99,3 +113,21 @@ def run(args: argparse.Namespace) -> None:
                 "(move it with --place)",
                 file=sys.stderr,
             )
+
+
+def _warn_unused_export_options(args: argparse.Namespace, export) -> None:
+    """Warn of export options that change nothing: no export asked for, or --speed under another time law."""
+    from app.robot import TimeLawName
+
+    if not (args.out or args.report):
+        warn_no_effect(
+            given(args, "rate", "time_law", "speed", "no_joints", "place"),
+            "nothing is exported",
+            "add --out TRAJ.csv (or --report REPORT.json) to export the trajectory",
+        )
+    elif args.speed is not None and export.time_law is not TimeLawName.CONSTANT_SPEED:
+        warn_no_effect(
+            f"--speed {args.speed:g}",
+            f"it is the tool speed of the constant-speed time law, and the time law is {export.time_law.value}",
+            "add --time-law constant-speed to move at that speed",
+        )

@@ -14,11 +14,12 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from app.errors import InvalidParameterError
 from app.gui.guidance import GUIDE_LAWS
 from app.gui.parameters import PANEL_PARAMETERS, ParameterError, panel_config, panel_values
 from app.gui.result_view import SPLINES, legend_html
 from app.gui.state import Intents
-from app.splines import ConstraintType
+from app.splines import RATE, ConstraintType
 
 __all__ = [
     "EXPORT_FORMATS",
@@ -425,19 +426,22 @@ def export_panel(gui, intents: Intents) -> SimpleNamespace:
             "Rate [Hz] (0 = as recorded)",
             0,
             min=0,
-            max=2000,
+            max=RATE.high,
             step=1,
-            hint="Sample the trajectory at this rate; 0 keeps the demonstration's own times.",
+            hint=f"Sample the trajectory at this rate, {RATE.range_text()}; 0 keeps the demonstration's own times.",
         )
         download = gui.add_button("Download", hint="The file name carries the settings it was computed with.")
         message = gui.add_markdown("")
 
     @download.on_click
     def _(event) -> None:
-        value = float(rate.value)
-        if not math.isfinite(value) or not 0 <= value <= 2000:
-            message.content = f"**Refused:** the rate must be between 0 and 2000 Hz, got {value:g} Hz"
+        value = rate.value
+        try:
+            if value != 0:  # 0: the demonstration's own times
+                RATE.check(value)
+        except InvalidParameterError as error:
+            message.content = f"**Refused:** {error} (or 0 for the demonstration's own times)"
             return
-        intents.request("download", (EXPORT_FORMATS[fmt.value], value or None), client=event.client)
+        intents.request("download", (EXPORT_FORMATS[fmt.value], float(value) or None), client=event.client)
 
     return SimpleNamespace(format=fmt, rate=rate, message=message)

@@ -19,9 +19,9 @@ _TIME_NAMES = ("t", "time", "timestamp", "time_s")
 def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
     """An sEMG recording from CSV text: with or without header, with or without a time column.
 
-    Without a time column the rate must be given. Any number of channels >= 1 is accepted. The rate
-    is read from the median step of ``t``; steps longer than 1.5 periods are gaps (no sample is
-    invented for them).
+    Without a time column the rate must be given; with one, the rate is read from the median step of
+    ``t`` and a given rate is not used (``SemgRecording.timed`` says so). Any number of channels >= 1
+    is accepted. Steps longer than 1.5 periods are gaps (no sample is invented for them).
     """
     try:
         header, body = numeric_table(text, "sEMG", header_optional=True)
@@ -51,8 +51,7 @@ def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
                 f"the sEMG samples are not evenly spaced in time (row {j + 1} comes {steps[j - 1]:.3g} s after the "
                 f"previous one, at a rate of {1 / step:.6g} Hz); resample the recording to a fixed rate"
             )
-        measured = float(np.round(1.0 / step, 6))  # the rate as written, without rounding noise
-        rate = measured if rate_hz is None else float(rate_hz)
+        rate = float(np.round(1.0 / step, 6))  # the rate as written, without rounding noise
     else:
         if rate_hz is None:
             raise SignalError(
@@ -61,9 +60,9 @@ def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
             )
         rate = float(rate_hz)
         if not np.isfinite(rate) or rate <= 0:
-            raise InvalidParameterError(f"the sEMG rate must be > 0 Hz, got {rate_hz}")
+            raise InvalidParameterError(f"the sEMG rate must be a finite number > 0 Hz, got {rate_hz}")
         t = np.arange(body.shape[0]) / rate
-    return SemgRecording(t, body[:, channels], rate, [names[k] for k in channels])
+    return SemgRecording(t, body[:, channels], rate, [names[k] for k in channels], timed=bool(time_columns))
 
 
 def read_semg(path: str | os.PathLike, rate_hz: float | None = None) -> SemgRecording:
@@ -91,7 +90,7 @@ def parse_calibration_json(text: str, where: str = "the calibration") -> Calibra
         data = json.loads(text)
     except json.JSONDecodeError as error:
         raise InvalidParameterError(f"{where} is not valid JSON: {error.msg} at line {error.lineno}") from None
-    return Calibration.from_dict(data)
+    return Calibration.from_dict(data, where)
 
 
 def read_calibration(path: str | os.PathLike) -> Calibration:

@@ -7,8 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import InvalidParameterError
+from app.semg.calibration import MAX_CHANNELS
 
-__all__ = ["LiveConfig", "parse_channels"]
+__all__ = ["MIN_RATE_HZ", "LiveConfig", "parse_channels"]
+
+MIN_RATE_HZ = 500.0  # the lowest sEMG rate a live stream may have (LiveConfig.min_rate_hz)
 
 
 @dataclass(frozen=True)
@@ -31,7 +34,7 @@ class LiveConfig:
 
     channels: tuple[int, ...] | None = None
     mains_hz: float = 50.0
-    min_rate_hz: float = 500.0
+    min_rate_hz: float = MIN_RATE_HZ
     stale_s: float = 0.5
     buffer_s: float = 600.0
     gap_factor: float = 1.5
@@ -57,7 +60,7 @@ class LiveConfig:
             raise InvalidParameterError(f"gap_factor must be > 1 sample period, got {self.gap_factor}")
 
 
-MAX_CHANNEL = 1024  # no armband has more; bigger numbers are typing mistakes
+MAX_CHANNEL = MAX_CHANNELS  # no armband has more; bigger numbers are typing mistakes
 
 
 def parse_channels(text: str | None) -> tuple[int, ...] | None:
@@ -75,8 +78,7 @@ def parse_channels(text: str | None) -> tuple[int, ...] | None:
             ) from None
         if not 1 <= low <= high <= MAX_CHANNEL:
             raise InvalidParameterError(
-                f"channel range {part.strip()[:40]!r} is not within 1..{MAX_CHANNEL}: "
-                "channel numbers >= 1, low to high"
+                f"channel range {part.strip()[:40]!r} is not within 1..{MAX_CHANNEL}: channel numbers >= 1, low to high"
             )
         channels += list(range(low, high + 1))
     return LiveConfig(channels=tuple(channels)).channels  # checks they are distinct and >= 1

@@ -16,11 +16,57 @@ from collections.abc import Callable
 import numpy as np
 
 from app.errors import InvalidParameterError, SignalError
+from app.lsl.config import MIN_RATE_HZ
 from app.lsl.scope import lsl
+from app.parameters import ParameterSpec
 
-__all__ = ["STIFFNESS_RATE_HZ", "StiffnessOutlet", "semg_outlet", "stream_file"]
+__all__ = [
+    "MAX_STREAM_RATE_HZ",
+    "STIFFNESS_RATE_HZ",
+    "STREAM_RATE",
+    "StiffnessOutlet",
+    "check_stream_rate",
+    "semg_outlet",
+    "stream_file",
+]
 
 STIFFNESS_RATE_HZ = 100.0
+MAX_STREAM_RATE_HZ = 20_000.0  # twice the fastest sEMG amplifiers' 10 kHz; more is a typing mistake
+STREAM_RATE = ParameterSpec(
+    name="rate", default=None, help="stream at this rate instead of the file's", unit="Hz", low=MIN_RATE_HZ,
+    high=MAX_STREAM_RATE_HZ,
+)  # fmt: skip
+"""The rate an sEMG file is streamed at: as a live stream must have, at least the sEMG chain's 500 Hz."""
+
+
+def check_stream_rate(file_rate_hz: float, rate_hz: float | None = None, where: str = "the sEMG recording") -> float:
+    """The rate to stream a recording at (``rate_hz``, else its own), or a message saying what is valid.
+
+    Args:
+        file_rate_hz: the recording's own rate [Hz].
+        rate_hz: the rate asked for [Hz], or None for the recording's own.
+        where: how messages name the recording.
+
+    Raises:
+        SignalError: the recording is sampled below MIN_RATE_HZ (no live inlet would take it), or, without
+            ``rate_hz``, above MAX_STREAM_RATE_HZ.
+        InvalidParameterError: ``rate_hz`` is outside STREAM_RATE's range.
+    """
+    if not file_rate_hz >= MIN_RATE_HZ:
+        raise SignalError(
+            f"{where} is sampled at {file_rate_hz:g} Hz, below the {MIN_RATE_HZ:g} Hz the sEMG chain needs (a live "
+            f"stream below {MIN_RATE_HZ:g} Hz is refused); stream a recording made at >= {MIN_RATE_HZ:g} Hz "
+            "(1000 Hz is usual)"
+        )
+    if rate_hz is not None:
+        STREAM_RATE.check(rate_hz)
+        return float(rate_hz)
+    if file_rate_hz > MAX_STREAM_RATE_HZ:
+        raise SignalError(
+            f"{where} is sampled at {file_rate_hz:g} Hz, above the {MAX_STREAM_RATE_HZ:g} Hz it can be streamed at; "
+            f"stream it at a rate {STREAM_RATE.range_text()} (--rate HZ; it then plays slower)"
+        )
+    return float(file_rate_hz)
 
 
 class StiffnessOutlet:
@@ -104,7 +150,8 @@ def stream_file(
     Args:
         t: Shape (n,), the recording's times [s] (its rate is read from them unless ``rate_hz`` is given).
         signal: Shape (n, channels), raw sEMG.
-        rate_hz: stream at this rate instead [Hz] (the recording then plays faster or slower).
+        rate_hz: stream at this rate instead [Hz], in STREAM_RATE's range (the recording then plays faster or
+            slower); the recording's own rate must be >= MIN_RATE_HZ (check_stream_rate).
         loop: start again at the end, until ``stop`` is set.
         name: the stream's name (also its source id).
         channel_names: channel labels; ``ch1..chN`` when None.
@@ -119,9 +166,7 @@ def stream_file(
     t = np.asarray(t, dtype=float)
     if signal.ndim != 2 or signal.shape[0] < 2 or len(t) != signal.shape[0]:
         raise SignalError(f"an sEMG recording to stream needs shape (n >= 2, channels) and n times, got {signal.shape}")
-    rate = float(rate_hz) if rate_hz is not None else float(np.round(1.0 / np.median(np.diff(t)), 6))
-    if not np.isfinite(rate) or rate <= 0:
-        raise InvalidParameterError(f"the streaming rate must be > 0 Hz, got {rate_hz}")
+    rate = check_stream_rate(float(np.round(1.0 / np.median(np.diff(t)), 6)), rate_hz)
     if not 0 < chunk_s <= 1:
         raise InvalidParameterError(f"chunk_s must be in (0, 1] s, got {chunk_s}")
     pylsl = lsl()

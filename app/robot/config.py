@@ -9,14 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from app.errors import InvalidParameterError
 from app.parameters import check_bounds, parameter, specs
 from app.robot.limits import PANDA_LIMITS
 from app.robot.placement import Placement
 from app.robot.timing import DEFAULT_SPEED, TIME_LAWS, TimeLawName, time_law_name
-from app.splines import MAX_RATE_HZ
+from app.splines import RATE
 
 __all__ = ["ExportConfig"]
 
@@ -51,8 +48,7 @@ class ExportConfig:
         check_bounds(self)
         object.__setattr__(self, "speed", float(self.speed))
         if self.rate_hz is not None:
-            if not np.isfinite(self.rate_hz) or not 0 < self.rate_hz <= MAX_RATE_HZ:
-                raise InvalidParameterError(f"rate must be in (0, {MAX_RATE_HZ:g}] Hz, got {self.rate_hz}")
+            RATE.check(self.rate_hz)
             object.__setattr__(self, "rate_hz", float(self.rate_hz))
 
     @classmethod

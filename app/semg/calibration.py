@@ -7,14 +7,18 @@ them (eq. 2). Stiffness is then sigma = sum_i e_i / e_max, clipped to [0, 1] (eq
 
 from __future__ import annotations
 
+import json
+import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
 from app.errors import InvalidParameterError, SignalError
+from app.parameters import ParameterSpec
 from app.semg.filters import EmgChainConfig, envelope
 
-__all__ = ["Calibration", "CalibrationResult", "calibrate", "stiffness", "stiffness_at"]
+__all__ = ["MAX_CHANNELS", "Calibration", "CalibrationResult", "calibrate", "stiffness", "stiffness_at"]
 
 _MIN_CONTRACTION_S = 0.5  # shorter bursts above threshold (artefacts) are not contractions
 _MIN_CONTRAST = 25.0  # a maximum contraction has at least 5x the resting amplitude (25x power)
@@ -22,16 +26,58 @@ _MERGE_GAP_S = 0.25  # dips shorter than this inside a contraction do not split 
 _EXPECTED = 3  # the protocol asks for three contractions
 
 
+MAX_CHANNELS = 1024  # no armband has more; bigger counts are typing mistakes
+MAINS_HZ = (50.0, 60.0)
+_NUMBERS = {
+    "e_max": ParameterSpec("e_max", 1.0, "the largest summed envelope inside the contractions", low=0.0, low_open=True),
+    "channels": ParameterSpec("channels", 8, "the number of sEMG channels", low=1, high=MAX_CHANNELS),
+    "rate_hz": ParameterSpec(
+        "rate_hz", 1000.0, "the rate of the calibration recording", unit="Hz", low=0.0, low_open=True
+    ),
+}
+
+
+def _shown(value) -> str:
+    """A JSON value as a message shows it: ``the string "eight"``, ``a list [1, 2]``, ``null``."""
+    text = json.dumps(value, default=repr)
+    text = text if len(text) <= 40 else text[:37] + "..."
+    if isinstance(value, str):
+        return f"the string {text}"
+    if isinstance(value, (list, tuple)):
+        return f"a list {text}"
+    if isinstance(value, dict):
+        return f"an object {text}"
+    return text
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def _window(k: int, pair) -> list[float]:
+    """windows[k] as [t_start, t_end], or a message saying what a window is."""
+    ok = isinstance(pair, (list, tuple)) and len(pair) == 2 and all(_is_number(v) and math.isfinite(v) for v in pair)
+    if not ok or not pair[0] < pair[1]:
+        raise InvalidParameterError(
+            f"windows[{k}] must be a pair [t_start, t_end] of finite numbers in s with t_start < t_end, "
+            f"got {_shown(pair)}"
+        )
+    return [float(pair[0]), float(pair[1])]
+
+
 @dataclass(frozen=True)
 class Calibration:
     """The calibration JSON of docs/formats.md.
 
     Attributes:
-        e_max: max over time of sum_i e_i inside the contractions (eq. 2), in the envelope's unit.
-        channels: number of sEMG channels.
-        rate_hz: sampling rate of the calibration recording [Hz].
-        windows: the detected contractions, [[t_start, t_end], ...] [s].
-        mains_hz: the notch frequency used.
+        e_max: max over time of sum_i e_i inside the contractions (eq. 2), in the envelope's unit; > 0.
+        channels: number of sEMG channels, in [1, MAX_CHANNELS].
+        rate_hz: sampling rate of the calibration recording [Hz], > 0.
+        windows: the detected contractions, [[t_start, t_end], ...] [s], t_start < t_end.
+        mains_hz: the notch frequency used, 50 or 60 [Hz].
+
+    Every field is checked on construction: a wrong type, NaN, a value out of range or a window that is
+    not a pair is refused with a message naming the field, what it holds and what is valid.
     """
 
     e_max: float
@@ -41,12 +87,20 @@ class Calibration:
     mains_hz: float = 50.0
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.e_max) or self.e_max <= 0:
-            raise InvalidParameterError(f"e_max must be a finite number > 0, got {self.e_max}")
-        if int(self.channels) != self.channels or self.channels < 1:
-            raise InvalidParameterError(f"channels must be an integer >= 1, got {self.channels}")
-        if not np.isfinite(self.rate_hz) or self.rate_hz <= 0:
-            raise InvalidParameterError(f"rate_hz must be > 0, got {self.rate_hz}")
+        for name, spec in _NUMBERS.items():
+            value = getattr(self, name)
+            if not _is_number(value):
+                raise InvalidParameterError(f"{name} must be {spec.kind()} {spec.range_text()}, got {_shown(value)}")
+            spec.check(value)
+            object.__setattr__(self, name, int(value) if spec.whole else float(value))
+        if not _is_number(self.mains_hz) or float(self.mains_hz) not in MAINS_HZ:
+            raise InvalidParameterError(f"mains_hz must be 50 or 60 [Hz], got {_shown(self.mains_hz)}")
+        object.__setattr__(self, "mains_hz", float(self.mains_hz))
+        if not isinstance(self.windows, (list, tuple)):
+            raise InvalidParameterError(
+                f"windows must be a list of [t_start, t_end] pairs in s, got {_shown(self.windows)}"
+            )
+        object.__setattr__(self, "windows", [_window(k, pair) for k, pair in enumerate(self.windows)])
 
     def to_dict(self) -> dict:
         return {
@@ -58,23 +112,29 @@ class Calibration:
         }
 
     @classmethod
-    def from_dict(cls, data: dict) -> Calibration:
-        """Build from parsed JSON, with a clear message for missing or wrong fields."""
+    def from_dict(cls, data: dict, where: str = "the calibration") -> Calibration:
+        """Build from parsed JSON, with a clear message for missing or wrong fields.
+
+        Args:
+            data: the parsed JSON.
+            where: how messages name it (the file's path).
+        """
+        fields = "e_max, channels, rate_hz, windows and mains_hz (docs/formats.md)"
         if not isinstance(data, dict):
-            raise InvalidParameterError("a calibration must be a JSON object with e_max, channels, rate_hz, windows")
+            raise InvalidParameterError(f"{where} must be a JSON object with {fields}, got {_shown(data)}")
         missing = [k for k in ("e_max", "channels", "rate_hz") if k not in data]
         if missing:
-            raise InvalidParameterError(f"the calibration is missing {', '.join(missing)}")
+            raise InvalidParameterError(f"{where} is missing {', '.join(missing)}; a calibration has {fields}")
         try:
             return cls(
-                e_max=float(data["e_max"]),
-                channels=int(data["channels"]),
-                rate_hz=float(data["rate_hz"]),
-                windows=[[float(a), float(b)] for a, b in data.get("windows", [])],
-                mains_hz=float(data.get("mains_hz", 50.0)),
+                e_max=data["e_max"],
+                channels=data["channels"],
+                rate_hz=data["rate_hz"],
+                windows=data.get("windows", []),
+                mains_hz=data.get("mains_hz", 50.0),
             )
-        except (TypeError, ValueError) as error:
-            raise InvalidParameterError(f"the calibration has a field of the wrong type: {error}") from None
+        except InvalidParameterError as error:
+            raise InvalidParameterError(f"{where}: {error}") from None
 
 
 @dataclass(frozen=True)

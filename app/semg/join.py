@@ -22,12 +22,14 @@ class SemgRecording:
         signal: Shape (n, channels), raw values in the device's unit.
         rate_hz: sampling rate [Hz].
         channel_names: the column names.
+        timed: the file had a t column (its times gave the rate), as opposed to a rate given with it.
     """
 
     t: np.ndarray
     signal: np.ndarray
     rate_hz: float
     channel_names: list[str]
+    timed: bool = True
 
 
 def semg_stiffness_for_demonstration(

@@ -16,13 +16,14 @@ from app.splines.constraints import (
 from app.splines.minimal import MinimalResult, minimal_control_points
 from app.splines.optimizer import TrajectoryOptimizer, optimize_demonstration
 from app.splines.result import OptimizationResult, OrientationSpline, SplineResult
-from app.splines.sampling import MAX_RATE_HZ, sample_times, sample_trajectory
+from app.splines.sampling import MAX_RATE_HZ, RATE, sample_times, sample_trajectory
 from app.splines.search import FitCache, SearchResult, minimum_control_points
 from app.splines.smoothing import SplineFitProblem, smoothing_spline
 from app.splines.solve import ConstrainedSolution, FeasibilityDecision, decide_feasibility, solve_constrained
 
 __all__ = [
     "MAX_RATE_HZ",
+    "RATE",
     "BSpline",
     "ConstrainedSolution",
     "ConstraintType",

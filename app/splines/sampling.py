@@ -5,12 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 from app.errors import InvalidParameterError
+from app.parameters import ParameterSpec
 from app.splines.bspline import BSpline
 from app.splines.orientation import angular_velocity, quaternions_from_rotation_vectors
 
-__all__ = ["MAX_RATE_HZ", "sample_times", "sample_trajectory"]
+__all__ = ["MAX_RATE_HZ", "RATE", "sample_times", "sample_trajectory"]
 
 MAX_RATE_HZ = 2000.0  # the largest export rate
+RATE = ParameterSpec(
+    name="rate_hz", default=None, help="sample rate of the export", unit="Hz", low=0.0, low_open=True,
+    high=MAX_RATE_HZ, key="rate", flag="--rate",
+)  # fmt: skip
+"""The export rate as a declared parameter: ``--rate`` on the command line, ``rate`` over HTTP."""
 MAX_EXPORT_ROWS = 5_000_000  # rows = duration x rate; larger exports are refused before allocation
 
 
@@ -28,8 +34,7 @@ def sample_times(t0: float, duration: float, rate_hz: float) -> np.ndarray:
     Raises:
         InvalidParameterError: the rate is out of range, or the export would exceed MAX_EXPORT_ROWS.
     """
-    if not np.isfinite(rate_hz) or not 0 < rate_hz <= MAX_RATE_HZ:
-        raise InvalidParameterError(f"rate must be in (0, {MAX_RATE_HZ:g}] Hz, got {rate_hz}")
+    RATE.check(rate_hz)
     count = int(np.floor(duration * rate_hz + 1e-9)) + 1
     if count > MAX_EXPORT_ROWS:
         raise InvalidParameterError(
