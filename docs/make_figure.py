@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from app.splines import OptimizationConfig, optimize_demonstration
 from app.io import read_demonstration
+from app.splines import OptimizationConfig, optimize_demonstration
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from app.io import atomic_write_text, demonstration_csv, semg_csv, trajectory_csv
 from app.robot import PandaModel, scripted_teaching
 from app.semg import calibration_recording, semg_for_stiffness
-from app.io import atomic_write_text, demonstration_csv, semg_csv, trajectory_csv
 
 HERE = Path(__file__).resolve().parent
 SEMG_RATE = 1000.0
