@@ -175,14 +175,17 @@ def main() -> None:
     print(f"baseline: {'commit ' + BASELINE_COMMIT + ' in this process' if base else 'not run'}\n")
 
     print("1. Alg. 1 from scratch (fresh fit cache) and the second stage (median of repeated solves), lambda 1e-5,")
-    print("   rho 5-25 mm, paper tangent; 'base' = the baseline in this process, 'x' = base / ours")
+    print("   rho 5-25 mm, paper tangent; 'base' = the baseline in this process, 'x' = base / ours; the second stage")
+    print("   is given Alg. 1's ratios with its warm start, as the optimizer does")
     header = f"{'n':>6} {'type':>9} {'N+1':>5} {'alg1 ms':>9} {'base':>8} {'x':>5} {'solve ms':>9} {'base':>8} {'x':>5}"
     print(header + f" {'max ratio':>12}")
     for n, demo, rho, kind, frames, constraints, cache in cases(args.sizes):
         alg1, _, search = timed(lambda c=cache, k=constraints: minimum_control_points(c, k, str))
         problem = cache.problem(search.n_control_points)
         _, solves, solution = timed(
-            lambda p=problem, k=constraints, s=search: solve_constrained(p, LAM, k, warm_start=s.control_points),
+            lambda p=problem, k=constraints, s=search: solve_constrained(
+                p, LAM, k, warm_start=s.control_points, warm_ratios=s.ratios
+            ),
             args.repeats,
         )
         line = f"{n:>6} {kind.value:>9} {search.n_control_points:>5} {alg1 * 1e3:>9.1f}"
@@ -214,7 +217,10 @@ def main() -> None:
         search = minimum_control_points(cache, constraints, str)
         problem = cache.problem(search.n_control_points)
         first, solves, solution = timed(
-            lambda: solve_constrained(problem, LAM, constraints, warm_start=search.control_points), args.repeats
+            lambda: solve_constrained(
+                problem, LAM, constraints, warm_start=search.control_points, warm_ratios=search.ratios
+            ),
+            args.repeats,
         )
         build, solver, warm_solver, lbg, ubg = ipopt_problem(problem, rho, kind, frames)
         x0 = search.control_points[1:-1].T.ravel()

@@ -59,6 +59,7 @@ _NEARLY = 1.05  # a QP spline this close to feasible: skip the next round's LP (
 _NEAR = 0.95  # samples above this ratio join the working set before they are violated
 _ROUNDING = 1e-9  # added to every move in updated_ratios (units of the samples), for rounding
 _POLISH_ROWS = 2000  # the most active rows of a polish (a dense m x m system)
+_POLISH_STEPS = 12  # active-set corrections a polish tries before PIQP takes over
 SOLVER_NAME = "casadi/piqp (working set)"
 
 
@@ -641,28 +642,43 @@ class _WorkingSetQP:
                     tangents = self.frames[0, samples[:known]]
                     refined &= np.abs(np.sum(directions * tangents, axis=1)) < 0.5
                 side[:known][refined] = 0.0
-        active = np.flatnonzero(side)
-        if len(active) == 0 or len(active) > _POLISH_ROWS:
-            return None
-        a = matrix[active].toarray()  # (m, d (N - 1))
         ni = self.n_interior
         x0 = self.unconstrained()[1:-1].T.ravel()
-        try:  # H = 2 blockdiag(M): H^-1 A_a^T block by block
-            z = np.vstack(
-                [0.5 * scipy.linalg.solveh_banded(self.band, a[:, c * ni : (c + 1) * ni].T, check_finite=False)
-                 for c in range(self.dim)]
-            )  # fmt: skip
-            factor = scipy.linalg.cho_factor(a @ z, check_finite=False)
-            y = scipy.linalg.cho_solve(factor, a @ x0 - (offset[active] + side[active] * bound), check_finite=False)
-        except (np.linalg.LinAlgError, ValueError):
-            return None
-        x = x0 - z @ y
-        if np.any(side[active] * y < 0) or np.abs(matrix @ x - offset).max() > 1.0:
-            return None
-        multipliers = np.zeros(matrix.shape[0])
-        multipliers[active] = y
-        self._multipliers = multipliers
-        return self._full(x.reshape(self.dim, ni).T)
+        for _ in range(_POLISH_STEPS):  # a few active-set corrections of that guess
+            active = np.flatnonzero(side)
+            if len(active) == 0 or len(active) > _POLISH_ROWS:
+                return None
+            a = matrix[active].toarray()  # (m, d (N - 1))
+            try:  # H = 2 blockdiag(M): H^-1 A_a^T block by block
+                z = np.vstack(
+                    [0.5 * scipy.linalg.solveh_banded(self.band, a[:, c * ni : (c + 1) * ni].T, check_finite=False)
+                     for c in range(self.dim)]
+                )  # fmt: skip
+            except (np.linalg.LinAlgError, ValueError):
+                return None
+            schur, target = a @ z, a @ x0 - (offset[active] + side[active] * bound)
+            try:
+                y = scipy.linalg.cho_solve(scipy.linalg.cho_factor(schur, check_finite=False), target)
+            except np.linalg.LinAlgError:  # dependent rows (two cuts of one sample): any exact solution
+                y = np.linalg.lstsq(schur, target, rcond=None)[0]
+                if np.abs(schur @ y - target).max() > 1e-9 * max(1.0, np.abs(target).max()):
+                    return None
+            x = x0 - z @ y
+            wrong = side[active] * y < 0
+            value = matrix @ x - offset
+            over = np.abs(value) > 1.0
+            if not wrong.any() and not over.any():  # KKT: feasible, multipliers of the right signs
+                multipliers = np.zeros(matrix.shape[0])
+                multipliers[active] = y
+                self._multipliers = multipliers
+                return self._full(x.reshape(self.dim, ni).T)
+            if wrong.any():  # one change at a time keeps the rows independent: the row pulling most
+                worst = int(np.argmin(side[active] * y))  # the wrong way leaves,
+                side[active[worst]] = 0.0
+            else:  # or the most violated row joins
+                worst = int(np.argmax(np.abs(value)))
+                side[worst] = np.sign(value[worst])
+        return None
 
     def center_and_radius(self) -> tuple[np.ndarray, float]:
         """The least-squares spline at this N and the radius around it holding every feasible spline."""
