@@ -31,7 +31,7 @@ from app.splines.solve import ConstrainedSolution, decide_feasibility, feasible_
 
 __all__ = ["MinimalResult", "minimal_control_points"]
 
-_KEPT_ROWS = 400  # certificate rows carried to the next N
+_KEPT_ROWS = 100  # certificate rows carried to the next N (more only make its LPs larger: measured)
 
 
 @dataclass(frozen=True)

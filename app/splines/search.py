@@ -16,12 +16,10 @@ sequential scan's; moving a slider re-reads the witnesses instead of refitting.
 from __future__ import annotations
 
 import hashlib
-import os
 import threading
 import time
 from collections import OrderedDict
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -122,7 +120,7 @@ class FitCache:
         return n_control_points in self._control_points
 
     def fit(self, n_control_points: int) -> SplineFitProblem:
-        """Fit at this N (thread-safe: the search fits two values of N at once) and return its data."""
+        """Fit at this N (thread-safe) and return its data."""
         problem = self.problem(n_control_points)
         if n_control_points not in self._control_points:
             try:
@@ -243,11 +241,9 @@ def minimum_control_points(
     n_max = cache.n_samples - 1
     best: tuple[float, int, int] | None = None  # (max ratio found, N, worst sample)
     n_tried = 0
-    workers = max(1, min(_WORKERS, n_max))
     candidates = range(max(n_start, cache.degree), n_max + 1)
     subsets = _subsets(cache.n_samples)
     previous: np.ndarray | None = None  # the witnesses of the N checked last
-    pool = _pool() if workers > 1 else _Inline()
     position = 0
     while position < len(candidates):
         if isinstance(ratios, SampleConstraints):
@@ -262,13 +258,8 @@ def minimum_control_points(
                 if position >= len(candidates):
                     break
         n = candidates[position]
-        problems: dict[int, SplineFitProblem] = {}
-        if not cache.is_fitted(n + 1):
-            # Fit `workers` consecutive values of N at once, then read them in increasing order:
-            # the first feasible one is the answer, exactly as in a sequential scan.
-            batch = [m for m in candidates[position : position + workers] if not cache.is_fitted(m + 1)]
-            problems = dict(zip(batch, pool.map(lambda m: cache.fit(m + 1), batch), strict=True))
-        outcome = _check(cache, ratios, n, problems.get(n), previous, subsets)
+        problem = None if cache.is_fitted(n + 1) else cache.fit(n + 1)
+        outcome = _check(cache, ratios, n, problem, previous, subsets)
         n_tried += 1
         position += 1
         if outcome is not None:
@@ -298,20 +289,6 @@ def minimum_control_points(
         f"(N = {n}) misses sample {worst} ({tolerance_of(worst)}) by a factor of at least {ratio:.3g}; "
         "raise rho_min or check that sample"
     )
-
-
-_WORKERS = min(2, os.cpu_count() or 1)
-_POOL: ThreadPoolExecutor | None = None
-_POOL_LOCK = threading.Lock()
-
-
-def _pool() -> ThreadPoolExecutor:
-    """One executor for every search, kept alive: starting threads on a busy machine costs a lot."""
-    global _POOL
-    with _POOL_LOCK:
-        if _POOL is None:
-            _POOL = ThreadPoolExecutor(_WORKERS, thread_name_prefix="spline-fit")
-        return _POOL
 
 
 def _subsets(n_samples: int) -> tuple[np.ndarray, np.ndarray]:
@@ -402,16 +379,3 @@ def _remember(cache, n_cp, samples, dev, r) -> tuple[float, int, np.ndarray | No
     cache.keep_witnesses(n_cp, chosen, dev[top].copy())
     worst = int(np.argmax(r))
     return float(r[worst]), int(worst if samples is None else samples[worst]), r if samples is None else None
-
-
-class _Inline:
-    """A stand-in for an executor on one core."""
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
-
-    def map(self, fn, items):
-        return map(fn, items)
