@@ -41,7 +41,7 @@ def _constraint_matrix(
     scales: np.ndarray,
     n_interior: int,
     p: int,
-) -> tuple[sp.csc_matrix, np.ndarray]:
+) -> tuple[sp.csr_matrix, np.ndarray]:
     """Rows s_i d_i^T (B_I(u_j) X - target_j), as A x - c with x the internal control points by axis."""
     dim, m = directions.shape[1], len(spans)
     # Row i holds, for every axis c and basis a, column c (N - 1) + (span - p + a - 1) when that control
@@ -51,7 +51,7 @@ def _constraint_matrix(
     values = (directions[:, :, None] * (basis_t.T * scales[:, None])[:, None, :]).reshape(m, dim * (p + 1))
     keep = np.tile((index >= 0) & (index < n_interior), (1, dim))
     indptr = np.r_[0, np.cumsum(keep.sum(axis=1))]
-    matrix = sp.csr_matrix((values[keep], columns[keep], indptr), shape=(m, dim * n_interior)).tocsc()
+    matrix = sp.csr_matrix((values[keep], columns[keep], indptr), shape=(m, dim * n_interior))
     offset = scales * np.einsum("jc,jc->j", directions, target)
     return matrix, offset
 
@@ -148,6 +148,7 @@ def phase_one(
     if not np.isfinite(radius):
         return -np.inf, None
     offset = offset - matrix @ center  # in x - center the offsets are the rows' ratios at the center
+    matrix = sp.csc_matrix(matrix)
     used_columns = np.flatnonzero(np.diff(matrix.indptr))
     matrix = matrix[:, used_columns]  # control points no row sees are free: dropping them changes nothing
     solved = _phase_one_piqp(matrix, offset, radius) or _phase_one_highs(matrix, offset, radius)

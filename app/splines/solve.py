@@ -540,7 +540,7 @@ class _WorkingSetQP:
     def _add_rows(self, samples: np.ndarray, directions: np.ndarray, scales: np.ndarray) -> None:
         self._rows.append((samples, directions, scales))
 
-    def _matrix(self) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
+    def _matrix(self) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
         """The scaled rows: (A, shape (m, d (N - 1)); offsets c, shape (m,); row index, shape (m,))."""
         blocks = len(self._rows)
         if self._built is not None and self._built[0] == blocks:
@@ -553,7 +553,7 @@ class _WorkingSetQP:
         )  # fmt: skip
         if done:  # the rows of earlier rounds are kept built
             _, old_matrix, old_offset, old_samples = self._built
-            matrix = sp.vstack([old_matrix, matrix], format="csc")
+            matrix = sp.vstack([old_matrix, matrix], format="csr")
             offset, samples = np.r_[old_offset, offset], np.r_[old_samples, samples]
         self._built = (blocks, matrix, offset, samples)
         return matrix, offset, samples
@@ -625,7 +625,6 @@ class _WorkingSetQP:
         if self._multipliers is None:
             return None
         matrix, offset, samples = self._matrix()
-        matrix = matrix.tocsr()
         known = len(self._multipliers)
         bound = 1.0 - _SHRINK
         scale = np.abs(self._multipliers).max(initial=0.0)
