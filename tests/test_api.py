@@ -168,6 +168,7 @@ def test_a_bad_export_rate_or_speed_says_the_finite_range(client, suffix, query,
         ({"n_start": 3.5}, "n_start must be a whole number in [3, 100000], got 3.5"),
         ({"n_start": True}, "n_start must be a whole number in [3, 100000], got True"),
         ({"lambda": "NaN"}, "lambda must be a finite number in [0, 1000], got NaN"),
+        ({"time_budget_s": 100}, "time_budget_s must be in (0, 60] s, got 100 s"),  # HTTP's own cap
     ],
 )
 def test_a_body_number_that_is_not_one_names_its_range(client, payload, message):
@@ -175,6 +176,14 @@ def test_a_body_number_that_is_not_one_names_its_range(client, payload, message)
     response = client.post("/api/recordings/any/optimize", json=payload)
     assert response.status_code == 422
     assert response.json() == {"detail": message}
+
+
+def test_the_schema_documents_the_http_time_budget_cap(client):
+    """The optimize body's time_budget_s is documented with the cap the route applies (60 s), not the
+    library's 3600 s, and with the HTTP default."""
+    schema = client.get("/openapi.json").json()["components"]["schemas"]["OptimizeRequest"]["properties"]
+    budget = schema["time_budget_s"]
+    assert budget["maximum"] == 60.0 and "default 30" in budget["description"]
 
 
 def test_a_calibration_rate_for_a_file_with_times_is_not_used_and_says_so(client):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, create_model
@@ -24,16 +25,21 @@ class _Body(BaseModel):
         return self.model_dump(by_alias=False)
 
 
-def request_model(name: str, *configs: type, overrides: dict | None = None) -> type[BaseModel]:
+def request_model(
+    name: str, *configs: type, overrides: dict | None = None, highs: dict | None = None
+) -> type[BaseModel]:
     """A pydantic model with one optional field per declared parameter of the configs.
 
     A number is checked against its declared range as the body is read (checked_number), a choice by
-    the dataclass itself; both messages name what is valid, and the schema documents it.
+    the dataclass itself; both messages name what is valid, and the schema documents it. ``overrides``
+    changes defaults and ``highs`` upper bounds, by field name, for this face of the app.
     """
-    overrides = overrides or {}
+    overrides, highs = overrides or {}, highs or {}
     fields = {}
     for config in configs:
         for spec in specs(config):
+            if spec.name in highs:
+                spec = dataclasses.replace(spec, high=highs[spec.name])
             default = overrides.get(spec.name, spec.default)
             alias = spec.key if spec.key != spec.name else None
             if spec.choices is None:
@@ -73,7 +79,11 @@ PLACE_DESCRIPTION = (
 OptimizeRequest = create_model(
     "OptimizeRequest",
     __base__=request_model(
-        "OptimizeBody", OptimizationConfig, ExportConfig, overrides={"time_budget_s": HTTP_DEFAULT_BUDGET_S}
+        "OptimizeBody",
+        OptimizationConfig,
+        ExportConfig,
+        overrides={"time_budget_s": HTTP_DEFAULT_BUDGET_S},
+        highs={"time_budget_s": MAX_HTTP_BUDGET_S},  # an HTTP caller waits at most this long
     ),
     place=(list[float] | dict[str, float | list[float]] | str | None, Field(None, description=PLACE_DESCRIPTION)),
 )
