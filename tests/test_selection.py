@@ -63,7 +63,16 @@ def test_the_page_hears_of_an_upload_through_server_sent_events(tmp_path):
     lines: list[str] = []
     try:
         stream = urllib.request.urlopen(f"{server.base}/api/events", timeout=60)
-        threading.Thread(target=lambda: lines.extend(line.decode() for line in stream), daemon=True).start()
+
+        def read() -> None:
+            try:
+                for line in stream:
+                    lines.append(line.decode())
+            except (OSError, ValueError, AttributeError):  # closed under it (http.client: fp is None)
+                pass
+
+        reader = threading.Thread(target=read, daemon=True)
+        reader.start()
         assert wait_for(lambda: "event: selection\n" in lines, timeout=30), lines
         body, content_type = multipart({"file": ("d.csv", SAMPLE.read_bytes())})
         request = urllib.request.Request(f"{server.base}/api/recordings", body, {"Content-Type": content_type})
@@ -73,6 +82,7 @@ def test_the_page_hears_of_an_upload_through_server_sent_events(tmp_path):
         data = lines[lines.index("event: recording\n") + 1]
         assert json.loads(data.removeprefix("data: ")) == {"recording_id": entry["id"]}
         stream.close()
+        reader.join(timeout=10)
     finally:
         server.stop()
 

@@ -420,8 +420,9 @@ class _WorkingSetQP:
 
     def updated_ratios(
         self, control_points: np.ndarray, previous: np.ndarray, previous_ratios: np.ndarray
-    ) -> np.ndarray:
-        """Ratios exact wherever they may exceed _NEAR, upper bounds below it elsewhere.
+    ) -> tuple[np.ndarray, bool]:
+        """(Ratios exact wherever they may exceed _NEAR and upper bounds below it elsewhere; whether all
+        are exact).
 
         The basis is non-negative and sums to one, so a sample's deviation moves by at most the
         largest move of its span's p + 1 control points, and its ratio by at most that times
