@@ -242,7 +242,7 @@ class Studio:
         segment = self.live.take_semg(float(demo.t[0]), float(demo.t[-1]))
         origin = float(demo.t[0])
         semg_text = semg_csv(segment.t - origin, segment.signal, exact=True)
-        take = Demonstration(demo.t - origin, demo.position, demo.quaternion, demo.stiffness, demo.tolerance)
+        take = replace(demo, t=demo.t - origin)  # every column of the take, on its own clock
         calibration = self.calibration
         if calibration is not None:
             take = semg_stiffness_for_demonstration(take, parse_semg_csv(semg_text), calibration, "causal")

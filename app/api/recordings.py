@@ -8,10 +8,9 @@ from fastapi import APIRouter, File, Form, Query, Request, UploadFile
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
-from app.api.schema import HTTP_DEFAULT_BUDGET_S, MAX_HTTP_BUDGET_S, OptimizeRequest
+from app.api.schema import HTTP_DEFAULT_BUDGET_S, OptimizeRequest
 from app.api.trajectories import export_headers, result_file_name
 from app.api.uploads import read_upload
-from app.errors import InvalidParameterError
 from app.robot import ExportConfig, Placement
 from app.splines import OptimizationConfig
 
@@ -75,10 +74,6 @@ async def optimize(
     values = body.config_values() if body is not None else {}
     if values.get("time_budget_s") is None:
         values["time_budget_s"] = HTTP_DEFAULT_BUDGET_S
-    if not 0 < values["time_budget_s"] <= MAX_HTTP_BUDGET_S:
-        raise InvalidParameterError(
-            f"time_budget_s must be in (0, {MAX_HTTP_BUDGET_S:g}] s over HTTP, got {values['time_budget_s']}"
-        )
     config = OptimizationConfig.from_mapping(values)
     export = ExportConfig.from_mapping({k: v for k, v in values.items() if k != "place"})
     place = Placement.from_value(values["place"]) if values.get("place") is not None else None

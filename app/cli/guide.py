@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 
 from app.cli.options import add_parameter_option
 from app.parameters import ParameterSpec
@@ -44,7 +43,7 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> None:
     """Run the scenario and write its log and figures."""
     from app.fixture import ArcLengthPath, run_scenario
-    from app.io import atomic_write_text, read_report_spline, trajectory_csv, write_json
+    from app.io import atomic_write_text, json_ready, read_report_spline, trajectory_csv, write_json
 
     path = None
     if args.path:
@@ -52,7 +51,7 @@ def run(args: argparse.Namespace) -> None:
     log, report, used = run_scenario(args.scenario, args.method, path, args.duration, seed=args.seed)
     report |= {"scenario": args.scenario, "method": args.method}
     # A figure that does not apply to this run (e.g. near the EDS, when the run never comes near one) is null.
-    report = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in report.items()}
+    report = json_ready(report)
     atomic_write_text(args.out, trajectory_csv(log.columns()))
     write_json(args.report, report)
     print(

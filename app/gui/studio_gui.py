@@ -170,7 +170,7 @@ class StudioGui:
         return self.studio.store.ids()
 
     def _semg_ids(self) -> list[str]:
-        return [r for r in self.studio.store.ids() if self.studio.store.semg_text(r) is not None]
+        return [entry.id for entry in self.studio.store.list() if entry.has_semg]  # no file read
 
     # ---------------------------------------------------------------- loop
 

@@ -4,7 +4,14 @@ Readers take text (what an upload or a file holds) and return the core's datacla
 never leave a half-written file.
 """
 
-from app.io.atomic import PRIVATE, atomic_write_bytes, atomic_write_text, remove_stale_parts, write_json
+from app.io.atomic import (
+    PRIVATE,
+    atomic_write_bytes,
+    atomic_write_text,
+    json_ready,
+    remove_stale_parts,
+    write_json,
+)
 from app.io.demonstration import demonstration_csv, parse_demonstration_csv, read_demonstration
 from app.io.mcap import read_trajectory_mcap, trajectory_mcap
 from app.io.report import read_report_spline, read_report_splines, report_trajectory, trajectory_csv
@@ -34,5 +41,6 @@ __all__ = [
     "semg_csv",
     "trajectory_csv",
     "trajectory_mcap",
+    "json_ready",
     "write_json",
 ]

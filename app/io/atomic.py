@@ -8,9 +8,12 @@ files left by a crash (``.NAME.*.part``) are removed by :func:`remove_stale_part
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
+
+import numpy as np
 
 __all__ = ["PRIVATE", "atomic_write_bytes", "atomic_write_text", "remove_stale_parts", "write_json"]
 
@@ -71,6 +74,23 @@ def _atomic_write(path: str | os.PathLike, mode: int | None, write, open_args: d
         os.fsync(directory)
     finally:
         os.close(directory)
+
+
+def json_ready(value):
+    """JSON-ready: numpy scalars and arrays to Python, non-finite floats to None (JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, np.bool_ | bool):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return float(value) if math.isfinite(value) else None
+    return value
 
 
 def write_json(path: str | os.PathLike, data: dict, mode: int | None = None) -> None:

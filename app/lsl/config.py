@@ -60,9 +60,6 @@ class LiveConfig:
             raise InvalidParameterError(f"gap_factor must be > 1 sample period, got {self.gap_factor}")
 
 
-MAX_CHANNEL = MAX_CHANNELS  # no armband has more; bigger numbers are typing mistakes
-
-
 def parse_channels(text: str | None) -> tuple[int, ...] | None:
     """Channel numbers from text such as ``1-4,7`` (1 = the first channel); None for ``''`` or ``all``."""
     if text is None or str(text).strip().lower() in ("", "all"):
@@ -76,9 +73,10 @@ def parse_channels(text: str | None) -> tuple[int, ...] | None:
             raise InvalidParameterError(
                 f"cannot read the channels {str(text)[:60]!r}; write channel numbers from 1, e.g. 1-4,7 (or all)"
             ) from None
-        if not 1 <= low <= high <= MAX_CHANNEL:
+        if not 1 <= low <= high <= MAX_CHANNELS:
             raise InvalidParameterError(
-                f"channel range {part.strip()[:40]!r} is not within 1..{MAX_CHANNEL}: channel numbers >= 1, low to high"
+                f"channel range {part.strip()[:40]!r} is not within 1..{MAX_CHANNELS}: "
+                "channel numbers >= 1, low to high"
             )
         channels += list(range(low, high + 1))
     return LiveConfig(channels=tuple(channels)).channels  # checks they are distinct and >= 1

@@ -77,11 +77,11 @@ def _table3_at_one_n(demo, config: OptimizationConfig, n_control_points: int) ->
     u, q = demo.u, demo.position
     problem = SplineFitProblem(u, q, np.ones(len(u)), n_control_points)
     frames = cylinder_frames(q)
+    warm = problem.solve(0.0)
     out = {
-        "approximated": _j1_j2(BSpline(problem.solve(0.0)), u, q),
+        "approximated": _j1_j2(BSpline(warm), u, q),
         "smoothing": _j1_j2(BSpline(problem.solve(config.lam)), u, q),
     }
-    warm = problem.solve(0.0)
     for scale in (1.0, 0.5, 2.0):
         rho = _scaled(config, scale)
         tolerance = demo.position_tolerance(rho)
@@ -217,7 +217,8 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
     calibration = calibrate(mvc.signal, mvc.rate_hz).calibration
     sigma_semg = stiffness_at(semg.t, stiffness_from_semg(semg.signal, semg.rate_hz, calibration), demo.t)
     sigma_truth = np.interp(demo.t, truth[:, 0], truth[:, 1])
-    deviation = np.linalg.norm(position.spline.evaluate(u) - q, axis=1)
+    optimized = position.spline.evaluate(u)
+    deviation = np.linalg.norm(optimized - q, axis=1)
     measured["stiffness"] = {
         "semg_rms_error": float(np.sqrt(np.mean((sigma_semg - sigma_truth) ** 2))),
         "semg_correlation": float(np.corrcoef(sigma_semg, sigma_truth)[0, 1]),
@@ -236,7 +237,7 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
     series = {
         "t": demo.t,
         "position": q,
-        "optimized": position.spline.evaluate(u),
+        "optimized": optimized,
         "approximating": position.approximating.evaluate(u),
         "smoothing": position.smoothing.evaluate(u),
         "stiffness": demo.stiffness,

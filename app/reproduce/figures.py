@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from app.metrics import moving_average  # noqa: E402
+from app.reproduce.guidance_runs import FORCE_WINDOW  # noqa: E402
 
 __all__ = ["FIGURES", "render_figures"]
 
@@ -219,8 +220,8 @@ def center_reaching(series: dict, measured: dict) -> bytes:
     a1, a2 = fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
     for law in ("gn", "lqt"):
         log = logs[law]
-        force = moving_average(log.force, 20)
-        t = log.t[19:]
+        force = moving_average(log.force, FORCE_WINDOW)
+        t = log.t[FORCE_WINDOW - 1 :]
         a1.plot(t, np.linalg.norm(force, axis=1), color=COLORS[law], lw=0.8, label=law.upper())
         a2.plot(t, _force_angle(force, reach), color=COLORS[law], lw=0.8, label=law.upper())
     a1.set_ylabel("|F| [N]")
@@ -258,11 +259,11 @@ def target_following(series: dict, measured: dict) -> bytes:
     norms, off = [], []
     for law in laws:
         log = logs[law]
-        force = moving_average(log.force, 20)
+        force = moving_average(log.force, FORCE_WINDOW)
         norms.append(np.linalg.norm(force, axis=1))
         tangent = np.gradient(log.reference, axis=0)
         tangent = np.where(np.linalg.norm(tangent, axis=1, keepdims=True) > 0, tangent, [[1.0, 0.0, 0.0]])
-        off.append(force_off_tangent(force, tangent[19:]))
+        off.append(force_off_tangent(force, tangent[FORCE_WINDOW - 1 :]))
     c.boxplot(norms, tick_labels=[law.upper() for law in laws], showfliers=False)
     c.set_ylabel("||F|| [N]")
     c.set_title("(c), (d)")

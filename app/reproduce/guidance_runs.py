@@ -49,9 +49,12 @@ def _mean_reports(reports: list[dict]) -> dict:
     return out
 
 
+FORCE_WINDOW = 20  # samples (20 ms at 1 kHz) the force is smoothed over before its rates and figures
+
+
 def _near_eds_rates(log, path, dt: float, threshold: float = 0.2) -> tuple[np.ndarray, np.ndarray]:
     """d|F|/dt and d angle(F)/dt of the smoothed force where the margin of eq. (8) < threshold."""
-    window = 20
+    window = FORCE_WINDOW
     force = moving_average(log.force, window)
     mu, _, second = path.frame(log.s)
     margin = 1.0 - np.einsum("ij,ij->i", log.x - mu, second)

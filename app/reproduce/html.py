@@ -23,9 +23,7 @@ def format_number(value) -> str:
     """How a number is shown in the report (4 significant digits)."""
     if value is None:
         return "-"
-    if isinstance(value, bool):
-        return str(value)
-    if isinstance(value, int):
+    if isinstance(value, int):  # bool too
         return str(value)
     return f"{value:.4g}"
 

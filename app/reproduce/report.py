@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
-import json
-import math
 import time
 from pathlib import Path
 
-import numpy as np
-
 from app.reproduce.comparison import build_claims, build_tables
 from app.reproduce.demonstration_runs import run_paper_000
-from app.reproduce.figures import render_figures
 from app.reproduce.guidance_runs import run_paper_001
 from app.reproduce.html import render_html
 from app.reproduce.paper import paper_values
@@ -26,23 +21,6 @@ def default_recordings() -> Path:
     return Path(__file__).resolve().parents[2] / "recordings"
 
 
-def _plain(value):
-    """JSON-ready: numpy scalars and arrays to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, np.bool_ | bool):
-        return bool(value)
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        return float(value) if math.isfinite(value) else None
-    return value
-
-
 def reproduce(out_dir: str | Path, quick: bool = False, recordings: str | Path | None = None) -> dict:
     """Reproduce both papers' tables and figures that a simulation can address.
 
@@ -54,26 +32,28 @@ def reproduce(out_dir: str | Path, quick: bool = False, recordings: str | Path |
     Returns:
         The results, as written to results.json.
     """
-    from app.io import atomic_write_text
+    from app.io import atomic_write_text, json_ready, write_json
 
     start = time.perf_counter()
     folder = Path(recordings) if recordings is not None else default_recordings()
     measured_000, series_000 = run_paper_000(folder, quick)
     measured_001, series_001 = run_paper_001(quick)
-    measured = _plain({"p000": measured_000, "p001": measured_001})
+    measured = json_ready({"p000": measured_000, "p001": measured_001})
     results = {
         "command": COMMAND + (" --quick" if quick else ""),
         "quick": bool(quick),
         "measured": measured,
         "paper": {key: value._asdict() for key, value in paper_values().items()},
-        "tables": _plain(build_tables(measured)),
-        "claims": _plain(build_claims(measured)),
+        "tables": json_ready(build_tables(measured)),
+        "claims": json_ready(build_claims(measured)),
     }
+    from app.reproduce.figures import render_figures  # matplotlib, and its backend switch, only when drawing
+
     figures = render_figures({"p000": series_000, "p001": series_001}, measured)
     results["figures"] = [{"id": f["id"], "title": f["title"], "caption": f["caption"]} for f in figures]
     results["runtime_s"] = time.perf_counter() - start
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "results.json", json.dumps(results, indent=1, allow_nan=False) + "\n")
+    write_json(out / "results.json", results)
     atomic_write_text(out / "index.html", render_html(results, figures))
     return results
