@@ -60,6 +60,19 @@ def wait_for(condition, timeout: float = 30.0, interval: float = 0.05) -> bool:
     return bool(condition())
 
 
+def push_once_started(out, signal, t, started, chunk: int = 500, timeout: float = 20.0) -> None:
+    """Push a recording into an LSL outlet for a guided capture that begins at the first sample.
+
+    A capture starts at the newest sample it sees when it begins. Pushing faster than real time
+    would let it begin anywhere in the recording. So the first sample goes alone, and the rest follows
+    once ``started()`` is true (the capture shows its first prompt).
+    """
+    out.push_chunk(signal[:1], list(t[:1]))
+    assert wait_for(started, timeout), "the capture never showed its first prompt"
+    for k in range(1, len(signal), chunk):
+        out.push_chunk(signal[k : k + chunk], list(t[k : k + chunk]))
+
+
 def multipart(fields: dict[str, tuple[str, bytes]]) -> tuple[bytes, str]:
     """A multipart/form-data body and its content type; fields map name -> (filename or "", data)."""
     boundary = "----studio-test-boundary"

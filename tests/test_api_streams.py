@@ -12,7 +12,7 @@ from app.lsl import set_scope
 
 set_scope("machine")  # before any LSL use in this process: nothing leaves the machine
 
-from support import RECORDINGS, wait_for  # noqa: E402
+from support import RECORDINGS, push_once_started, wait_for  # noqa: E402
 
 from app.api import create_app  # noqa: E402
 from app.io import read_semg, semg_csv  # noqa: E402
@@ -88,8 +88,7 @@ def test_live_calibration_becomes_the_current_calibration(client, studio):
     assert started.json()["state"] == "running"
     mvc = read_semg(RECORDINGS / "mvc_calibration_synthetic_semg.csv")
     t = lsl().local_clock() + np.arange(len(mvc.signal)) / 1000.0
-    for k in range(0, len(mvc.signal), 500):
-        out.push_chunk(mvc.signal[k : k + 500], list(t[k : k + 500]))
+    push_once_started(out, mvc.signal, t, lambda: "prompt" in client.get("/api/stream/calibration").json())
     assert wait_for(lambda: client.get("/api/stream/calibration").json()["state"] != "running", timeout=20)
     done = client.get("/api/stream/calibration").json()
     assert done["state"] == "done" and len(done["calibration"]["windows"]) == 3

@@ -16,7 +16,7 @@ from app.lsl import set_scope
 
 set_scope("machine")  # before any LSL use in this process: nothing leaves the machine
 
-from support import RECORDINGS, ROOT, wait_for  # noqa: E402
+from support import RECORDINGS, ROOT, push_once_started, wait_for  # noqa: E402
 
 from app.cli import main  # noqa: E402
 from app.io import read_semg, semg_csv  # noqa: E402
@@ -109,14 +109,19 @@ def test_calibrate_stream_guides_and_writes_the_calibration_of_the_captured_samp
     thread, done = _in_thread(["calibrate", "--stream", f"name={name}", "--out", str(tmp_path / "cal.json")])
     assert out.wait_for_consumers(10)
     t = lsl().local_clock() + np.arange(len(pushed)) / 1000.0
-    for k in range(0, len(pushed), 500):
-        out.push_chunk(pushed[k : k + 500], list(t[k : k + 500]))
+    printed: list[str] = []
+
+    def prompted() -> bool:
+        printed.append(capsys.readouterr().err)
+        return "Relax" in "".join(printed)
+
+    push_once_started(out, pushed, t, prompted)
     thread.join(60)
     assert done["code"] == 0
     written = json.loads((tmp_path / "cal.json").read_text())
     candidates = [calibrate(pushed[:n], 1000.0).calibration.to_dict() for n in (25_001, 25_000)]
     assert written in candidates
-    err = capsys.readouterr().err
+    err = "".join(printed) + capsys.readouterr().err
     assert "Stiffen your hand as hard as you can (3 of 3)" in err and "Contraction 1 of 3 in 3" in err
     del out
 

@@ -15,6 +15,8 @@ from app.lsl import set_scope
 
 SCOPE_FILE = set_scope("machine")  # before any LSL use in this process: nothing leaves the machine
 
+from support import push_once_started  # noqa: E402
+
 from app.errors import InvalidParameterError, SignalError  # noqa: E402
 from app.io import read_semg  # noqa: E402
 from app.lsl import (  # noqa: E402
@@ -366,7 +368,7 @@ def test_guided_capture_gives_the_offline_calibration_of_the_same_samples(mvc, o
     runner = threading.Thread(target=lambda: result.update(value=capture.run()))
     runner.start()
     t = lsl().local_clock() + np.arange(len(mvc.signal)) / 1000.0
-    push(out, mvc.signal, t)
+    push_once_started(out, mvc.signal, t, lambda: capture.prompt is not None)
     runner.join(timeout=20)
     calibration = result["value"].calibration
     index = np.round((capture.segment.t - live.status().time_correction_s - t[0]) * 1000.0).astype(int)
@@ -484,7 +486,7 @@ def test_link_owns_one_connection_and_calibrates_from_the_stream(mvc, course, op
     with pytest.raises(InvalidParameterError, match="already running"):
         link.start_capture()
     t = lsl().local_clock() + np.arange(len(mvc.signal)) / 1000.0
-    push(out, mvc.signal, t)
+    push_once_started(out, mvc.signal, t, lambda: "prompt" in link.capture_status())
     for _ in range(200):
         if link.capture_status()["state"] != "running":
             break
