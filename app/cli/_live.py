@@ -53,12 +53,12 @@ def use_scope(args: argparse.Namespace) -> None:
     set_scope(args.lsl_scope or "machine")
 
 
-def _connect(args: argparse.Namespace, calibration=None):
+def _connect(args: argparse.Namespace, calibration=None, listeners=()):
     use_scope(args)
     from app.lsl import LiveConfig, LiveSemg, StreamSelector, parse_channels
 
     config = LiveConfig(channels=parse_channels(args.channels), mains_hz=float(getattr(args, "mains", 50.0)))
-    live = LiveSemg(StreamSelector.parse(args.stream), calibration, config)
+    live = LiveSemg(StreamSelector.parse(args.stream), calibration, config, listeners)
     print(f"connected to {live.stream.label()} on {live.stream.hostname}", file=sys.stderr, flush=True)
     return live
 
@@ -86,9 +86,8 @@ def stiffness_from_stream(args: argparse.Namespace, calibration, write_text, tab
 
     if args.duration is None:
         raise InvalidParameterError("stiffness --stream needs --duration S (how long to record)")
-    live = _connect(args, calibration)
     chunks: list[tuple[np.ndarray, np.ndarray]] = []
-    live.add_listener(lambda t, sigma, env: chunks.append((t.copy(), sigma.copy())))
+    live = _connect(args, calibration, (lambda t, sigma, env: chunks.append((t.copy(), sigma.copy())),))
     try:
         if not live.wait_for(-math.inf, 5.0):
             raise InvalidParameterError(f"stream {live.stream.name!r} sent no data within 5 s: is it streaming?")

@@ -50,6 +50,8 @@ class LiveSemg:
         calibration: the MVC calibration for eq. (1); None gives envelopes without stiffness until
             :meth:`set_calibration`.
         config: channel picking and timing.
+        listeners: called like those of :meth:`add_listener`, from the very first chunk (one added
+            after the constructor may miss the chunks that arrived meanwhile).
 
     Raises:
         StreamNotFoundError: nothing matches the selector.
@@ -58,7 +60,11 @@ class LiveSemg:
     """
 
     def __init__(
-        self, selector: StreamSelector, calibration: Calibration | None = None, config: LiveConfig | None = None
+        self,
+        selector: StreamSelector,
+        calibration: Calibration | None = None,
+        config: LiveConfig | None = None,
+        listeners: tuple[StiffnessListener, ...] = (),
     ) -> None:
         self.selector = selector
         self.config = config or LiveConfig()
@@ -71,7 +77,7 @@ class LiveSemg:
         self._calibration = calibration
         self._lock = threading.Lock()
         self._arrived = threading.Condition(self._lock)
-        self._listeners: list[StiffnessListener] = []
+        self._listeners: list[StiffnessListener] = list(listeners)
         self._gaps: deque[Gap] = deque(maxlen=10_000)
         self._gap_count = 0
         self._samples = 0
