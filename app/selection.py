@@ -13,7 +13,7 @@ import threading
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
-__all__ = ["Selection", "SharedSelection", "download_name"]
+__all__ = ["Selection", "SharedSelection", "download_name", "result_file_name"]
 
 log = logging.getLogger(__name__)
 
@@ -110,3 +110,18 @@ def download_name(
     lam = f"lambda{parameters['lambda']:.0e}"
     rate = f"_{rate_hz:g}Hz" if rate_hz else ""
     return f"{recording_id}_{result_id}_{rho}_{lam}_{parameters['constraint']}{rate}_{suffix}"
+
+
+def result_file_name(stored, suffix: str, rate_hz: float | None = None) -> str:
+    """:func:`download_name` of a stored result (``recording_id``, ``result_id``, ``result.config``).
+
+    The one name both faces give a download: the API's ``Content-Disposition`` and the 3D panel's file.
+    """
+    config = stored.result.config
+    parameters = {
+        "rho_min": config.rho_min,
+        "rho_max": config.rho_max,
+        "lambda": config.lam,
+        "constraint": config.constraint.value,
+    }
+    return download_name(stored.recording_id, stored.result_id, parameters, suffix, rate_hz)

@@ -9,9 +9,10 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
 from app.api.schema import HTTP_DEFAULT_BUDGET_S, OptimizeRequest
-from app.api.trajectories import export_headers, result_file_name
+from app.api.trajectories import export_headers
 from app.api.uploads import read_upload
 from app.robot import ExportConfig, Placement
+from app.selection import result_file_name
 from app.splines import OptimizationConfig
 
 __all__ = ["router"]

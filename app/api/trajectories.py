@@ -18,7 +18,7 @@ from pydantic import BaseModel, Field
 from app.api.schema import PLACE_DESCRIPTION, checked_number
 from app.parameters import specs
 from app.robot import TIME_LAWS, ExportConfig, Placement
-from app.selection import download_name
+from app.selection import result_file_name
 from app.splines import RATE
 
 __all__ = ["export_headers", "router"]
@@ -54,18 +54,6 @@ def export_headers(report: dict) -> dict[str, str]:
 
 def _studio(request: Request):
     return request.app.state.studio
-
-
-def result_file_name(stored, suffix: str, rate_hz: float | None = None) -> str:
-    """The download name of one result's file: the recording, the result and its settings."""
-    config = stored.result.config
-    parameters = {
-        "rho_min": config.rho_min,
-        "rho_max": config.rho_max,
-        "lambda": config.lam,
-        "constraint": config.constraint.value,
-    }
-    return download_name(stored.recording_id, stored.result_id, parameters, suffix, rate_hz)
 
 
 async def _download(request: Request, recording_id: str, query: ExportQuery, suffix: str) -> Response:

@@ -36,7 +36,7 @@ from app.gui.scene import wxyz_from_matrix
 from app.gui.state import Intents, Request
 from app.gui.worker import Outcome, Worker
 from app.robot import PandaModel, SimulatedHuman, TeachingSimulation
-from app.selection import download_name
+from app.selection import result_file_name
 from app.splines import OptimizationConfig, OptimizationResult
 from app.studio import Studio
 
@@ -707,7 +707,6 @@ class StudioGui:
             self.export.message.content = "**Nothing to export yet:** optimize a recording first."
             return
         stored, studio = self.stored, self.studio
-        parameters = config_parameters(stored.result.config)
         rec, result_id = stored.recording_id, stored.result_id
         exporters = {  # format -> (file suffix, whether the rate applies, the bytes)
             "csv": ("trajectory.csv", True, lambda: studio.trajectory_csv(rec, rate, True, result_id).encode()),
@@ -715,7 +714,7 @@ class StudioGui:
             "json": ("report.json", False, lambda: json.dumps(studio.report(rec, result_id), indent=2).encode()),
         }
         suffix, rated, job = exporters[fmt]
-        name = download_name(rec, result_id, parameters, suffix, rate if rated else None)
+        name = result_file_name(stored, suffix, rate if rated else None)
 
         self.export.message.content = f"Preparing `{name}`..."
         self._jobs.submit("download", job, tag=(client, name))
