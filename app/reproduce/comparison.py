@@ -12,12 +12,18 @@ from collections.abc import Callable
 
 from app.reproduce.paper import paper_values
 
-__all__ = ["OPERATIONS", "build_claims", "build_tables", "evaluate", "resolve"]
+__all__ = ["OPERATIONS", "build_claims", "build_tables", "evaluate", "percent_change", "resolve"]
+
+
+def percent_change(before: float, after: float) -> float:
+    """The change from ``before`` to ``after`` in percent of ``before``: every "change" the report gives."""
+    return 100.0 * (after - before) / before
+
 
 OPERATIONS: dict[str, Callable[..., float]] = {
     "value": lambda a: a,
     "cm": lambda a: 100.0 * a,  # [m] -> [cm]
-    "percent_change": lambda before, after: 100.0 * (after - before) / before,
+    "percent_change": percent_change,
     "ratio": lambda a, b: a / b,
     "log10_ratio": lambda a, b: math.log10(a / b),
 }
@@ -309,7 +315,7 @@ def build_claims(measured: dict) -> list[dict]:
 
     t2 = p0["table2"]
     changes = {
-        k: 100 * (t2["optimized"][k] - t2["original"][k]) / t2["original"][k]
+        k: percent_change(t2["original"][k], t2["optimized"][k])
         for k in ("peak_speed", "peak_acceleration", "mean_speed")
     }
     claims.append(
@@ -404,13 +410,10 @@ def build_claims(measured: dict) -> list[dict]:
         for i, (a, b) in enumerate(zip(t1["original"][key], t1["optimized"][key], strict=True))
         if b >= a
     ]
-    err_change = [
-        100 * (b - a) / a
-        for a, b in zip(t1["original"]["pav_tracking_error"], t1["optimized"]["pav_tracking_error"], strict=True)
-    ]
-    tau_change = [
-        100 * (b - a) / a for a, b in zip(t1["original"]["pav_torque"], t1["optimized"]["pav_torque"], strict=True)
-    ]
+    err_change, tau_change = (
+        [percent_change(a, b) for a, b in zip(t1["original"][key], t1["optimized"][key], strict=True)]
+        for key in ("pav_tracking_error", "pav_torque")
+    )
     claims.append(
         _claim(
             "000",

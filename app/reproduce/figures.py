@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from app.metrics import moving_average  # noqa: E402
+from app.reproduce.comparison import percent_change  # noqa: E402
 from app.reproduce.guidance_runs import FORCE_WINDOW  # noqa: E402
 
 __all__ = ["FIGURES", "render_figures"]
@@ -72,11 +73,11 @@ def joint_table(series: dict, measured: dict) -> bytes:
     joints = np.arange(1, 8)
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
     for ax, key, label in zip(axes, ("pav_tracking_error", "pav_torque"), ("tracking error", "torque"), strict=True):
-        ours = [100 * (b - a) / a for a, b in zip(t1["original"][key], t1["optimized"][key], strict=True)]
+        ours = [percent_change(a, b) for a, b in zip(t1["original"][key], t1["optimized"][key], strict=True)]
         theirs = [
-            100
-            * (paper[f"p000.table1.optimized.{key}.{i}"].value - paper[f"p000.table1.original.{key}.{i}"].value)
-            / paper[f"p000.table1.original.{key}.{i}"].value
+            percent_change(
+                paper[f"p000.table1.original.{key}.{i}"].value, paper[f"p000.table1.optimized.{key}.{i}"].value
+            )
             for i in range(7)
         ]
         ax.bar(joints - 0.2, ours, 0.4, label="ours", color="tab:blue")
