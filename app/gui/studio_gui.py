@@ -18,7 +18,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -54,7 +54,8 @@ LIVE_SOURCE = "live sEMG"
 
 def _same_config(a: OptimizationConfig, b: OptimizationConfig) -> bool:
     """Whether two configs give the same optimization (the time budget a run was given aside)."""
-    return replace(a, time_budget_s=b.time_budget_s) == b
+    # Field by field: a replace() would validate the whole config again on every tick of the loop.
+    return all(getattr(a, f.name) == getattr(b, f.name) for f in fields(a) if f.compare and f.name != "time_budget_s")
 
 
 class StudioGui:
