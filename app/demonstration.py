@@ -98,10 +98,8 @@ class Demonstration:
             rho = np.asarray(self.axis_tolerance, dtype=float)
             if rho.shape != (n, 3):
                 raise DemonstrationError(f"per-axis tolerances must have shape ({n}, 3), got {rho.shape}")
-            _check_finite("tolerance_x, tolerance_y, tolerance_z", rho)
-            if rho.min() <= 0:
-                j, k = np.unravel_index(int(np.argmin(rho)), rho.shape)
-                raise DemonstrationError(f"tolerance_{'xyz'[k]} must be > 0 m, got {rho[j, k]:g} at sample {j}")
+            for k, axis in enumerate("xyz"):
+                _sample_values(f"tolerance_{axis}", rho[:, k], n, lambda v: v > 0, "> 0 m")
             object.__setattr__(self, "axis_tolerance", rho)
         if self.weight is not None:
             w = _sample_values("weight", self.weight, n, lambda v: v > 0, "> 0 (w_j of eq. 5)")
