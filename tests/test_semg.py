@@ -293,6 +293,8 @@ _GOOD_CALIBRATION = '{"e_max": 1.5, "channels": 8, "rate_hz": 1000.0, "mains_hz"
         ("e_max", "NaN", "e_max must be a finite number > 0, got nan"),
         ("rate_hz", "{}", "rate_hz must be a number > 0 Hz, got an object {}"),
         ("rate_hz", "-5", "rate_hz must be > 0 Hz, got -5 Hz"),
+        ("rate_hz", "100", "rate_hz: an sEMG rate of 100 Hz cannot carry the 50 Hz notch; the rate must be above "
+         "105 Hz (1000 Hz is usual)"),
         ("mains_hz", "55", "mains_hz must be 50 or 60 [Hz], got 55"),
         ("mains_hz", "NaN", "mains_hz must be 50 or 60 [Hz], got NaN"),
         ("mains_hz", '"50"', 'mains_hz must be 50 or 60 [Hz], got the string "50"'),
@@ -313,6 +315,24 @@ def test_a_wrong_calibration_field_is_named_with_what_was_found_and_what_is_vali
     with pytest.raises(InvalidParameterError) as error:
         read_calibration(path)
     assert str(error.value) == f"{path}: {message}"
+
+
+@pytest.mark.parametrize("mains", [50.0, 60.0])
+def test_a_calibration_reads_exactly_when_its_rate_can_drive_the_chain(mains):
+    """A calibration's rate is one the sEMG chain (notch at mains_hz) runs at: no calibration reads that
+    could never have been computed, and none that could is refused."""
+    for rate in np.linspace(2.0 * mains, 2.2 * mains, 41):
+        try:
+            EmgChainConfig(rate_hz=rate, mains_hz=mains)
+            chain_runs = True
+        except InvalidParameterError:
+            chain_runs = False
+        try:
+            Calibration(e_max=1.0, channels=8, rate_hz=rate, windows=[], mains_hz=mains)
+            reads = True
+        except InvalidParameterError:
+            reads = False
+        assert reads == chain_runs == (rate > 2.1 * mains), rate
 
 
 def test_a_good_calibration_reads_with_normalized_values(tmp_path):

@@ -16,7 +16,7 @@ import numpy as np
 
 from app.errors import InvalidParameterError, SignalError
 from app.parameters import ParameterSpec
-from app.semg.filters import EmgChainConfig, envelope
+from app.semg.filters import EmgChainConfig, check_notch_rate, envelope
 
 __all__ = ["MAX_CHANNELS", "Calibration", "CalibrationResult", "calibrate", "stiffness", "stiffness_at"]
 
@@ -72,7 +72,7 @@ class Calibration:
     Attributes:
         e_max: max over time of sum_i e_i inside the contractions (eq. 2), in the envelope's unit; > 0.
         channels: number of sEMG channels, in [1, MAX_CHANNELS].
-        rate_hz: sampling rate of the calibration recording [Hz], > 0.
+        rate_hz: sampling rate of the calibration recording [Hz], above 2.1 mains_hz (the notch needs it).
         windows: the detected contractions, [[t_start, t_end], ...] [s], t_start < t_end.
         mains_hz: the notch frequency used, 50 or 60 [Hz].
 
@@ -96,6 +96,10 @@ class Calibration:
         if not _is_number(self.mains_hz) or float(self.mains_hz) not in MAINS_HZ:
             raise InvalidParameterError(f"mains_hz must be 50 or 60 [Hz], got {_shown(self.mains_hz)}")
         object.__setattr__(self, "mains_hz", float(self.mains_hz))
+        try:
+            check_notch_rate(self.rate_hz, self.mains_hz)  # the recording went through the notch at this rate
+        except InvalidParameterError as error:
+            raise InvalidParameterError(f"rate_hz: {error}") from None
         if not isinstance(self.windows, (list, tuple)):
             raise InvalidParameterError(
                 f"windows must be a list of [t_start, t_end] pairs in s, got {_shown(self.windows)}"

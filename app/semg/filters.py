@@ -20,11 +20,20 @@ import scipy.signal
 
 from app.errors import InvalidParameterError, SignalError
 
-__all__ = ["ALIGNMENTS", "EmgChain", "EmgChainConfig", "centred_rms", "envelope"]
+__all__ = ["ALIGNMENTS", "EmgChain", "EmgChainConfig", "centred_rms", "check_notch_rate", "envelope"]
 
 ALIGNMENTS = ("centred", "causal")
 
 _REBASE = 2**12  # samples between re-basings of the running sums (4 s at 1 kHz)
+
+
+def check_notch_rate(rate_hz: float, mains_hz: float) -> None:
+    """Refuse a sampling rate too low for the mains notch (its Nyquist frequency must clear it by 5 %)."""
+    if rate_hz / 2 <= mains_hz * 1.05:
+        raise InvalidParameterError(
+            f"an sEMG rate of {rate_hz:g} Hz cannot carry the {mains_hz:g} Hz notch; "
+            f"the rate must be above {2.1 * mains_hz:g} Hz (1000 Hz is usual)"
+        )
 
 
 @dataclass(frozen=True)
@@ -52,12 +61,8 @@ class EmgChainConfig:
             raise InvalidParameterError(f"the sEMG rate must be > 0 Hz, got {self.rate_hz}")
         if self.mains_hz not in (50.0, 60.0):
             raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
+        check_notch_rate(self.rate_hz, self.mains_hz)
         nyquist = self.rate_hz / 2
-        if nyquist <= self.mains_hz * 1.05:
-            raise InvalidParameterError(
-                f"an sEMG rate of {self.rate_hz:g} Hz cannot carry the {self.mains_hz:g} Hz notch; "
-                f"the rate must be above {2.1 * self.mains_hz:g} Hz (1000 Hz is usual)"
-            )
         if not 0 < self.highpass_hz < nyquist:
             raise InvalidParameterError(f"highpass_hz must be in (0, {nyquist:g}) Hz, got {self.highpass_hz}")
         if self.window_samples < 1:
