@@ -156,7 +156,6 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
     start, _ = gui.sim.tool_pose()
     gui.intents.set(recording=True, stiffness=0.7)
     wait_for(lambda: gui.recorder.active, what="the take to start")
-    sim_start = gui.sim.time
     for k in range(40):
         gui.intents.set(
             target_position=start + np.array([0.002 * k, 0.001 * k, 0.0]), target_wxyz=np.array([0.0, 1.0, 0.0, 0.0])
@@ -164,11 +163,12 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
         time.sleep(0.025)
     gui.intents.set(recording=False)
     wait_for(lambda: not gui.recorder.active, what="the take to stop")
-    sim_stop = gui.sim.time
     t = gui.recorder.t
     np.testing.assert_allclose(np.diff(t), 0.01, rtol=0, atol=1e-9)
-    # One sample at each 10 ms of simulated time between start and stop (the loop stops at a tick's end).
-    assert abs(len(t) - (sim_stop - sim_start) * 100) <= 1 + 100 * 0.02 * 1.5
+    # One sample at each 10 ms of simulated time from the start to the stop, both included (the
+    # simulated times the loop read when it started and stopped the take, however late it ran).
+    rec = gui.recorder
+    assert rec.sim_start >= 3.0 and len(t) == math.floor((rec.sim_stop - rec.sim_start) * 100 + 1e-6) + 1
     assert len(t) >= 80  # about a second of take
     assert np.allclose(gui.recorder.stiffness, 0.7)
     moved = np.linalg.norm(gui.recorder.position[-1] - gui.recorder.position[0])

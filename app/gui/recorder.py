@@ -44,7 +44,8 @@ class TakeRecorder:
         self.rate_hz = float(rate_hz)
         self._clock = clock or take_clock()
         self.t_start: float | None = None
-        self._sim_start = 0.0
+        self.sim_start = 0.0  # simulated time of the take's start and stop [s]
+        self.sim_stop: float | None = None
         self.clear()
 
     def clear(self) -> None:
@@ -58,11 +59,14 @@ class TakeRecorder:
         """Begin a new take at simulated time ``sim_time`` [s]; the previous take is forgotten."""
         self.clear()
         self.active = True
-        self._sim_start = float(sim_time)
+        self.sim_start, self.sim_stop = float(sim_time), None
         self.t_start = float(self._clock())
 
-    def stop(self) -> None:
-        """Stop sampling; the take is kept until saved, discarded or a new take starts."""
+    def stop(self, sim_time: float) -> None:
+        """Stop sampling at simulated time ``sim_time`` [s]; the take is kept until saved, discarded or a
+        new take starts. It holds one sample at each ``1 / rate_hz`` from ``sim_start`` to ``sim_stop``."""
+        if self.active:
+            self.sim_stop = float(sim_time)
         self.active = False
 
     @property
@@ -82,7 +86,7 @@ class TakeRecorder:
 
     def due(self, sim_time: float) -> bool:
         """Whether the next sample is due at simulated time ``sim_time`` [s]."""
-        return self.active and sim_time + 1e-9 >= self._sim_start + self.count / self.rate_hz
+        return self.active and sim_time + 1e-9 >= self.sim_start + self.count / self.rate_hz
 
     def add(self, position: np.ndarray, rotation: np.ndarray, stiffness: float) -> None:
         """Append sample k = count: position Shape (3,) [m], rotation Shape (3, 3), stiffness in [0, 1]."""

@@ -350,7 +350,7 @@ class StudioGui:
         if self.recorder.count < 4:
             self._set_status("nothing to save: record a take of at least 4 samples first")
             return
-        self.recorder.stop()
+        self.recorder.stop(self.sim.time)
         self.intents.set(recording=False)
         live = self._source == LIVE_SOURCE and self.live.stiffness() is not None
         demo = self.recorder.demonstration(with_orientation=self._orientation_taught, on_clock=live)
@@ -561,7 +561,7 @@ class StudioGui:
             self.recorder.start(sim.time)
             self._set_status("recording a take: drag the hand, then Stop")
         elif not intents["recording"] and self.recorder.active:
-            self.recorder.stop()
+            self.recorder.stop(sim.time)
             self._set_status(f"take stopped: {self.recorder.count} samples; name it and Save, or Discard")
             self.view.draw_trail(np.array(self.recorder.position) if self.recorder.count else None)
         if intents["target_position"] is not None:
