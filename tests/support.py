@@ -60,6 +60,16 @@ def wait_for(condition, timeout: float = 30.0, interval: float = 0.05) -> bool:
     return bool(condition())
 
 
+def until_found(look, timeout: float = 15.0) -> list:
+    """What ``look()`` (an LSL discovery) finds, asked again until it finds something or ``timeout`` s pass.
+
+    One discovery listens for a fixed time; a loaded machine may answer after it.
+    """
+    found: list = []
+    wait_for(lambda: found.extend(look()) or bool(found), timeout)
+    return found
+
+
 def push_once_started(out, signal, t, started, chunk: int = 500, timeout: float = 20.0) -> None:
     """Push a recording into an LSL outlet for a guided capture that begins at the first sample.
 

@@ -12,7 +12,7 @@ from app.lsl import set_scope
 
 set_scope("machine")  # before any LSL use in this process: nothing leaves the machine
 
-from support import RECORDINGS, push_once_started, wait_for  # noqa: E402
+from support import RECORDINGS, push_once_started, until_found, wait_for  # noqa: E402
 
 from app.api import create_app  # noqa: E402
 from app.io import read_semg, semg_csv  # noqa: E402
@@ -44,7 +44,7 @@ def test_list_connect_state_and_disconnect(client, studio):
     """GET /api/streams lists the outlet; POST connects it; GET shows the live stiffness; DELETE ends it."""
     name = f"ApiEMG-{uuid.uuid4().hex[:10]}"
     out = _outlet(name)
-    listed = client.get("/api/streams", params={"name": name, "wait_s": 1.0}).json()
+    listed = until_found(lambda: client.get("/api/streams", params={"name": name, "wait_s": 1.0}).json())
     assert [(s["name"], s["channels"], s["rate_hz"], s["type"]) for s in listed] == [(name, 8, 1000.0, "EMG")]
     assert client.get("/api/stream").json()["connected"] is False
     body = client.post("/api/stream", json={"selector": {"name": name}, "channels": "1-8"}).json()
@@ -83,10 +83,10 @@ def test_live_calibration_becomes_the_current_calibration(client, studio):
     """The guided capture over HTTP ends as the studio's calibration (GET /api/calibration)."""
     name = f"ApiEMG-{uuid.uuid4().hex[:10]}"
     out = _outlet(name)
+    mvc = read_semg(RECORDINGS / "mvc_calibration_synthetic_semg.csv")  # read first: the capture waits 2 s for data
     assert client.post("/api/stream", json={"selector": f"name={name}"}).status_code == 200
     started = client.post("/api/stream/calibration", json={"lead_in_s": 1.5, "contract_s": 2.0, "relax_s": 3.5})
     assert started.json()["state"] == "running"
-    mvc = read_semg(RECORDINGS / "mvc_calibration_synthetic_semg.csv")
     t = lsl().local_clock() + np.arange(len(mvc.signal)) / 1000.0
     push_once_started(out, mvc.signal, t, lambda: "prompt" in client.get("/api/stream/calibration").json())
     assert wait_for(lambda: client.get("/api/stream/calibration").json()["state"] != "running", timeout=20)

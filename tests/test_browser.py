@@ -293,7 +293,7 @@ def test_teach_take_is_100_hz_and_the_page_list_refreshes(page, studio):
     _open_folder(page, "Teach")
     _press(page, "Record")
     _until(lambda: _scene(studio)["recording_take"]["active"], 20, "the take to start")
-    time.sleep(1.5)
+    _until(lambda: _scene(studio)["recording_take"]["samples"] >= 120, 60, "1.2 s of take")  # however slow the ticks
     _press(page, "Stop")
     _until(lambda: not _scene(studio)["recording_take"]["active"], 20, "the take to stop")
     _press(page, "Save")  # under the default name, "my demonstration"

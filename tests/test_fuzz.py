@@ -3,6 +3,7 @@
 import shutil
 from pathlib import Path
 
+import pytest
 import schemathesis
 from hypothesis import settings
 
@@ -32,6 +33,9 @@ def test_no_server_errors(case):
         assert isinstance(response.json().get("detail"), str)
 
 
-def test_at_least_a_thousand_requests_were_sent():
-    """The fuzz run above really sent 1,000 requests or more."""
+def test_at_least_a_thousand_requests_were_sent(request):
+    """The fuzz run above really sent 1,000 requests or more (when it ran in this session)."""
+    fuzzed = [item for item in request.session.items if item.originalname == "test_no_server_errors"]
+    if len(fuzzed) < len(list(schema.get_all_operations())):
+        pytest.skip(f"{len(fuzzed)} of the fuzz run's operations were selected (-k or a single test), not all")
     assert SENT["requests"] >= 1000, SENT

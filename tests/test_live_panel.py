@@ -35,7 +35,9 @@ def panel():
 
     mvc = read_semg(RECORDINGS / "mvc_calibration_synthetic_semg.csv")
     calibration = calibrate(mvc.signal, mvc.rate_hz).calibration
-    live = LiveLink(publish=False, config=LiveConfig(resolve_wait_s=0.2), current_calibration=lambda: calibration)
+    # stale_s leaves the test a second to look at the live gauge, even on a loaded machine.
+    config = LiveConfig(resolve_wait_s=0.2, stale_s=1.0)
+    live = LiveLink(publish=False, config=config, current_calibration=lambda: calibration)
     studio = types.SimpleNamespace(live=live)
     server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
     with server.gui.add_folder("Live"):
@@ -68,7 +70,7 @@ def test_panel_lists_connects_and_the_gauge_follows_the_stiffness(panel):
     sigma = live.status().sigma
     assert 0 < sigma and panel.gauge.value == pytest.approx(100.0 * sigma)
     assert "live" in panel.state_text.content and name in panel.state_text.content
-    threading.Event().wait(0.6)  # no data for longer than the 0.5 s stale limit
+    threading.Event().wait(1.3)  # no data for longer than the 1 s stale limit
     panel.refresh()
     assert "stale" in panel.state_text.content and panel.gauge.value == 0.0
     panel.disconnect()

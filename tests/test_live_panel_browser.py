@@ -85,7 +85,8 @@ def test_chromium_connects_a_stream_and_the_gauge_moves(scene):
                     seen.add(round(float(value), 1))
                 time.sleep(0.2)
             assert len(seen) >= 3, seen  # the gauge moves with the muscles
-            assert "live" in page.get_by_text(name).first.inner_text()  # the state line: live, not stale
+            # The state line says live, not stale (the player may be starved a moment on a loaded machine).
+            assert wait_for(lambda: "live" in page.get_by_text(name).first.inner_text(), 15)
             browser.close()
     finally:
         stop.set()

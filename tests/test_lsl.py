@@ -15,7 +15,7 @@ from app.lsl import set_scope
 
 SCOPE_FILE = set_scope("machine")  # before any LSL use in this process: nothing leaves the machine
 
-from support import push_once_started  # noqa: E402
+from support import push_once_started, until_found  # noqa: E402
 
 from app.errors import InvalidParameterError, SignalError  # noqa: E402
 from app.io import read_semg  # noqa: E402
@@ -37,7 +37,8 @@ from app.lsl import (  # noqa: E402
 from app.semg import calibrate, stiffness_at, stiffness_from_semg  # noqa: E402
 
 RECORDINGS = Path(__file__).resolve().parent.parent / "recordings"
-FAST = LiveConfig(resolve_wait_s=0.2, reconnect_every_s=0.1)  # quick discovery, same behaviour
+# Quick discovery, same behaviour; never stale while a test looks (a loaded machine may run it late).
+FAST = LiveConfig(resolve_wait_s=0.2, reconnect_every_s=0.1, stale_s=30.0)
 
 
 @pytest.fixture(scope="module")
@@ -151,7 +152,7 @@ def test_discovery_describes_streams(opened):
     """A stream on this machine is listed with its channel count, rate, source id and format."""
     name = unique()
     out = outlet(name, channels=5, rate=2000.0, fmt="float32", source_id="src-" + name)
-    found = discover(StreamSelector(name=name), wait_s=1.0)
+    found = until_found(lambda: discover(StreamSelector(name=name), wait_s=1.0))
     assert [(d.channels, d.rate_hz, d.source_id, d.channel_format, d.type) for d in found] == [
         (5, 2000.0, "src-" + name, "float32", "EMG")
     ]
@@ -243,12 +244,13 @@ def test_stream_goes_stale_without_data_and_fresh_with_it(course, opened):
     """After stale_s without data the state is stale; new data makes it connected again."""
     name = unique()
     out = outlet(name)
-    live = connect(name, config=LiveConfig(stale_s=0.3, resolve_wait_s=0.2), opened=opened)
+    # stale_s leaves the test a second to look at the fresh state, even on a loaded machine.
+    live = connect(name, config=LiveConfig(stale_s=1.0, resolve_wait_s=0.2), opened=opened)
     clock = lsl().local_clock
     t = clock() + np.arange(100) / 1000.0
     push(out, course[:100], t)
     drain(live, t[-1])
-    threading.Event().wait(0.6)
+    threading.Event().wait(1.3)
     status = live.status()
     assert status.state == "stale" and status.stale and "no data" in status.message
     t2 = max(clock(), t[-1]) + np.arange(1, 101) / 1000.0
@@ -411,26 +413,27 @@ def test_stiffness_outlet_publishes_a_100_hz_sample_and_hold_of_sigma(course, ca
     chunks = collect(live)
     publisher = StiffnessOutlet(name=unique("Stiffness"), source_id=unique("stiffness"))
     live.add_listener(publisher)
-    (found,) = discover(StreamSelector(type="Stiffness", name=publisher.name), wait_s=1.0)
+    (found,) = until_found(lambda: discover(StreamSelector(type="Stiffness", name=publisher.name), wait_s=1.0))
     assert (found.channels, found.rate_hz) == (1, 100.0)
     pylsl = lsl()
-    info = pylsl.resolve_bypred(f"name='{publisher.name}'", 1, 2.0)[0]
+    info = pylsl.resolve_bypred(f"name='{publisher.name}'", 1, 10.0)[0]  # returns as soon as it answers
     receiver = pylsl.StreamInlet(info)
-    receiver.open_stream(2.0)
+    receiver.open_stream(10.0)
     t = pylsl.local_clock() + np.arange(3000) / 1000.0 + 0.00037
     push(out, course[:3000], t)
     drain(live, t[-1])
-    values, stamps = [], []
-    for _ in range(50):
-        v, s = receiver.pull_chunk(timeout=0.1, max_samples=1000, as_numpy=True)
-        values.extend(v[:, 0]), stamps.extend(s)
-        if not len(s) and stamps:
-            break
     t_live = np.concatenate([c[0] for c in chunks])
     sigma = np.concatenate([c[1] for c in chunks])
+    ticks = math.floor(t_live[-1] / 0.01 + 1e-9) - math.ceil(t_live[0] / 0.01 - 1e-9) + 1
+    values, stamps = [], []
+    deadline = pylsl.local_clock() + 10.0  # delivery runs on liblsl's threads, after the push
+    while len(stamps) < ticks and pylsl.local_clock() < deadline:
+        v, s = receiver.pull_chunk(timeout=0.1, max_samples=1000, as_numpy=True)
+        values.extend(v[:, 0]), stamps.extend(s)
+    v, s = receiver.pull_chunk(timeout=0.2, max_samples=1000, as_numpy=True)  # and nothing more comes
+    values.extend(v[:, 0]), stamps.extend(s)
     stamps = np.asarray(stamps)
     expected = sigma[np.searchsorted(t_live, stamps + 1e-9, side="right") - 1]
-    ticks = math.floor(t_live[-1] / 0.01 + 1e-9) - math.ceil(t_live[0] / 0.01 - 1e-9) + 1
     assert len(stamps) == ticks  # every 10 ms tick of the LSL clock inside the 3 s of sEMG
     np.testing.assert_allclose(np.diff(stamps), 0.01, atol=1e-9)
     np.testing.assert_allclose(values, expected, rtol=0, atol=1e-12)

@@ -27,7 +27,9 @@ class LiveConfig:
         buffer_s: raw history kept for recordings [s] at the stream's rate (at most 256 MB of it).
         gap_factor: a step between timestamps longer than this many sample periods is a gap.
         reconnect_every_s: how often a lost stream is looked for [s].
-        resolve_wait_s: how long each look waits for answers [s].
+        resolve_wait_s: how long each look for a lost stream waits for answers [s].
+        connect_wait_s: how long connecting waits for the stream to answer [s]; a stream named by
+            type, name or source_id connects as soon as it does, so only "not found" takes this long.
         rate_estimate_s: for irregular-rate streams, the span of timestamps the rate is measured
             on before processing starts [s].
     """
@@ -40,6 +42,7 @@ class LiveConfig:
     gap_factor: float = 1.5
     reconnect_every_s: float = 0.5
     resolve_wait_s: float = 0.5
+    connect_wait_s: float = 2.0
     rate_estimate_s: float = 0.25
 
     def __post_init__(self) -> None:
@@ -52,7 +55,8 @@ class LiveConfig:
             object.__setattr__(self, "channels", channels)
         if self.mains_hz not in (50.0, 60.0):
             raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
-        for name in ("min_rate_hz", "stale_s", "buffer_s", "reconnect_every_s", "resolve_wait_s", "rate_estimate_s"):
+        positive = ("min_rate_hz", "stale_s", "buffer_s", "reconnect_every_s", "resolve_wait_s", "connect_wait_s")
+        for name in (*positive, "rate_estimate_s"):
             value = getattr(self, name)
             if not np.isfinite(value) or value <= 0:
                 raise InvalidParameterError(f"{name} must be a finite number > 0, got {value}")

@@ -70,7 +70,7 @@ class LiveSemg:
         self.config = config or LiveConfig()
         pylsl = lsl()
         self._pylsl = pylsl
-        info, stream = resolve(selector, max(1.0, self.config.resolve_wait_s * 2))
+        info, stream = resolve(selector, self.config.connect_wait_s)
         check_stream(stream, selector, self.config)
         self.stream = stream
         self._picks = pick_channels(stream, self.config, calibration)

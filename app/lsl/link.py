@@ -88,15 +88,16 @@ class LiveLink:
             config = dataclasses.replace(config, channels=tuple(channels))
         if calibration is None and self.current_calibration is not None:
             calibration = self.current_calibration()
-        live = LiveSemg(selector, calibration, config)  # raises before the old one is dropped
+        with self._lock:
+            if self.publish and self._outlet is None:
+                self._outlet = StiffnessOutlet()
+            outlet = self._outlet if self.publish else None
+        # The outlet listens from the first chunk on; the connection raises before the old one is dropped.
+        live = LiveSemg(selector, calibration, config, (outlet,) if outlet is not None else ())
         self._calibration_note = ""
         with self._lock:
             self._close_locked()
             self._live = live
-            if self.publish:
-                if self._outlet is None:
-                    self._outlet = StiffnessOutlet()
-                live.add_listener(self._outlet)
         return self.status()
 
     def disconnect(self) -> bool:
