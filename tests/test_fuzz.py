@@ -16,7 +16,7 @@ shutil.copy(ROOT / "recordings" / "obstacle_course_synthetic.csv", _FOLDER / "sa
 APP = create_app(Studio.open(_FOLDER))
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
 
-EXAMPLES_PER_OPERATION = 110  # 11 operations: over 1,000 generated requests in all
+EXAMPLES_PER_OPERATION = 110  # up to 110 a route and method (26 of them): over 1,000 requests in all
 SENT = {"requests": 0}
 
 

@@ -156,11 +156,16 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
     start, _ = gui.sim.tool_pose()
     gui.intents.set(recording=True, stiffness=0.7)
     wait_for(lambda: gui.recorder.active, what="the take to start")
-    for k in range(40):
-        gui.intents.set(
-            target_position=start + np.array([0.002 * k, 0.001 * k, 0.0]), target_wxyz=np.array([0.0, 1.0, 0.0, 0.0])
-        )
-        time.sleep(0.025)
+    k = 0
+
+    def dragged_a_second() -> bool:  # the hand moves on while the take fills (however slow the ticks)
+        nonlocal k
+        k = min(k + 1, 40)
+        target = start + np.array([0.002 * k, 0.001 * k, 0.0])
+        gui.intents.set(target_position=target, target_wxyz=np.array([0.0, 1.0, 0.0, 0.0]))
+        return k == 40 and gui.recorder.count >= 100
+
+    wait_for(dragged_a_second, timeout=60, what="a second of take")
     gui.intents.set(recording=False)
     wait_for(lambda: not gui.recorder.active, what="the take to stop")
     t = gui.recorder.t
@@ -169,7 +174,6 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
     # simulated times the loop read when it started and stopped the take, however late it ran).
     rec = gui.recorder
     assert rec.sim_start >= 3.0 and len(t) == math.floor((rec.sim_stop - rec.sim_start) * 100 + 1e-6) + 1
-    assert len(t) >= 80  # about a second of take
     assert np.allclose(gui.recorder.stiffness, 0.7)
     moved = np.linalg.norm(gui.recorder.position[-1] - gui.recorder.position[0])
     assert moved > 0.02  # the robot followed the hand

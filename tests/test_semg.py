@@ -291,10 +291,9 @@ _GOOD_CALIBRATION = '{"e_max": 1.5, "channels": 8, "rate_hz": 1000.0, "mains_hz"
         ("e_max", '"big"', 'e_max must be a number > 0, got the string "big"'),
         ("e_max", "-1", "e_max must be > 0, got -1"),
         ("e_max", "NaN", "e_max must be a finite number > 0, got nan"),
-        ("rate_hz", "{}", "rate_hz must be a number > 0 Hz, got an object {}"),
-        ("rate_hz", "-5", "rate_hz must be > 0 Hz, got -5 Hz"),
-        ("rate_hz", "100", "rate_hz: an sEMG rate of 100 Hz cannot carry the 50 Hz notch; the rate must be above "
-         "105 Hz (1000 Hz is usual)"),
+        ("rate_hz", "{}", "rate_hz must be a number > 105 Hz, got an object {}"),
+        ("rate_hz", "-5", "rate_hz must be > 105 Hz, got -5 Hz"),
+        ("rate_hz", "105", "rate_hz must be > 105 Hz, got 105 Hz"),
         ("mains_hz", "55", "mains_hz must be 50 or 60 [Hz], got 55"),
         ("mains_hz", "NaN", "mains_hz must be 50 or 60 [Hz], got NaN"),
         ("mains_hz", '"50"', 'mains_hz must be 50 or 60 [Hz], got the string "50"'),

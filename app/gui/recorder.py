@@ -44,7 +44,7 @@ class TakeRecorder:
         self.rate_hz = float(rate_hz)
         self._clock = clock or take_clock()
         self.t_start: float | None = None
-        self.sim_start = 0.0  # simulated time of the take's start and stop [s]
+        self.sim_start = 0.0  # simulated time of the take's start and stop [s] (None while it runs)
         self.sim_stop: float | None = None
         self.clear()
 
@@ -54,12 +54,13 @@ class TakeRecorder:
         self.quaternion: list[np.ndarray] = []
         self.stiffness: list[float] = []
         self.active = False
+        self.sim_stop = None
 
     def start(self, sim_time: float) -> None:
         """Begin a new take at simulated time ``sim_time`` [s]; the previous take is forgotten."""
         self.clear()
         self.active = True
-        self.sim_start, self.sim_stop = float(sim_time), None
+        self.sim_start = float(sim_time)
         self.t_start = float(self._clock())
 
     def stop(self, sim_time: float) -> None:

@@ -539,6 +539,11 @@ class StudioGui:
         self._set_status(f"replaying the sEMG of {recording_id} ({t[-1]:.0f} s): press Play")
 
     def _step(self, intents: dict, stiffness: float, elapsed: float) -> None:
+        if not intents["recording"] and self.recorder.active:
+            # Before anything moves the simulated clock (guidance resets it): the take ends where it was.
+            self.recorder.stop(self.sim.time)
+            self._set_status(f"take stopped: {self.recorder.count} samples; name it and Save, or Discard")
+            self.view.draw_trail(np.array(self.recorder.position) if self.recorder.count else None)
         if self._playback is not None:
             self._play_execution()
             return
@@ -560,10 +565,6 @@ class StudioGui:
         if intents["recording"] and not self.recorder.active:
             self.recorder.start(sim.time)
             self._set_status("recording a take: drag the hand, then Stop")
-        elif not intents["recording"] and self.recorder.active:
-            self.recorder.stop(sim.time)
-            self._set_status(f"take stopped: {self.recorder.count} samples; name it and Save, or Discard")
-            self.view.draw_trail(np.array(self.recorder.position) if self.recorder.count else None)
         if intents["target_position"] is not None:
             sim.hand.position = np.array(intents["target_position"])
         if intents["target_wxyz"] is not None:

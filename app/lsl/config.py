@@ -29,7 +29,8 @@ class LiveConfig:
         reconnect_every_s: how often a lost stream is looked for [s].
         resolve_wait_s: how long each look for a lost stream waits for answers [s].
         connect_wait_s: how long connecting waits for the stream to answer [s]; a stream named by
-            type, name or source_id connects as soon as it does, so only "not found" takes this long.
+            type, name or source_id connects as soon as it does, so only "not found" takes this long
+            (and half a second more, to list the streams that were seen).
         rate_estimate_s: for irregular-rate streams, the span of timestamps the rate is measured
             on before processing starts [s].
     """

@@ -89,13 +89,23 @@ class LiveLink:
         if calibration is None and self.current_calibration is not None:
             calibration = self.current_calibration()
         with self._lock:
-            if self.publish and self._outlet is None:
+            created = self.publish and self._outlet is None
+            if created:
                 self._outlet = StiffnessOutlet()
             outlet = self._outlet if self.publish else None
-        # The outlet listens from the first chunk on; the connection raises before the old one is dropped.
-        live = LiveSemg(selector, calibration, config, (outlet,) if outlet is not None else ())
+        # The outlet listens from the first chunk on; the connection raises before the old one is dropped,
+        # and a first connection that fails publishes nothing.
+        try:
+            live = LiveSemg(selector, calibration, config, (outlet,) if outlet is not None else ())
+        except Exception:
+            if created:
+                with self._lock:
+                    self._outlet = None
+            raise
         self._calibration_note = ""
         with self._lock:
+            if self._live is not None and outlet is not None:
+                self._live.remove_listener(outlet)  # the old stream stops feeding it at once
             self._close_locked()
             self._live = live
         return self.status()

@@ -31,8 +31,8 @@ MAINS_HZ = (50.0, 60.0)
 _NUMBERS = {
     "e_max": ParameterSpec("e_max", 1.0, "the largest summed envelope inside the contractions", low=0.0, low_open=True),
     "channels": ParameterSpec("channels", 8, "the number of sEMG channels", low=1, high=MAX_CHANNELS),
-    "rate_hz": ParameterSpec(
-        "rate_hz", 1000.0, "the rate of the calibration recording", unit="Hz", low=0.0, low_open=True
+    "rate_hz": ParameterSpec(  # the notch's least rate at 50 Hz mains (check_notch_rate asks more at 60 Hz)
+        "rate_hz", 1000.0, "the rate of the calibration recording", unit="Hz", low=2.1 * MAINS_HZ[0], low_open=True
     ),
 }
 
