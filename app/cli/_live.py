@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from app.cli.options import warn_no_effect
 from app.errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -131,8 +132,6 @@ def check_source(args: argparse.Namespace) -> str:
 
 def _warn_unused_source_options(args: argparse.Namespace, source: str) -> None:
     """Warn of the options of the other source: the live ones with a file, the file ones with --stream."""
-    from app.cli.options import warn_no_effect
-
     if source == "file":
         use_stream = "give --stream SELECTOR instead of SEMG.csv to use a live stream"
         if getattr(args, "duration", None) is not None:

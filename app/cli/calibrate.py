@@ -7,6 +7,7 @@ import sys
 
 from app.cli._live import add_stream_options, calibrate_from_stream, check_source
 from app.cli.options import SEMG_RATE, add_parameter_option
+from app.semg.filters import MAINS_HZ
 
 __all__ = ["register"]
 
@@ -24,7 +25,7 @@ def register(sub) -> None:
     )
     cal.add_argument("--out", required=True, metavar="CAL.json", help="write the calibration JSON here")
     add_parameter_option(cal, SEMG_RATE, metavar="HZ")
-    cal.add_argument("--mains", type=float, choices=(50.0, 60.0), default=50.0, help="mains frequency to notch (50)")
+    cal.add_argument("--mains", type=float, choices=MAINS_HZ, default=50.0, help="mains frequency to notch (50)")
     add_stream_options(cal)
     cal.set_defaults(handler=run)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 
+from app.cli.options import warn_no_effect
 from app.demonstration import Demonstration
 
 __all__ = ["read_semg_file", "with_semg_stiffness"]
@@ -12,7 +13,6 @@ __all__ = ["read_semg_file", "with_semg_stiffness"]
 
 def read_semg_file(path: str, semg_rate: float | None):
     """The sEMG recording of a file; warns when --semg-rate is given for a file whose t column gives the rate."""
-    from app.cli.options import warn_no_effect
     from app.io import read_semg
 
     recording = read_semg(path, semg_rate)

@@ -8,6 +8,7 @@ import numpy as np
 
 from app.errors import InvalidParameterError
 from app.semg.calibration import MAX_CHANNELS
+from app.semg.filters import MAINS_HZ
 
 __all__ = ["MIN_RATE_HZ", "LiveConfig", "parse_channels"]
 
@@ -54,7 +55,7 @@ class LiveConfig:
                     f"channels must be distinct channel numbers >= 1 (1 = the first channel), got {list(self.channels)}"
                 )
             object.__setattr__(self, "channels", channels)
-        if self.mains_hz not in (50.0, 60.0):
+        if self.mains_hz not in MAINS_HZ:
             raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
         positive = ("min_rate_hz", "stale_s", "buffer_s", "reconnect_every_s", "resolve_wait_s", "connect_wait_s")
         for name in (*positive, "rate_estimate_s"):

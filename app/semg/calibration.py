@@ -16,7 +16,7 @@ import numpy as np
 
 from app.errors import InvalidParameterError, SignalError
 from app.parameters import ParameterSpec
-from app.semg.filters import EmgChainConfig, check_notch_rate, envelope
+from app.semg.filters import MAINS_HZ, EmgChainConfig, check_notch_rate, envelope
 
 __all__ = ["MAX_CHANNELS", "Calibration", "CalibrationResult", "calibrate", "stiffness", "stiffness_at"]
 
@@ -27,7 +27,6 @@ _EXPECTED = 3  # the protocol asks for three contractions
 
 
 MAX_CHANNELS = 1024  # no armband has more; bigger counts are typing mistakes
-MAINS_HZ = (50.0, 60.0)
 _NUMBERS = {
     "e_max": ParameterSpec("e_max", 1.0, "the largest summed envelope inside the contractions", low=0.0, low_open=True),
     "channels": ParameterSpec("channels", 8, "the number of sEMG channels", low=1, high=MAX_CHANNELS),

@@ -20,9 +20,10 @@ import scipy.signal
 
 from app.errors import InvalidParameterError, SignalError
 
-__all__ = ["ALIGNMENTS", "EmgChain", "EmgChainConfig", "centred_rms", "check_notch_rate", "envelope"]
+__all__ = ["ALIGNMENTS", "MAINS_HZ", "EmgChain", "EmgChainConfig", "centred_rms", "check_notch_rate", "envelope"]
 
 ALIGNMENTS = ("centred", "causal")
+MAINS_HZ = (50.0, 60.0)  # the mains frequencies the notch is made for [Hz]
 
 _REBASE = 2**12  # samples between re-basings of the running sums (4 s at 1 kHz)
 
@@ -59,7 +60,7 @@ class EmgChainConfig:
     def __post_init__(self) -> None:
         if not np.isfinite(self.rate_hz) or self.rate_hz <= 0:
             raise InvalidParameterError(f"the sEMG rate must be > 0 Hz, got {self.rate_hz}")
-        if self.mains_hz not in (50.0, 60.0):
+        if self.mains_hz not in MAINS_HZ:
             raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
         check_notch_rate(self.rate_hz, self.mains_hz)
         nyquist = self.rate_hz / 2

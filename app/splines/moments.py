@@ -97,6 +97,12 @@ class BinnedMoments:
         self._inner_products = _products(inner)
         self._end_products = np.stack([_products(e) for e in ends])
 
+    @staticmethod
+    def applies(u: np.ndarray, degree: int) -> bool:
+        """Whether binned power sums give these samples' normal equations: cubic, sorted u, n > 1
+        (and, for a given N, at least 8 control points: :meth:`normal_equations`)."""
+        return degree == _DEGREE and u.shape[0] > 1 and bool(np.all(np.diff(u) >= 0))
+
     @classmethod
     def of(cls, u: np.ndarray, weights: np.ndarray, points: np.ndarray) -> BinnedMoments:
         """The binning for these samples: G near sqrt(64 n) balances the bins' work (O(G)) against the

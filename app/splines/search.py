@@ -71,7 +71,7 @@ class FitCache:
         self.lock = threading.RLock()  # held by the optimization using these fits (optimizer.py)
         self.memo: dict = {}  # data derived from the samples alone (tangents), kept with the fits
         self._moments: BinnedMoments | None = None
-        self._binned = degree == 3 and u.shape[0] > 1 and bool(np.all(np.diff(u) >= 0))
+        self._binned = BinnedMoments.applies(u, degree)
 
     @property
     def moments(self) -> BinnedMoments | None:

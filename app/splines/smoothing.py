@@ -56,7 +56,8 @@ class SplineFitProblem:
     def __post_init__(self) -> None:
         p = self.degree
         n_cp = self.n_control_points
-        uniform = p == 3 and n_cp >= 8 and self.u.shape[0] > 1 and bool(np.all(np.diff(self.u) >= 0))
+        # Given moments were made for sorted samples: the O(n) check runs only without them.
+        uniform = p == 3 and n_cp >= 8 and (self.moments is not None or BinnedMoments.applies(self.u, p))
         if uniform:
             # Clamped uniform cubic knots: the normal equations from binned power sums of the local
             # parameter (app.splines.moments), without the basis at every sample.
