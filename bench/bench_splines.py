@@ -208,7 +208,8 @@ def main() -> None:
         print(line + f" {solution.max_violation_ratio:>12.9f}", flush=True)
 
     print("\n2. The same second stage against IPOPT (every sample a constraint), like with like:")
-    print("   first solve = the first call after building; warm = a second call started from the first's solution")
+    print("   first solve = the first call after building; warm = a second call started from the first's solution;")
+    print("   ours is also given Alg. 1's ratios (as the optimizer does), which IPOPT has no use for")
     print(
         f"{'n':>6} {'type':>9} {'ours 1st ms':>11} {'ipopt 1st s':>11} {'x':>6} {'ours warm ms':>12} "
         f"{'ipopt warm s':>12} {'x':>6} {'ipopt build s':>13} {'obj rel diff':>12}"
@@ -216,9 +217,14 @@ def main() -> None:
     for n, _demo, rho, kind, frames, constraints, cache in cases(s for s in args.sizes if s <= args.ipopt_max):
         search = minimum_control_points(cache, constraints, str)
         problem = cache.problem(search.n_control_points)
-        first, solves, solution = timed(
+        first, _, solution = timed(
             lambda: solve_constrained(
                 problem, LAM, constraints, warm_start=search.control_points, warm_ratios=search.ratios
+            )
+        )
+        _, solves, _ = timed(  # warm: started from the first solve's solution, as IPOPT's warm call is
+            lambda: solve_constrained(
+                problem, LAM, constraints, warm_start=solution.control_points, warm_ratios=solution.ratios
             ),
             args.repeats,
         )
@@ -229,7 +235,7 @@ def main() -> None:
             lambda: warm_solver(x0=out["x"], lam_x0=out["lam_x"], lam_g0=out["lam_g"], lbg=lbg, ubg=ubg), 3
         )
         ipopt_warm = statistics.median(warm_times)
-        ours_warm = statistics.median(solves[1:])
+        ours_warm = statistics.median(solves)
         diff = abs(ipopt_objective(problem, out) - solution.objective) / solution.objective
         print(
             f"{n:>6} {kind.value:>9} {first * 1e3:>11.2f} {ipopt_first:>11.3f} {ipopt_first / first:>5.0f}x "

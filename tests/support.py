@@ -24,8 +24,10 @@ __all__ = [
     "free_port",
     "get_json",
     "multipart",
+    "push_once_started",
     "require_chromium",
     "run_app",
+    "until_found",
     "wait_for",
 ]
 

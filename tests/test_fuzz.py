@@ -18,6 +18,7 @@ schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
 
 EXAMPLES_PER_OPERATION = 110  # up to 110 a route and method (26 of them): over 1,000 requests in all
 SENT = {"requests": 0}
+FUZZED: set[str] = set()  # the operations that were sent requests
 
 
 @schema.parametrize()
@@ -26,6 +27,7 @@ def test_no_server_errors(case):
     """Every generated request is answered without a 5xx, and errors carry a string detail."""
     response = case.call()
     SENT["requests"] += 1
+    FUZZED.add(case.operation.label)
     status = response.status_code
     assert status < 500, f"{case.method} {case.formatted_path}: {status} {response.text[:300]}"
     content_type = " ".join(response.headers.get("content-type", []))
@@ -35,7 +37,9 @@ def test_no_server_errors(case):
 
 def test_at_least_a_thousand_requests_were_sent(request):
     """The fuzz run above really sent 1,000 requests or more (when it ran in this session)."""
+    operations = list(schema.get_all_operations())
     fuzzed = [item for item in request.session.items if item.originalname == "test_no_server_errors"]
-    if len(fuzzed) < len(list(schema.get_all_operations())):
+    if len(fuzzed) < len(operations):
         pytest.skip(f"{len(fuzzed)} of the fuzz run's operations were selected (-k or a single test), not all")
+    assert len(FUZZED) == len(operations), sorted(FUZZED)  # every route and method was really sent requests
     assert SENT["requests"] >= 1000, SENT

@@ -9,7 +9,7 @@ import scipy.interpolate
 
 from app.splines import ConstraintType, FitCache, SampleConstraints, clamped_uniform_knots, minimum_control_points
 from app.splines.moments import BinnedMoments
-from tests.conftest import wavy_samples
+from tests.conftest import lsq_deviations, wavy_samples
 
 
 def _reference(u, w, q, n_control_points):
@@ -20,6 +20,14 @@ def _reference(u, w, q, n_control_points):
     for offset in range(4):
         band[3 - offset, offset:] = np.diagonal(normal, offset)
     return band, B.T @ (w[:, None] * q)
+
+
+def _assert_matches_reference(u, w, q, bins, n_control_points, relative):
+    """The binned normal equations equal the design matrix's to ``relative`` of their largest entry."""
+    band, rhs = BinnedMoments(u, w, q, bins).normal_equations(n_control_points)
+    ref_band, ref_rhs = _reference(u, w, q, n_control_points)
+    np.testing.assert_allclose(band, ref_band, rtol=0, atol=relative * np.abs(ref_band).max())
+    np.testing.assert_allclose(rhs, ref_rhs, rtol=0, atol=relative * np.abs(ref_rhs).max())
 
 
 def _awkward_samples(n, seed):
@@ -37,10 +45,7 @@ def test_binned_normal_equations_equal_the_design_matrix_products(bins, n_contro
     """Every N and every binning (a few bins cut by every knot, many whole bins) gives B^T W B and
     B^T W q to rounding, end spans and knots hit exactly included."""
     u, w, q = _awkward_samples(3000, seed=n_control_points)
-    band, rhs = BinnedMoments(u, w, q, bins).normal_equations(n_control_points)
-    ref_band, ref_rhs = _reference(u, w, q, n_control_points)
-    np.testing.assert_allclose(band, ref_band, rtol=0, atol=1e-11 * np.abs(ref_band).max())
-    np.testing.assert_allclose(rhs, ref_rhs, rtol=0, atol=1e-11 * np.abs(ref_rhs).max())
+    _assert_matches_reference(u, w, q, bins, n_control_points, 1e-11)
 
 
 def test_fewer_than_eight_control_points_are_refused():
@@ -53,13 +58,7 @@ def _brute_force_n(u, q, rho, kind, frames):
     """The first N + 1 whose end-interpolating least-squares spline (scipy design matrix) meets every sample."""
     constraints = SampleConstraints(rho, kind, frames)
     for n_cp in range(4, len(u) + 1):
-        B = scipy.interpolate.BSpline.design_matrix(u, clamped_uniform_knots(n_cp), 3).tocsc()
-        ends = np.zeros((n_cp, 3))
-        ends[[0, -1]] = q[[0, -1]]
-        inner = B[:, 1:-1]
-        interior = np.linalg.solve((inner.T @ inner).toarray(), inner.T @ (q - B @ ends))
-        ends[1:-1] = interior
-        if constraints.ratios(B @ ends - q).max() <= 1.0:
+        if constraints.ratios(lsq_deviations(u, q, n_cp)).max() <= 1.0:
             return n_cp
     return None
 
@@ -88,7 +87,4 @@ def test_bins_wider_than_a_span_keep_their_accuracy():
     u = np.sort(np.r_[0.0, 1.0, rng.uniform(0.2, 0.2001, 1000), rng.uniform(0.7, 0.7001, 998)])
     w, q = np.ones(len(u)), np.c_[np.sin(3 * u), np.cos(2 * u), u]
     for n_control_points in (100, 1000, 1999):
-        band, rhs = BinnedMoments(u, w, q, 64).normal_equations(n_control_points)
-        ref_band, ref_rhs = _reference(u, w, q, n_control_points)
-        np.testing.assert_allclose(band, ref_band, rtol=0, atol=1e-12 * np.abs(ref_band).max())
-        np.testing.assert_allclose(rhs, ref_rhs, rtol=0, atol=1e-12 * np.abs(ref_rhs).max())
+        _assert_matches_reference(u, w, q, 64, n_control_points, 1e-12)

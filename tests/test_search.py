@@ -2,23 +2,15 @@
 
 import numpy as np
 import pytest
-import scipy.interpolate
 
 from app.errors import BudgetExceededError, InfeasibleError
-from app.splines import ConstraintType, FitCache, clamped_uniform_knots, minimum_control_points, violation_ratios
-from tests.conftest import wavy_samples
+from app.splines import ConstraintType, FitCache, minimum_control_points, violation_ratios
+from tests.conftest import lsq_deviations, wavy_samples
 
 
 def _independent_max_deviation(u, q, n_control_points):
     """Max ||s(u_j) - q_j|| of the end-interpolating least-squares spline, via scipy's design matrix."""
-    knots = clamped_uniform_knots(n_control_points)
-    B = scipy.interpolate.BSpline.design_matrix(u, knots, 3).toarray()
-    ends = np.zeros((n_control_points, 3))
-    ends[[0, -1]] = q[[0, -1]]
-    interior, *_ = np.linalg.lstsq(B[:, 1:-1], q - B @ ends, rcond=None)
-    full = ends.copy()
-    full[1:-1] = interior
-    return np.linalg.norm(B @ full - q, axis=1).max()
+    return np.linalg.norm(lsq_deviations(u, q, n_control_points), axis=1).max()
 
 
 def test_search_returns_the_first_feasible_n_although_feasibility_is_not_monotone():

@@ -93,11 +93,12 @@ def _clarabel_objective(u, q, rho, n_control_points, kind, frames, lam):
     return float(np.sum(dev * dev) + lam * np.einsum("ad,ab,bd->", control, G, control))
 
 
-@pytest.mark.parametrize("warm_ratios", [False, True], ids=["ratios-evaluated", "ratios-screened"])
+@pytest.mark.parametrize("warm_ratios", [False, True], ids=["no-warm-ratios", "warm-ratios"])
 @pytest.mark.parametrize("kind", list(ConstraintType))
 def test_constrained_solution_matches_clarabel_and_holds_everywhere(kind, warm_ratios):
     """Every sample is within (1 + 1e-6) rho_j and Clarabel's objective agrees to 1e-6 relative, also
-    when the rounds screen the samples with the warm start's ratios instead of evaluating them all."""
+    when the solve is given the warm start's ratios (on this small fixture too many samples are near
+    their tolerance to screen, so every ratio is evaluated: the 57,000-sample test below screens)."""
     u, q, rho = _fixture()
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
     cache = FitCache(u, q, np.ones(len(u)))
@@ -124,16 +125,20 @@ def test_screened_ratios_bound_the_true_ones_and_are_exact_where_they_matter(kin
 
     u, q, rho = _fixture()
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
-    constraints = SampleConstraints(rho, kind, frames, 1.5 if kind is ConstraintType.CYLINDER else 1.0)
+    # Tolerances loose enough that few samples are near them, so that the ratios are really screened.
+    ball = kind is ConstraintType.BALL
+    constraints = SampleConstraints(rho * (1.5 if ball else 1.0), kind, frames, 1.5 if frames is not None else 1.0)
     problem = SplineFitProblem(u, q, np.ones(len(u)), 30)
     qp = _WorkingSetQP(problem, LAM, constraints)
     start = problem.solve(0.0)
     known = qp.ratios(start)
     rng = np.random.default_rng(3)
+    exacts = []
     for scale in (1e-5, 1e-4, 1e-3, 5e-3):
         moved = start + scale * rng.normal(size=start.shape)
         moved[[0, -1]] = start[[0, -1]]
         screened, exact = qp.updated_ratios(moved, start, known)
+        exacts.append(exact)
         truth = qp.ratios(moved)
         assert np.all(screened >= truth - 1e-12)
         near = truth > _NEAR
@@ -141,6 +146,7 @@ def test_screened_ratios_bound_the_true_ones_and_are_exact_where_they_matter(kin
         if exact:
             np.testing.assert_allclose(screened, truth, rtol=1e-12)
         start, known = moved, screened  # bounds of bounds stay bounds
+    assert not all(exacts), "every move fell back to exact ratios: nothing was screened"
 
 
 def _solve_at(problem, rho, kind, frames, lam=LAM):
@@ -348,7 +354,7 @@ def test_cylinder_along_factor_scales_the_axial_limit_only(along):
     assert solution.feasible and solution.optimal
 
 
-def test_a_polished_round_equals_piqp_on_the_same_rows():
+def test_a_polished_round_equals_piqp_on_the_same_rows(monkeypatch):
     """At the paper's size the cylinder's later rounds only refine a few cuts; the polish (one
     equality-constrained solve on the last active rows, KKT checked) must then give PIQP's optimum
     of the same working set, and the whole solve must stay within every tolerance."""
@@ -382,8 +388,18 @@ def test_a_polished_round_equals_piqp_on_the_same_rows():
         if ratios.max() <= 1 + 1e-7:
             break
     assert compared >= 1, "no round was polished: the test proves nothing"
+    exact = []  # whether each update of the ratios evaluated every sample
+
+    def spied(self, *args):
+        ratios, all_evaluated = updated_ratios(self, *args)
+        exact.append(all_evaluated)
+        return ratios, all_evaluated
+
+    updated_ratios = _WorkingSetQP.updated_ratios
+    monkeypatch.setattr(_WorkingSetQP, "updated_ratios", spied)
     solution = solve_constrained(
         problem, 1e-5, constraints, warm_start=search.control_points, warm_ratios=search.ratios
     )
+    assert exact and not all(exact), f"the screened solve never screened: {exact}"
     assert solution.max_violation_ratio <= 1 + 1e-6
     assert solution.objective == pytest.approx(problem.quadratic_cost(control_points, 1e-5), rel=1e-8)
