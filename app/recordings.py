@@ -26,7 +26,9 @@ from pathlib import Path
 
 from app.demonstration import Demonstration
 from app.errors import StorageError, TeachingError
-from app.io import PRIVATE, atomic_write_text, parse_demonstration_csv, remove_stale_parts
+from app.io import PRIVATE, atomic_write_text, parse_demonstration_csv, parse_semg_csv, remove_stale_parts
+from app.parsed import ParsedCache, file_version
+from app.semg import SemgRecording
 
 __all__ = ["NotFoundError", "ReadOnlyError", "Recording", "RecordingStore"]
 
@@ -111,7 +113,7 @@ class RecordingStore:
         except OSError as error:
             log.warning("recordings folder %s is not writable (%s); saving will fail", self.root, error.strerror)
         self._lock = threading.RLock()
-        self._cache: dict[str, tuple[float, Demonstration]] = {}
+        self.parsed = ParsedCache()  # demonstrations and sEMG, parsed once per file version
         self._entries: dict[str, tuple[float, Recording]] = {}
 
     @staticmethod
@@ -158,21 +160,49 @@ class RecordingStore:
         return self._folder(recording_id) == self.samples
 
     def demonstration(self, recording_id: str) -> Demonstration:
-        """The demonstration of a recording (parsed once per file version)."""
+        """The demonstration of a recording (parsed once per file version, kept in ``self.parsed``)."""
         path = self._path(recording_id, folder=self._folder(recording_id))
-        mtime = _mtime(path, recording_id)
-        with self._lock:
-            cached = self._cache.get(recording_id)
-            if cached and cached[0] == mtime:
-                return cached[1]
-        try:
-            text = path.read_text(encoding="utf-8")
-        except UnicodeDecodeError:
-            raise TeachingError(f"recording {recording_id!r} is not UTF-8 text; the file is damaged") from None
-        demo = parse_demonstration_csv(text)
-        with self._lock:
-            self._cache[recording_id] = (mtime, demo)
-        return demo
+        version = file_version(path)
+        if version is None:  # deleted since it was listed
+            raise NotFoundError(f"no recording {recording_id!r}")
+
+        def parse() -> Demonstration:
+            try:
+                text = path.read_text(encoding="utf-8")
+            except UnicodeDecodeError:
+                raise TeachingError(f"recording {recording_id!r} is not UTF-8 text; the file is damaged") from None
+            except FileNotFoundError:
+                raise NotFoundError(f"no recording {recording_id!r}") from None
+            return parse_demonstration_csv(text)
+
+        return self.parsed.get(("demonstration", recording_id), version, parse)
+
+    def demonstration_version(self, recording_id: str) -> tuple | None:
+        """The version of a recording's demonstration file (None once deleted)."""
+        return file_version(self._path(recording_id, folder=self._folder(recording_id)))
+
+    def semg_version(self, recording_id: str) -> tuple | None:
+        """The version of a recording's sEMG file (None without one): what was derived from it is kept per version."""
+        return file_version(self._path(recording_id, "_semg.csv", self._folder(recording_id)))
+
+    def has_semg(self, recording_id: str) -> bool:
+        """Whether a recording has an sEMG file (nothing is read)."""
+        return self.semg_version(recording_id) is not None
+
+    def semg(self, recording_id: str) -> SemgRecording | None:
+        """The parsed sEMG stored with a recording, if any (parsed once per file version)."""
+        path = self._path(recording_id, "_semg.csv", self._folder(recording_id))
+        version = file_version(path)
+        if version is None:
+            return None
+
+        def parse() -> SemgRecording:
+            try:
+                return parse_semg_csv(path.read_text(encoding="utf-8"))
+            except UnicodeDecodeError:
+                raise TeachingError(f"the sEMG of recording {recording_id!r} is not UTF-8 text") from None
+
+        return self.parsed.get(("semg", recording_id), version, parse)
 
     def semg_text(self, recording_id: str) -> str | None:
         """The raw sEMG CSV stored with a recording, if any."""
@@ -297,5 +327,5 @@ class RecordingStore:
                     self._path(recording_id, suffix).unlink(missing_ok=True)
             except OSError as error:
                 raise _storage_error(error, "delete the recording") from error
-            self._cache.pop(recording_id, None)
             self._entries.pop(recording_id, None)
+        self.parsed.forget(recording_id)

@@ -106,6 +106,7 @@ class Studio:
         self._lock = threading.RLock()
         self._calibration: CalibrationResult | Calibration | None = None
         self._saved_body: dict | None = None  # the JSON of a calibration loaded from disk
+        self._calibration_version = 0  # bumped with each new calibration: stiffness derived from sEMG is kept per version
         self._history: dict[str, list[StoredResult]] = {}
         self._exports: dict[tuple, object] = {}  # (recording, result, export, kind) -> trajectory, CSV or MCAP
         self._placements: dict[str, Placement] = {}  # placements of read-only samples (not saved)
@@ -137,6 +138,12 @@ class Studio:
             current = self._calibration
         return current.calibration if isinstance(current, CalibrationResult) else current
 
+    @property
+    def calibration_version(self) -> int:
+        """Increments with every new calibration (what was derived from sEMG is kept per version)."""
+        with self._lock:
+            return self._calibration_version
+
     def calibration_body(self) -> dict | None:
         """The calibration JSON with its warnings and envelope (for the page's plot), or None."""
         with self._lock:
@@ -163,6 +170,7 @@ class Studio:
             return
         self._saved_body = body
         self._calibration = calibration
+        self._calibration_version += 1
 
     def set_calibration_from_semg(
         self, text: str, rate_hz: float | None = None, mains_hz: float = 50.0, persist: bool = True
@@ -190,6 +198,7 @@ class Studio:
         with self._lock:
             self._calibration = result
             self._saved_body = None
+            self._calibration_version += 1
         self.live.set_calibration(result.calibration)
         if persist:
             body = self.calibration_body()
@@ -260,17 +269,33 @@ class Studio:
         self._notify("deleted", recording_id)
 
     def demonstration(self, recording_id: str, semg_alignment: str = "centred") -> Demonstration:
-        """The demonstration, with stiffness from its sEMG when it has one and a calibration exists."""
+        """The demonstration, with stiffness from its sEMG when it has one and a calibration exists.
+
+        Parsed, filtered and joined once per version of its files and of the calibration
+        (``store.parsed``): the live sliders get the very same object each time, so the optimizer's
+        fits are reused too.
+        """
+        demo_version = self.store.demonstration_version(recording_id)
         demo = self.store.demonstration(recording_id)
-        semg = self.store.semg_text(recording_id)
-        calibration = self.calibration
-        if semg is not None and (demo.stiffness is None or calibration is not None):
-            if calibration is None:
-                raise SignalError(
-                    f"recording {recording_id!r} takes its stiffness from sEMG: upload an MVC calibration first"
-                )
-            demo = semg_stiffness_for_demonstration(demo, parse_semg_csv(semg), calibration, semg_alignment)
-        return demo
+        semg_version = self.store.semg_version(recording_id)
+        with self._lock:
+            current, calibration_version = self._calibration, self._calibration_version
+        calibration = current.calibration if isinstance(current, CalibrationResult) else current
+        if semg_version is None or (demo.stiffness is not None and calibration is None):
+            return demo
+        if calibration is None:
+            raise SignalError(
+                f"recording {recording_id!r} takes its stiffness from sEMG: upload an MVC calibration first"
+            )
+
+        def join() -> Demonstration:
+            recording = self.store.semg(recording_id)
+            if recording is None:  # deleted meanwhile
+                raise NotFoundError(f"recording {recording_id!r} has no sEMG file any more")
+            return semg_stiffness_for_demonstration(demo, recording, calibration, semg_alignment)
+
+        version = (demo_version, semg_version, calibration_version)
+        return self.store.parsed.get(("stiffness", recording_id, semg_alignment), version, join)
 
     # Optimizations ---------------------------------------------------------------------------
 

@@ -70,7 +70,9 @@ function buildFields() {
       input.type = "text";
       input.inputMode = "decimal";
       label.append(`${key}${d.unit ? ` [${d.unit}]` : ""} `, input);
-      label.title = `${p.help}; ${d.min}-${d.max}${d.unit ? " " + d.unit : ""}; Enter or leaving the field applies it`;
+      label.title = `${p.help}; ${d.min}-${d.max}${d.unit ? " " + d.unit : ""}; Enter or leaving the field applies it, ` +
+        "the slider applies while you drag";
+      label.append(buildSlider(key, p, input));
     }
     input.name = key;
     input.dataset.key = key;
@@ -87,6 +89,66 @@ function buildFields() {
     });
   }
   showParameters(Object.fromEntries(state.config.parameters.map((p) => [p.key, p.default])));
+}
+
+// ------------------------------------------------------------------ live sliders
+
+// A slider beside each numeric field applies its value while it is dragged: at most one PUT is in
+// flight and only the newest value waits behind it, so a fast drag never builds a backlog; the
+// scene re-optimizes with each value it receives (the newest wins there too).
+const live = { inFlight: false, pending: null, dragging: null };
+
+function sliderScale(p) {
+  // (to slider, from slider): linear in the display unit, or log10 for lambda (0 has no log: the floor)
+  if (p.display) return { min: p.display.slider[0], max: p.display.slider[1], step: p.display.slider[2],
+    to: (si) => si * p.display.scale, from: (v) => v / p.display.scale };
+  const low = p.min > 0 ? Math.log10(p.min) : -12, high = p.max > 0 ? Math.log10(p.max) : 0;
+  return { min: Math.max(low, -12), max: high, step: 0.1, to: (si) => (si > 0 ? Math.log10(si) : -12), from: (v) => 10 ** v };
+}
+
+function buildSlider(key, p, field) {
+  const scale = sliderScale(p);
+  const slider = document.createElement("input");
+  slider.type = "range";
+  slider.className = "live-slider";
+  slider.dataset.slider = key;
+  Object.assign(slider, { min: scale.min, max: scale.max, step: scale.step });
+  slider.setAttribute("aria-label", `${key} (applies while you drag)`);
+  slider.addEventListener("pointerdown", () => { live.dragging = key; });
+  slider.addEventListener("pointerup", () => { live.dragging = null; });
+  slider.addEventListener("input", () => {
+    const si = scale.from(Number(slider.value));
+    field.value = String(+(p.display ? si * p.display.scale : si).toPrecision(4));
+    sendLive(key);
+  });
+  return slider;
+}
+
+function showSlider(key, si) {
+  const slider = document.querySelector(`[data-slider="${key}"]`);
+  if (!slider || live.dragging === key) return; // never move a slider under the user's pointer
+  slider.value = String(sliderScale(spec(key)).to(si));
+}
+
+async function sendLive(key) {
+  const values = checkedParameters();
+  if (!values) { status(state.errors[key] || Object.values(state.errors)[0], true); return; }
+  applied[key] = document.querySelector(`[data-key="${key}"]`).value;
+  live.pending = { [key]: values[key] };
+  if (live.inFlight) return; // the newest value goes when the one in flight is answered
+  live.inFlight = true;
+  try {
+    while (live.pending) {
+      const parameters = live.pending;
+      live.pending = null;
+      try {
+        await api("/api/selection", { method: "PUT", headers: { "Content-Type": "application/json" },
+          body: JSON.stringify({ parameters }) });
+        status(`${key} ${document.querySelector(`[data-key="${key}"]`).value}: optimizing ` +
+          `${recordingName(state.selection.recording_id) || ""}`.trim());
+      } catch (error) { $(`error-${key}`).textContent = error.message; status(error.message, true); }
+    }
+  } finally { live.inFlight = false; }
 }
 
 function fieldValue(key) {
@@ -132,7 +194,9 @@ async function applyField(key) {
     await api("/api/selection", {
       method: "PUT", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ parameters: { [key]: values[key] } }),
     });
-    status(`${key} set for ${recordingName(state.selection.recording_id) || "the next optimization"}: press Optimize`);
+    const id = state.selection.recording_id;
+    status(id ? `${key} set: the scene re-optimizes ${recordingName(id)}` : `${key} set for the next optimization`);
+    if (values[key] !== undefined && !spec(key).choices) showSlider(key, values[key]);
   } catch (error) { $(`error-${key}`).textContent = error.message; status(error.message, true); }
 }
 
@@ -142,6 +206,8 @@ function showParameters(parameters) {
     const input = document.querySelector(`[data-key="${key}"]`);
     if (document.activeElement === input) continue; // never overwrite what the user is typing
     const p = spec(key);
+    if (!p.choices) showSlider(key, parameters[key]);
+    if (live.dragging === key) continue; // the field shows the value being dragged
     input.value = p.choices ? parameters[key] : String(+(parameters[key] * display(p).scale).toPrecision(6));
     applied[key] = input.value;
     $(`error-${key}`).textContent = "";

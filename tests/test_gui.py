@@ -20,7 +20,8 @@ import zstandard
 from websockets.sync.client import connect
 
 from app.gui import StudioGui
-from app.gui.parameters import panel_config, panel_values
+from app.gui import requests as ask
+from app.gui.parameters import panel_values
 from app.studio import Studio
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -129,7 +130,7 @@ def test_optimize_request_applies_the_typed_values(gui):
     """An Optimize request draws a new version computed with exactly those values."""
     before = gui.version
     values = panel_values() | {"rho_min": 2.0}
-    gui.intents.request("optimize", panel_config(values))
+    gui.intents.request(ask.Optimize(values))
     wait_for(lambda: gui.version > before, what="a new spline version")
     assert gui.result.config.rho_min == pytest.approx(0.002)
     assert gui.snapshot()["rho_min"] == pytest.approx(0.002)
@@ -178,7 +179,7 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
     moved = np.linalg.norm(gui.recorder.position[-1] - gui.recorder.position[0])
     assert moved > 0.02  # the robot followed the hand
     count = len(gui.studio.store.ids())
-    gui.intents.request("save", "dragged")
+    gui.intents.request(ask.Save("dragged"))
     wait_for(lambda: len(gui.studio.store.ids()) == count + 1, what="the take to be saved")
     wait_for(lambda: (gui.snapshot()["recording"] or "").startswith("dragged"), what="the saved take to be selected")
     saved = gui.studio.store.demonstration(gui.snapshot()["recording"])
@@ -193,14 +194,14 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
 
 def test_execution_shows_both_runs_side_by_side(gui):
     """Run demonstration and Run optimized (of the short take): one table with both PAV columns for J1-J7."""
-    gui.intents.request("execute", "raw")
+    gui.intents.request(ask.Execute("raw"))
     wait_for(lambda: "J7" in gui.execute.figures.content, timeout=90, what="the raw execution's figures")
     wait_for(
         lambda: gui.snapshot()["mode"] == "teach" and "playing" not in gui.status,
         timeout=90,
         what="the playback to end",
     )
-    gui.intents.request("execute", "optimized")
+    gui.intents.request(ask.Execute("optimized"))
     wait_for(
         lambda: all(
             "-" not in line.split("|")[2:4]
@@ -330,22 +331,37 @@ _OR_ZERO = " (or 0 for the demonstration's own times)"
     ],
 )
 def test_the_export_panel_refuses_a_bad_rate_with_the_valid_range(value, message):
-    """A NaN, too high or negative rate: the panel says a finite number in (0, 2000] Hz (or 0) and downloads nothing;
-    a valid rate and 0 are requested."""
+    """A NaN, too high or negative rate: the loop says a finite number in (0, 2000] Hz (or 0) and downloads nothing;
+    a valid rate and 0 are prepared. The click itself only records the request."""
     from types import SimpleNamespace
 
     from app.gui.panels import export_panel
+    from app.gui.results import Results
     from app.gui.state import Intents
 
     gui, intents = _FakeGui(), Intents()
     panel = export_panel(gui, intents)
     (click,) = gui.handles["Download"].clicks
+    submitted = []
+    loop = SimpleNamespace(  # the part of the loop's state the download handler reads
+        gui=SimpleNamespace(
+            export=panel, jobs=SimpleNamespace(submit=lambda *a, **k: submitted.append(k["tag"])), set_status=print
+        ),
+        demo_id=SAMPLE,
+        stored=SimpleNamespace(
+            recording_id=SAMPLE,
+            result_id="r1",
+            result=SimpleNamespace(config=SimpleNamespace(rho_min=0.005, rho_max=0.025, lam=1e-5, constraint=SimpleNamespace(value="ball"))),
+        ),
+        studio=None,
+    )
     panel.rate.value = value
-    click(SimpleNamespace(client=None))
-    assert panel.message.content == message
-    assert intents.take()[1] == []
-    for good, sent in ((250, 250.0), (0, None)):
-        panel.rate.value = good
-        click(SimpleNamespace(client=None))
-        (request,) = intents.take()[1]
-        assert (request.kind, request.value) == ("download", ("csv", sent))
+    click(SimpleNamespace(client="tab"))
+    (request,) = intents.take()[1]
+    assert request.fmt == "csv" and request.client == "tab" and (request.rate_hz == value or math.isnan(value))
+    Results.download(loop, request.fmt, request.rate_hz, request.client)
+    assert panel.message.content == message and submitted == []
+    for good, suffix in ((250, "_250Hz_trajectory.csv"), (0, "_cylinder_trajectory.csv")):
+        Results.download(loop, "csv", good, "tab")
+        client, name = submitted.pop()
+        assert client == "tab" and name.endswith(suffix.replace("cylinder", "ball")), name

@@ -1,16 +1,20 @@
 """Stiffness > Live: pick an LSL stream, connect it, watch its stiffness, calibrate from it.
 
 ``build_live_panel`` builds the widgets inside the caller's folder and binds the buttons to the
-studio's live link (``studio.live``, one owner of the connection). Widgets are only written by
-``LivePanel.refresh``, which the GUI's fixed-rate loop calls every tick (it redraws at most
-``refresh_hz`` times a second), so the panel never races the loop.
+studio's live link (``studio.live``, one owner of the connection). A button's callback only hands
+the action (with the widget values it needs) to ``run``: the studio's GUI records it as an intent
+and its loop runs it in a worker, so a Connect that waits for a stream never blocks a viser thread.
+Widgets are only written by ``LivePanel.refresh``, which the GUI's fixed-rate loop calls every tick
+(it redraws at most ``refresh_hz`` times a second), so the panel never races the loop.
 """
 
 from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 from app.errors import TeachingError
 from app.lsl import StreamDescription, StreamSelector, parse_channels
@@ -60,16 +64,18 @@ class LivePanel:
             self._options = list(self._streams) or [_NONE]  # drawn by refresh()
         self._say(f"{len(found)} stream(s) on this machine" if found else "no LSL stream on this machine")
 
-    def connect(self) -> None:
+    def connect(self, label: str | None = None, channels: str | None = None) -> None:
+        """Connect the stream of this dropdown label with these channels (default: the widgets' values)."""
+        label = self.stream_dropdown.value if label is None else label
+        channels = self.channels.value if channels is None else channels
         with self._lock:
-            stream = self._streams.get(self.stream_dropdown.value)
+            stream = self._streams.get(label)
         if stream is None:
             self._say("choose a stream first (Refresh lists them)")
             return
         selector = StreamSelector(type=stream.type, name=stream.name, source_id=stream.source_id or None)
         try:
-            channels = parse_channels(self.channels.value)
-            self.studio.live.connect(selector, channels)  # with the studio's current calibration
+            self.studio.live.connect(selector, parse_channels(channels))  # with the studio's current calibration
             self._say(f"connected to {stream.label()}")
         except TeachingError as error:
             self._say(str(error))
@@ -134,13 +140,17 @@ class LivePanel:
             self.prompt_text.content = ""
 
 
-def build_live_panel(gui_api, studio, refresh_hz: float = 10.0) -> LivePanel:
+def build_live_panel(
+    gui_api, studio, refresh_hz: float = 10.0, run: Callable[[str, Callable[[], None]], None] | None = None
+) -> LivePanel:
     """Build the Live panel in the current GUI container (e.g. inside ``gui.add_folder("Live")``).
 
     Args:
         gui_api: ``server.gui`` (shared by every browser tab) or a client's ``client.gui``.
         studio: the studio; the panel uses ``studio.live`` (a :class:`app.lsl.LiveLink`).
         refresh_hz: how often :meth:`LivePanel.refresh` redraws.
+        run: called from a button's callback with the action's name and a function to run later, off
+            viser's threads (the studio's GUI queues it for a worker); default: run it at once.
 
     Returns:
         The panel; call ``panel.refresh()`` from the GUI loop and use ``panel.stiffness()`` as the
@@ -171,9 +181,10 @@ def build_live_panel(gui_api, studio, refresh_hz: float = 10.0) -> LivePanel:
         gauge,
         refresh_hz,
     )
-    # viser runs these in its thread pool: they call the studio (its own lock), never the widgets' loop
-    refresh_button.on_click(lambda _event: panel.list_streams())
-    connect_button.on_click(lambda _event: panel.connect())
-    disconnect_button.on_click(lambda _event: panel.disconnect())
-    calibrate_button.on_click(lambda _event: panel.calibrate())
+    run = run or (lambda _name, action: action())
+    # viser runs these in its thread pool: they hand the action (and the values it needs) to run
+    refresh_button.on_click(lambda _event: run("refresh", panel.list_streams))
+    connect_button.on_click(lambda _event: run("connect", partial(panel.connect, dropdown.value, channels.value)))
+    disconnect_button.on_click(lambda _event: run("disconnect", panel.disconnect))
+    calibrate_button.on_click(lambda _event: run("calibrate", panel.calibrate))
     return panel

@@ -1,10 +1,12 @@
 """The studio's panels: each function builds one folder's widgets and binds their callbacks to intents.
 
-Callbacks run in viser's thread pool and only record intents (:class:`app.gui.state.Intents`);
-the loop reads them and owns everything else. Values that arrive over the websocket are checked
-here like HTTP input: a non-finite or out-of-range value is refused with a message and never
-reaches the simulation. Assignments made by the loop itself (``event.client is None``) are not
-user input and record nothing.
+Callbacks run in viser's thread pool and only record intents (:class:`app.gui.state.Intents`,
+typed requests of :mod:`app.gui.requests`); the loop reads them, checks them and owns every widget
+and the scene. Values that arrive over the websocket are checked like HTTP input before they reach
+the simulation: the loop refuses a non-finite or out-of-range value with a message. Assignments
+made by the loop itself (``event.client is None``) are not user input and record nothing. One
+exception: the virtual hand's pose is checked in viser's event loop, before viser shares it with
+the other tabs, so that no tab ever sees a NaN pose.
 """
 
 from __future__ import annotations
@@ -14,9 +16,9 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from app.errors import InvalidParameterError
+from app.gui import requests as ask
 from app.gui.guidance import GUIDE_LAWS
-from app.gui.parameters import PANEL_PARAMETERS, ParameterError, panel_config, panel_values
+from app.gui.parameters import PANEL_PARAMETERS, panel_values
 from app.gui.result_view import SPLINES, legend_html
 from app.gui.state import Intents
 from app.splines import RATE, ConstraintType
@@ -39,6 +41,7 @@ __all__ = [
     "show_panel",
     "stiffness_panel",
     "teach_panel",
+    "checked_rate",
 ]
 
 NO_RECORDING = "(none)"
@@ -56,8 +59,9 @@ for an armband (or replay a recorded sEMG file). **Stop**, name the take, **Save
 **rho_max** where you were relaxed. The tube in the scene shows the tolerance along the path;
 see *Legend* for every colour.
 
-**3. Optimize.** Type a value and press **Enter** (or click **Optimize**). The green spline is the
-smoothest path with the fewest control points that stays inside the tube. *History* restores or
+**3. Optimize.** Drag a slider: the spline follows while you drag. A typed value applies on
+**Enter** (or click **Optimize**). The green spline is the smoothest path with the fewest control
+points that stays inside the tube. *History* restores or
 overlays earlier optimizations.
 
 **4. Export.** *Execute* runs the path on the simulated Panda; *Export* downloads the trajectory
@@ -79,7 +83,7 @@ def help_panel(gui, intents: Intents) -> SimpleNamespace:
     @button.on_click
     def _(event) -> None:
         if event.client is not None:
-            show_first_run_guide(event.client)
+            intents.request(ask.Help(event.client))
 
     return SimpleNamespace(button=button)
 
@@ -110,11 +114,11 @@ def recording_panel(gui, intents: Intents, options: list[str]) -> SimpleNamespac
     @dropdown.on_update
     def _(event) -> None:
         if _user(event) and dropdown.value != NO_RECORDING:
-            intents.request("select", dropdown.value)
+            intents.request(ask.Select(dropdown.value))
 
     @frame.on_click
     def _(event) -> None:
-        intents.request("frame", client=event.client)
+        intents.request(ask.Frame(event.client))
 
     return SimpleNamespace(dropdown=dropdown, status=status, summary=summary)
 
@@ -159,8 +163,7 @@ def stiffness_panel(gui, intents: Intents, semg_files: list[str]) -> SimpleNames
             return
         value = float(slider.value)
         if not math.isfinite(value) or not 0.0 <= value <= 1.0:
-            intents.request("refused", f"stiffness must be between 0 and 1, got {value}")
-            slider.value = 0.0
+            intents.request(ask.Refused(f"stiffness must be between 0 and 1, got {value}", (slider, 0.0)))
             return
         intents.set(stiffness=value)
 
@@ -179,7 +182,7 @@ def stiffness_panel(gui, intents: Intents, semg_files: list[str]) -> SimpleNames
         if _user(event):
             value = float(seek.value)
             if math.isfinite(value) and value >= 0:
-                intents.request("seek", value)
+                intents.request(ask.Seek(value))
 
     return SimpleNamespace(source=source, slider=slider, semg_file=semg_file, seek=seek, gauge=gauge)
 
@@ -225,15 +228,15 @@ def teach_panel(gui, intents: Intents) -> SimpleNamespace:
 
     @save.on_click
     def _(_event) -> None:
-        intents.request("save", name.value)
+        intents.request(ask.Save(name.value))
 
     @discard.on_click
     def _(_event) -> None:
-        intents.request("discard")
+        intents.request(ask.Discard())
 
     @reset.on_click
     def _(_event) -> None:
-        intents.request("reset_hand")
+        intents.request(ask.ResetHand())
 
     return SimpleNamespace(take=take, name=name, orientation=orientation)
 
@@ -249,14 +252,16 @@ def bind_hand(hand, intents: Intents) -> None:
         if position.shape != (3,) or not np.all(np.isfinite(position)) or np.linalg.norm(position) > WORKSPACE_M:
             hand.position = last["position"]
             intents.request(
-                "refused",
-                f"hand position {position.tolist()} refused: it must be finite and within {WORKSPACE_M} m of the base",
+                ask.Refused(
+                    f"hand position {position.tolist()} refused: it must be finite and within {WORKSPACE_M} m "
+                    "of the base"
+                )
             )
             return
         if wxyz.shape != (4,) or norm < 1e-6:
             hand.wxyz = last["wxyz"]
             intents.request(
-                "refused", f"hand orientation {wxyz.tolist()} refused: a quaternion must be finite and non-zero"
+                ask.Refused(f"hand orientation {wxyz.tolist()} refused: a quaternion must be finite and non-zero")
             )
             return
         last["position"], last["wxyz"] = position, wxyz / norm
@@ -264,7 +269,11 @@ def bind_hand(hand, intents: Intents) -> None:
 
 
 def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
-    """The optimization parameters (defaults and bounds from OptimizationConfig), applied on Enter or Optimize."""
+    """The optimization parameters (defaults and bounds from OptimizationConfig).
+
+    Dragging a slider re-optimizes while it moves (the loop keeps only the newest value); a typed
+    value applies on Enter or Optimize. The loop checks every value and writes the message.
+    """
     defaults = panel_values()
     with gui.add_form("Optimize") as form:
         fields = {}
@@ -276,7 +285,7 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
             initial_value=str(defaults["constraint"]),
             hint="cylinder: deviation across the path (paper's choice); ball: in any direction; box: per axis.",
         )
-        message = gui.add_markdown("Type a value and press Enter, or click Optimize.")
+        message = gui.add_markdown("Drag a slider: the spline follows. Type a value and press Enter, or click Optimize.")
         apply = gui.add_button("Optimize", hint="Optimize the selected recording with these values.")
         progress = gui.add_progress_bar(0.0, animated=True, visible=False)
         summary = gui.add_markdown("")
@@ -289,45 +298,27 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
         out["constraint"] = constraint.value
         return out
 
-    def check(event) -> None:
-        if not _user(event):
-            return
-        try:
-            panel_config(values())
-        except ParameterError as error:
-            message.content = f"**Refused:** {error}"
-            for name, handle in fields.items():
-                if not math.isfinite(float(handle.value)):  # never share a NaN with the other tabs
-                    handle.value = float(defaults[name])
-            return
-        message.content = "Changed: press Enter or click Optimize to apply."
+    def moved(event) -> None:
+        if _user(event):
+            intents.request(ask.PanelValues(values()))
 
     for handle in (*fields.values(), constraint):
-        handle.on_update(check)
+        handle.on_update(moved)
 
-    def submit(_event) -> None:
-        try:
-            config = panel_config(values())
-        except ParameterError as error:
-            message.content = f"**Refused:** {error}"
-            return
-        message.content = ""
-        intents.request("optimize", config)
-
-    form.on_submit(submit)
+    form.on_submit(lambda _event: intents.request(ask.Optimize(values())))
     apply.on_click(lambda event: form.submit())
     return handles
 
 
 def show_panel(gui, on_toggle) -> dict:
-    """One checkbox per drawn layer; ``on_toggle(name, visible)`` is called from the callback."""
+    """One checkbox per drawn layer; ``on_toggle(Toggle(name, visible))`` is called from the callback."""
     names = ["robot", "demonstration", "tube", *(label for _, label, _ in SPLINES), "compare", "out of reach"]
     boxes = {}
     with gui.add_folder("Show", expand_by_default=False):
         for name in names:
             boxes[name] = gui.add_checkbox(name, True, hint=f"Show or hide the {name}.")
     for name, box in boxes.items():
-        box.on_update(lambda _event, name=name, box=box: on_toggle(name, bool(box.value)))
+        box.on_update(lambda _event, name=name, box=box: on_toggle(ask.Toggle(name, bool(box.value))))
     return boxes
 
 
@@ -350,17 +341,17 @@ def history_panel(gui, intents: Intents) -> SimpleNamespace:
 
     @restore.on_click
     def _(_event) -> None:
-        intents.request("restore", choice.value)
+        intents.request(ask.Restore(choice.value))
 
     @compare.on_update
     def _(event) -> None:
         if _user(event):
-            intents.request("compare", choice.value if compare.value else None)
+            intents.request(ask.Compare(choice.value if compare.value else None))
 
     @choice.on_update
     def _(event) -> None:
         if _user(event) and compare.value:
-            intents.request("compare", choice.value)
+            intents.request(ask.Compare(choice.value))
 
     return SimpleNamespace(choice=choice, compare=compare, table=table)
 
@@ -381,8 +372,8 @@ def execute_panel(gui, intents: Intents) -> SimpleNamespace:
         optimized = gui.add_button("Run optimized", hint="The constrained spline of the current optimization.")
         figures = gui.add_markdown("")
 
-    raw.on_click(lambda _event: intents.request("execute", "raw"))
-    optimized.on_click(lambda _event: intents.request("execute", "optimized"))
+    raw.on_click(lambda _event: intents.request(ask.Execute("raw")))
+    optimized.on_click(lambda _event: intents.request(ask.Execute("optimized")))
     return SimpleNamespace(figures=figures)
 
 
@@ -435,13 +426,23 @@ def export_panel(gui, intents: Intents) -> SimpleNamespace:
 
     @download.on_click
     def _(event) -> None:
-        value = rate.value
-        try:
-            if value != 0:  # 0: the demonstration's own times
-                RATE.check(value)
-        except InvalidParameterError as error:
-            message.content = f"**Refused:** {error} (or 0 for the demonstration's own times)"
-            return
-        intents.request("download", (EXPORT_FORMATS[fmt.value], float(value) or None), client=event.client)
+        intents.request(ask.Download(EXPORT_FORMATS[fmt.value], rate.value, event.client))
 
     return SimpleNamespace(format=fmt, rate=rate, message=message)
+
+
+def checked_rate(value) -> float | None:
+    """The export rate of the panel's field: None for 0 (the demonstration's own times), else a valid rate.
+
+    Raises:
+        InvalidParameterError: the rate is not 0 and outside RATE, with the valid range.
+    """
+    from app.errors import InvalidParameterError
+
+    if value == 0:
+        return None
+    try:
+        RATE.check(value)
+    except InvalidParameterError as error:
+        raise InvalidParameterError(f"{error} (or 0 for the demonstration's own times)") from None
+    return float(value)

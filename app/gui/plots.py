@@ -2,19 +2,22 @@
 
 Every plot's x axis is time in seconds from the start of the demonstration (uPlot's default x
 scale reads numbers as calendar dates; it is switched off here), and every plot has a fixed
-height, so a plot inside a folder never collapses to its legend.
+height, so a plot inside a folder never collapses to its legend. Long takes are decimated for
+drawing (at most ``POINTS`` samples a series, each bin's extremes kept), and a new optimization
+of the same demonstration resends only the series that changed (:class:`PlotSet`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from app.gui.scene import COLOURS
+from app.gui.scene import COLOURS, decimate
 from app.splines import OptimizationResult
 
-__all__ = ["PLOT_HEIGHT", "phase_plot", "result_plots"]
+__all__ = ["PLOT_HEIGHT", "POINTS", "PlotSet", "phase_plot", "result_plot_data", "result_plots"]
 
 PLOT_HEIGHT = 170  # [px]
+POINTS = 2000  # at most this many samples a series
 
 
 def _rgb(key: str) -> str:
@@ -40,44 +43,89 @@ def _plot(gui, title: str, t: np.ndarray, curves, x_label: str = "t [s]"):
     )
 
 
-def result_plots(gui, result: OptimizationResult, limit: int = 1500) -> list:
-    """Add the four plots of one optimization to the current container; returns their handles."""
+_TITLES = ("Stiffness sigma and tolerance rho", "Speed", "Acceleration", "Deviation / tolerance (must stay <= 1)")
+
+
+def result_plot_data(result: OptimizationResult, limit: int = POINTS, derivatives=None) -> list[tuple]:
+    """The four plots' curves: per plot, a tuple of (label, colour, values) and the shared time axis.
+
+    Args:
+        derivatives: ``[s, s', s'']`` of the position spline at the samples' u, if already evaluated.
+
+    Returns:
+        One ``(t, curves)`` per plot, decimated to at most about ``limit`` samples, extremes kept.
+    """
     demo = result.demonstration
-    step = max(1, demo.n_samples // limit)
-    t = demo.t[::step] - demo.t[0]
-    sigma = demo.sigma(result.config)[::step]
-    rho_mm = result.position.tolerance[::step] * 1000
-    columns = result.sample(demo.t[::step])
-    speed = np.hypot(np.hypot(columns["vx"], columns["vy"]), columns["vz"])
-    accel = np.hypot(np.hypot(columns["ax"], columns["ay"]), columns["az"])
-    raw_velocity = np.gradient(demo.position, demo.t, axis=0)
-    raw_speed = np.linalg.norm(raw_velocity, axis=1)[::step]
-    raw_accel = np.linalg.norm(np.gradient(raw_velocity, demo.t, axis=0), axis=1)[::step]
-    ratio = result.position.ratios[::step]
-    return [
-        _plot(
-            gui,
-            "Stiffness sigma and tolerance rho",
-            t,
-            (("sigma [0-1]", "rgb(220,30,30)", sigma), ("rho [mm]", "rgb(40,90,230)", rho_mm)),
-        ),
-        _plot(
-            gui,
-            "Speed",
-            t,
-            (("demonstration [m/s]", "rgb(150,150,150)", raw_speed), ("optimized [m/s]", _rgb("constrained"), speed)),
-        ),
-        _plot(
-            gui,
-            "Acceleration",
-            t,
-            (
-                ("demonstration [m/s^2]", "rgb(150,150,150)", raw_accel),
-                ("optimized [m/s^2]", _rgb("constrained"), accel),
-            ),
-        ),
-        _plot(gui, "Deviation / tolerance (must stay <= 1)", t, (("deviation / rho", "rgb(120,60,160)", ratio),)),
+    sigma = demo.sigma(result.config)
+    rho_mm = result.position.tolerance * 1000
+    spline, duration = result.position.spline, demo.duration
+    _, velocity, acceleration = derivatives or spline.evaluate_derivatives(demo.u, 2)
+    speed = np.linalg.norm(velocity, axis=1) / duration
+    accel = np.linalg.norm(acceleration, axis=1) / duration**2
+    raw_speed, raw_accel = _raw_motion(demo)
+    ratio = result.position.ratios
+    grey, green = "rgb(150,150,150)", _rgb("constrained")
+    plots = [
+        (("sigma [0-1]", "rgb(220,30,30)", sigma), ("rho [mm]", "rgb(40,90,230)", rho_mm)),
+        (("demonstration [m/s]", grey, raw_speed), ("optimized [m/s]", green, speed)),
+        (("demonstration [m/s^2]", grey, raw_accel), ("optimized [m/s^2]", green, accel)),
+        (("deviation / rho", "rgb(120,60,160)", ratio),),
     ]
+    t = demo.t - demo.t[0]
+    out = []
+    for curves in plots:
+        idx = decimate(len(t), limit, *(values for _, _, values in curves))
+        out.append((t[idx], tuple((label, colour, np.asarray(values, float)[idx]) for label, colour, values in curves)))
+    return out
+
+
+_RAW: list = []  # (demonstration, speed, acceleration) of the last demonstration plotted
+
+
+def _raw_motion(demo) -> tuple[np.ndarray, np.ndarray]:
+    """The demonstration's own speed [m/s] and acceleration [m/s^2] by differences (kept for the last one)."""
+    if _RAW and _RAW[0][0] is demo:
+        return _RAW[0][1], _RAW[0][2]
+    velocity = np.gradient(demo.position, demo.t, axis=0)
+    out = (np.linalg.norm(velocity, axis=1), np.linalg.norm(np.gradient(velocity, demo.t, axis=0), axis=1))
+    _RAW[:] = [(demo, *out)]
+    return out
+
+
+def result_plots(gui, result: OptimizationResult, limit: int = POINTS) -> list:
+    """Add the four plots of one optimization to the current container; returns their handles."""
+    return [_plot(gui, title, t, curves) for title, (t, curves) in zip(_TITLES, result_plot_data(result, limit), strict=True)]
+
+
+class PlotSet:
+    """The plots of the shown optimization: added once per demonstration, then only changed series resent.
+
+    Args:
+        gui: the GUI API the plots are added to (inside the caller's container).
+    """
+
+    def __init__(self, gui) -> None:
+        self.gui = gui
+        self.handles: list = []
+        self._data: list[tuple] = []
+        self._demo = None
+
+    def show(self, result: OptimizationResult, derivatives=None) -> None:
+        """Plot an optimization (call inside the plots' folder); derivatives: see :func:`result_plot_data`."""
+        data = [(t, *(values for _, _, values in curves)) for t, curves in result_plot_data(result, POINTS, derivatives)]
+        if self._demo is not result.demonstration or len(self.handles) != len(data):
+            self.clear()
+            self.handles = result_plots(self.gui, result)
+        else:
+            for handle, old, new in zip(self.handles, self._data, data, strict=True):
+                if len(old) != len(new) or any(not np.array_equal(a, b) for a, b in zip(old, new, strict=True)):
+                    handle.data = new
+        self._data, self._demo = data, result.demonstration
+
+    def clear(self) -> None:
+        for handle in self.handles:
+            handle.remove()
+        self.handles, self._data, self._demo = [], [], None
 
 
 def phase_plot(gui, history: np.ndarray):

@@ -1,13 +1,21 @@
-"""The demonstration, its tolerance tube, the three splines and the overlays in the 3D scene."""
+"""The demonstration, its tolerance tube, the three splines and the overlays in the 3D scene.
+
+A new optimization of the same demonstration redraws only what it changed: a rho change resends
+the tube and the splines whose control points moved, never the demonstration. The tube of a long
+take is decimated for drawing (at most ``TUBE_GLYPHS`` glyphs or rings, the narrowest kept).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from app.gui.scene import COLOURS, box_glyphs, colormap, cylinder_glyphs, tube_mesh
+from app.gui.scene import COLOURS, box_glyphs, colormap, cylinder_glyphs, cylinder_orientations, tube_mesh
 from app.splines import ConstraintType, Demonstration, OptimizationConfig, OptimizationResult
 
-__all__ = ["PANDA_REACH_M", "SPLINES", "ResultView", "frame_points", "legend_html", "out_of_reach"]
+__all__ = ["PANDA_REACH_M", "SPLINES", "TUBE_GLYPHS", "ResultView", "frame_points", "legend_html", "out_of_reach"]
+
+TUBE_GLYPHS = 600  # at most this many cylinders or boxes: the narrowest and widest of 300 stretches
+TUBE_RINGS = 900  # the ball's tube: at most this many rings of 14 vertices
 
 # Franka's datasheet gives the Panda a maximum reach of 855 mm, measured from joint 2 (the shoulder).
 PANDA_REACH_M = 0.855
@@ -70,17 +78,23 @@ class ResultView:
         self.server = server
         self.handles: dict[str, object] = {}  # by the Show panel's names
         self.visible: dict[str, bool] = {}
+        self.drawn: dict[str, object] = {}  # what each handle shows (to skip a redraw of the same)
+        self.sent = 0  # scene nodes sent (tests and the bench count them)
+        self._orientations: tuple[object, np.ndarray] | None = None  # (demo, cylinder orientations)
 
     def _put(self, key: str, handle) -> None:
         old = self.handles.pop(key, None)
         if old is not None and old is not handle and old.name != handle.name:  # a same-name node was replaced
             old.remove()
         self.handles[key] = handle
-        handle.visible = self.visible.get(key, True)
+        self.sent += 1
+        if not self.visible.get(key, True):
+            handle.visible = False
 
     def drop(self, *keys: str) -> None:
         """Remove what was drawn under these names."""
         for key in keys:
+            self.drawn.pop(key, None)
             handle = self.handles.pop(key, None)
             if handle is not None:
                 handle.remove()
@@ -122,19 +136,35 @@ class ResultView:
         return int(far.sum())
 
     def draw_result(self, result: OptimizationResult) -> None:
-        """The tolerance tube (or glyphs) and the three splines of one optimization."""
+        """The tolerance tube (or glyphs) and the three splines of one optimization; unchanged parts are not resent."""
+        demo, pos = result.demonstration, result.position
+        tube_key = (id(demo), pos.constraint, result.config.rho_min, result.config.rho_max)
+        old = self.drawn.get("tube")
+        if old is None or old[0] != tube_key or not np.array_equal(old[1], pos.tolerance):
+            self._draw_tube(result)
+            self.drawn["tube"] = (tube_key, pos.tolerance)
+        splines = {"approximating": pos.approximating, "smoothing": pos.smoothing, "constrained": pos.spline}
+        for key, spline in splines.items():
+            old = self.drawn.get(key)
+            if old is not None and old.shape == spline.control_points.shape and np.array_equal(old, spline.control_points):
+                continue
+            self._put(key, self._curve(f"/splines/{key}", spline, COLOURS[key], 0.0025))
+            self.drawn[key] = spline.control_points
+
+    def _draw_tube(self, result: OptimizationResult) -> None:
         import trimesh
 
         scene, demo, pos = self.server.scene, result.demonstration, result.position
         rho, limits = pos.tolerance, (result.config.rho_min, result.config.rho_max)
-        self.drop("tube")
         if pos.constraint is ConstraintType.BALL:
-            mesh = tube_mesh(demo.position, rho, *limits)
+            mesh = tube_mesh(demo.position, rho, *limits, limit=TUBE_RINGS)
             if mesh is not None:
                 self._put("tube", scene.add_mesh_trimesh("/tube/mesh", mesh))
+            else:
+                self.drop("tube")
         elif pos.constraint is ConstraintType.BOX:
             box = trimesh.creation.box((1.0, 1.0, 1.0))
-            positions, scales, colours = box_glyphs(demo.position, rho, *limits)
+            positions, scales, colours = box_glyphs(demo.position, rho, *limits, limit=TUBE_GLYPHS)
             self._put(
                 "tube",
                 scene.add_batched_meshes_simple(
@@ -150,8 +180,12 @@ class ResultView:
                 ),
             )
         elif np.ptp(demo.position, axis=0).max() > 0:  # a take that never moves has no tangent: no cylinders
+            if self._orientations is None or self._orientations[0] is not demo:
+                self._orientations = (demo, cylinder_orientations(demo.position))
             cylinder = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=16)
-            positions, wxyz, radii, colours = cylinder_glyphs(demo.position, rho, *limits)
+            positions, wxyz, radii, colours = cylinder_glyphs(
+                demo.position, rho, *limits, limit=TUBE_GLYPHS, orientations=self._orientations[1]
+            )
             self._put(
                 "tube",
                 scene.add_batched_meshes_simple(
@@ -165,9 +199,8 @@ class ResultView:
                     opacity=0.25,
                 ),
             )
-        splines = {"approximating": pos.approximating, "smoothing": pos.smoothing, "constrained": pos.spline}
-        for key, spline in splines.items():
-            self._put(key, self._curve(f"/splines/{key}", spline, COLOURS[key], 0.0025))
+        else:
+            self.drop("tube")
 
     def draw_compare(self, result: OptimizationResult | None) -> None:
         """Overlay an earlier optimization's constrained spline (None removes it)."""

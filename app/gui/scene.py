@@ -20,6 +20,7 @@ __all__ = [
     "box_glyphs",
     "colormap",
     "cylinder_glyphs",
+    "decimate",
     "precision_of_tolerance",
     "rpy_to_wxyz",
     "tube_mesh",
@@ -66,8 +67,33 @@ def rpy_to_wxyz(rpy: np.ndarray) -> np.ndarray:
     return xyzw[[3, 0, 1, 2]]
 
 
-def _stride(n: int, limit: int) -> int:
-    return max(1, int(np.ceil(n / limit)))
+def decimate(n: int, limit: int, *series: np.ndarray) -> np.ndarray:
+    """At most about ``limit`` indices of n samples for drawing, the extremes of each series kept.
+
+    The samples are cut into equal bins; each bin gives the index of the smallest and of the largest
+    value of every series (a narrow spot of the tube, a peak of the speed), and the first and last
+    samples are always kept. Without series, one index per bin. Sorted, unique; all of them when
+    n <= limit.
+    """
+    if n <= limit:
+        return np.arange(n)
+    per_bin = 2 * len(series) or 1
+    bins = max(1, (limit - 2) // per_bin)
+    width = -(-n // bins)  # ceil: bins of equal width, the last one padded
+    starts = np.arange(0, n, width)
+    if not series:
+        return np.unique(np.r_[starts, n - 1])
+    picked = [np.array([0, n - 1])]
+    for values in series:
+        values = np.asarray(values, float)
+        padded = np.full(len(starts) * width, np.nan)
+        padded[:n] = np.where(np.isfinite(values), values, np.nan)
+        rows = padded.reshape(len(starts), width)
+        for extreme in (np.fmin, np.fmax):  # nan-aware: the padding and non-finite values are never picked
+            filled = np.where(np.isnan(rows), np.inf if extreme is np.fmin else -np.inf, rows)
+            arg = filled.argmin(axis=1) if extreme is np.fmin else filled.argmax(axis=1)
+            picked.append(starts + arg)
+    return np.unique(np.minimum(np.concatenate(picked), n - 1))
 
 
 def tube_mesh(
@@ -82,9 +108,7 @@ def tube_mesh(
     """
     import trimesh
 
-    step = _stride(len(points), limit)
-    idx = np.r_[np.arange(0, len(points), step), len(points) - 1]
-    idx = np.unique(idx)
+    idx = decimate(len(points), limit, radius)
     p, r = points[idx], radius[idx]
     frames = cylinder_frames(p) if len(p) > 1 else None
     if frames is None:
@@ -108,22 +132,34 @@ def tube_mesh(
 
 
 def box_glyphs(points: np.ndarray, radius: np.ndarray, rho_min: float, rho_max: float, limit: int = 300):
-    """Positions, scales (2 rho) and colours of axis-aligned boxes at a subset of the samples."""
-    step = _stride(len(points), limit)
-    idx = np.arange(0, len(points), step)
+    """Positions, scales (2 rho) and colours of axis-aligned boxes at a subset of the samples (narrowest kept)."""
+    idx = decimate(len(points), limit, radius)
     colours = colormap(precision_of_tolerance(radius[idx], rho_min, rho_max), 0.0, 1.0)
     return points[idx], np.repeat(2 * radius[idx, None], 3, axis=1), colours
 
 
-def cylinder_glyphs(points: np.ndarray, radius: np.ndarray, rho_min: float, rho_max: float, limit: int = 300):
-    """Positions, orientations (axis along the tangent), radii and colours of cylinders."""
-    step = _stride(len(points), limit)
-    idx = np.arange(0, len(points), step)
-    frames = cylinder_frames(points)
-    wxyz = []
-    for j in idx:
-        # The cylinder mesh's axis is z: rotate z onto the tangent.
-        R = np.stack([frames[1, j], frames[2, j], frames[0, j]], axis=1)
-        wxyz.append(wxyz_from_matrix(R))
+def cylinder_glyphs(
+    points: np.ndarray,
+    radius: np.ndarray,
+    rho_min: float,
+    rho_max: float,
+    limit: int = 300,
+    orientations: np.ndarray | None = None,
+):
+    """Positions, orientations (axis along the tangent), radii and colours of cylinders (narrowest kept).
+
+    Args:
+        orientations: Shape (n, 4), :func:`cylinder_orientations` of the points, if already known.
+    """
+    idx = decimate(len(points), limit, radius)
+    wxyz = (orientations if orientations is not None else cylinder_orientations(points))[idx]
     colours = colormap(precision_of_tolerance(radius[idx], rho_min, rho_max), 0.0, 1.0)
-    return points[idx], np.array(wxyz), radius[idx], colours
+    return points[idx], wxyz, radius[idx], colours
+
+
+def cylinder_orientations(points: np.ndarray) -> np.ndarray:
+    """Shape (n, 4) wxyz: the rotation of a cylinder mesh (axis z) onto each sample's tangent."""
+    frames = cylinder_frames(points)
+    matrices = np.stack([frames[1], frames[2], frames[0]], axis=2)  # columns: normal, binormal, tangent
+    xyzw = Rotation.from_matrix(matrices).as_quat()
+    return xyzw[:, [3, 0, 1, 2]]

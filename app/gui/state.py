@@ -2,8 +2,9 @@
 
 Viser runs plain ``def`` callbacks in a thread pool, so callbacks never touch the simulation or
 the scene: they record an intent here under one lock. Continuous intents (the hand's target,
-the stiffness slider) hold the latest value; one-shot requests (save, select, execute...) queue
-in order and are taken by the loop all at once.
+the stiffness slider) hold the latest value; one-shot requests (typed: :mod:`app.gui.requests`)
+queue in order and are taken by the loop all at once. A request sets ``wake``, so the loop answers
+it at once instead of at its next fixed tick; continuous intents wait for the tick.
 """
 
 from __future__ import annotations
@@ -14,16 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Intents", "Request"]
-
-
-@dataclass(frozen=True)
-class Request:
-    """A one-shot request: ``kind`` names it (``"select"``, ``"save"``, ...), ``value`` is its argument."""
-
-    kind: str
-    value: Any = None
-    client: Any = None  # the viser client that asked, when the answer goes to that client only
+__all__ = ["Intents"]
 
 
 @dataclass
@@ -45,6 +37,7 @@ class Intents:
     """
 
     lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    wake: threading.Event = field(default_factory=threading.Event, repr=False)
     target_position: np.ndarray | None = None
     target_wxyz: np.ndarray | None = None
     stiffness: float = 0.0
@@ -56,7 +49,7 @@ class Intents:
     recording: bool = False
     mode: str = "teach"
     guide_method: str = "lqt"
-    _requests: list[Request] = field(default_factory=list, repr=False)
+    _requests: list = field(default_factory=list, repr=False)
 
     def set(self, **values: Any) -> None:
         """Set continuous intents (names of this dataclass's fields)."""
@@ -66,15 +59,22 @@ class Intents:
                     raise AttributeError(f"no intent named {name!r}")
                 setattr(self, name, value)
 
-    def request(self, kind: str, value: Any = None, client: Any = None) -> None:
-        """Queue a one-shot request for the next tick."""
+    def request(self, request) -> None:
+        """Queue a one-shot request (an instance of a class of :mod:`app.gui.requests`) for the loop."""
         with self.lock:
-            self._requests.append(Request(kind, value, client))
+            self._requests.append(request)
+        self.wake.set()
 
-    def take(self) -> tuple[dict[str, Any], list[Request]]:
+    def take(self) -> tuple[dict[str, Any], list]:
         """A copy of the continuous intents and the queued requests (the queue is emptied)."""
         with self.lock:
             snapshot = {f.name: getattr(self, f.name) for f in fields(self) if not f.name.startswith("_")}
             snapshot.pop("lock")
+            snapshot.pop("wake")
             requests, self._requests = self._requests, []
         return snapshot, requests
+
+    def pending(self) -> bool:
+        """Whether one-shot requests wait for the loop."""
+        with self.lock:
+            return bool(self._requests)

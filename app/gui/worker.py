@@ -48,10 +48,12 @@ class Worker:
     Args:
         name: the thread's name (shown in logs).
         outcomes: the queue outcomes go to (shared by the loop's workers).
+        wake: set after each outcome is queued, so the loop takes it at once.
     """
 
-    def __init__(self, name: str, outcomes: queue.Queue) -> None:
+    def __init__(self, name: str, outcomes: queue.Queue, wake: threading.Event | None = None) -> None:
         self.outcomes = outcomes
+        self._wake = wake
         self._jobs: queue.Queue = queue.Queue()
         self._busy: dict[str, int] = {}
         self._lock = threading.Lock()
@@ -88,3 +90,5 @@ class Worker:
             with self._lock:
                 self._busy[kind] -= 1
             self.outcomes.put(Outcome(kind, tag, value, error, time.perf_counter() - start))
+            if self._wake is not None:
+                self._wake.set()

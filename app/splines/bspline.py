@@ -251,6 +251,21 @@ class BSpline:
         spans, values = basis_functions(self.knots, u, self.degree, derivatives=derivative)
         return _combine(spans, values[derivative], self.control_points, self.degree)
 
+    def evaluate_derivatives(self, u: np.ndarray, order: int) -> list[np.ndarray]:
+        """[s(u), s'(u), ..., s^(order)(u)] from one evaluation of the basis (cheaper than ``order + 1`` calls).
+
+        Args:
+            u: Shape (k,), parameters in [0, 1] (clipped).
+            order: the highest derivative, 0..degree.
+
+        Returns:
+            ``order + 1`` arrays of shape (k, d).
+        """
+        u = np.clip(np.atleast_1d(np.asarray(u, dtype=float)), 0.0, 1.0)
+        order = min(order, self.degree)
+        spans, values = basis_functions(self.knots, u, self.degree, derivatives=order)
+        return [_combine(spans, values[r], self.control_points, self.degree) for r in range(order + 1)]
+
     def roughness(self) -> float:
         """J2 = integral over u in [0, 1] of ||s''(u)||^2, computed exactly."""
         gram = roughness_matrix(self.knots, self.degree)

@@ -1,0 +1,346 @@
+"""The recording shown and its optimizations: loading, live re-optimization, drawing, history, exports.
+
+Owned by the GUI loop (:class:`app.gui.studio_gui.StudioGui`): every method runs in its thread.
+What reads files or computes for long runs in a worker and comes back as an outcome: loading a
+recording (``load``), optimizing it (``optimize``, newest wins: :mod:`app.gui.optimizing`) and
+preparing a download (``download``).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from app.errors import TeachingError
+from app.gui import panels
+from app.gui.optimizing import Job, LiveOptimization, same_config
+from app.gui.parameters import ParameterError, config_parameters, panel_config, panel_values
+from app.gui.plots import PlotSet
+from app.gui.result_view import ResultView, frame_points, out_of_reach
+from app.gui.worker import Outcome
+from app.selection import result_file_name
+from app.splines import OptimizationConfig
+
+__all__ = ["GUI_TIME_BUDGET_S", "Loaded", "Results"]
+
+log = logging.getLogger(__name__)
+
+GUI_TIME_BUDGET_S = 20.0
+_STIFFNESS_SOURCE = {
+    "stiffness": "stiffness column",
+    "tolerance": "tolerance column",
+    "uniform": "no stiffness column: uniform stiffness = the Stiffness slider",
+}
+
+
+@dataclass(frozen=True)
+class Loaded:
+    """A recording read by the loader: its demonstration and what the summary says of it."""
+
+    recording_id: str
+    demo: object
+    semg_stiffness: bool
+
+
+class Results:
+    """The shown recording, its wanted parameters and its drawn optimization.
+
+    Args:
+        gui: the StudioGui (its server, studio, panels, workers and status line).
+    """
+
+    def __init__(self, gui) -> None:
+        self.gui, self.studio = gui, gui.studio
+        self.view = ResultView(gui.server)
+        self.plots = PlotSet(gui.server.gui)
+        self.demo_id: str | None = None
+        self.demo = None
+        self.result = None
+        self.stored = None  # the StoredResult drawn (its result_id names the exports)
+        self.wanted: OptimizationConfig = panel_config(panel_values(), OptimizationConfig(time_budget_s=GUI_TIME_BUDGET_S))
+        self.live = LiveOptimization()
+        self.version = 0  # increments each time new splines are drawn
+        self.solve_ms = 0.0
+        self.history_labels: dict[str, object] = {}
+        self._history_key: tuple | None = None
+        self._loading: str | None = None
+        self._details = None  # the drawn result whose plots and history are still to be drawn
+        self._effective: tuple | None = None  # (wanted, stiffness) -> the config with the uniform stiffness
+
+    # ------------------------------------------------------------ selecting a recording
+
+    def select(self, recording_id: str) -> None:
+        """Load a recording in a worker; it is shown when it arrives (the newest selection wins)."""
+        if recording_id == self._loading:
+            return
+        self._loading = recording_id
+        self.gui.set_status(f"{recording_id}: loading")
+        self.gui.loader.submit("load", lambda: self._load(recording_id), tag=recording_id)
+
+    def _load(self, recording_id: str) -> Loaded:  # a worker
+        demo = self.studio.demonstration(recording_id)
+        semg = self.studio.store.has_semg(recording_id) and self.studio.calibration is not None
+        return Loaded(recording_id, demo, semg)
+
+    def loaded(self, outcome: Outcome) -> None:
+        if outcome.tag != self._loading:
+            return  # a newer selection is loading
+        self._loading = None
+        if outcome.error is not None:
+            self.gui.set_status(f"{outcome.tag}: {outcome.error}")
+            return
+        self.show_demonstration(outcome.value)
+
+    def show_demonstration(self, loaded: Loaded) -> None:
+        gui, demo = self.gui, loaded.demo
+        self.demo_id, self.demo, self.result, self.stored = loaded.recording_id, demo, None, None
+        self.live.forget()
+        gui.ensure_listed(loaded.recording_id)
+        gui.recording.dropdown.value = loaded.recording_id
+        self.studio.selection.update("gui", recording_id=loaded.recording_id)
+        far = self.view.draw_demonstration(demo)
+        self.view.drop("tube", "approximating", "smoothing", "constrained", "compare")
+        self.plots.clear()
+        gui.motion.forget_executions()
+        self.refresh_history()
+        stiffness = "stiffness from its sEMG" if loaded.semg_stiffness else _STIFFNESS_SOURCE[demo.stiffness_source]
+        reach = f"; **{far} samples out of the Panda's reach** (magenta)" if far else ""
+        gui.recording.summary.content = (
+            f"**{self.demo_id}**: {demo.n_samples} samples, {demo.duration:.1f} s, {stiffness}{reach}"
+        )
+        gui.set_status(f"{self.demo_id}: optimizing" + (f" ({far} samples out of reach)" if far else ""))
+
+    def deleted(self, recording_id: str) -> None:
+        if recording_id != self.demo_id:
+            return
+        self.view.clear()
+        self.demo_id, self.demo, self.result, self.stored = None, None, None, None
+        self.live.forget()
+        self.refresh_history()
+        self.studio.selection.update("gui", recording_id=None, result_id=None)
+        self.plots.clear()
+        self.gui.set_status(f"{recording_id} was deleted")
+
+    # ------------------------------------------------------------ parameters and optimization
+
+    def parameters(self, values: dict, apply: bool) -> None:
+        """The panel's values (a slider moved, or Enter / Optimize when ``apply``): checked, then wanted."""
+        message = self.gui.optimize.message
+        try:
+            config = panel_config(values, self.wanted)
+        except ParameterError as error:
+            message.content = f"**Refused:** {error}"
+            self._undo_non_finite(values)
+            return
+        if message.content:
+            message.content = ""
+        self.wanted = config
+        if self.demo_id is None and self._loading is None:
+            self.gui.set_status("select a recording first")
+        elif apply and self.result is not None and same_config(self.result.config, self.effective(None)):
+            self.gui.set_status(f"{self.demo_id}: already optimized with these values")
+
+    def _undo_non_finite(self, values: dict) -> None:
+        """Never share a NaN with the other tabs: a non-finite field goes back to the wanted value."""
+        shown = panel_values(self.wanted)
+        for name, handle in self.gui.optimize.fields.items():
+            try:
+                finite = np.isfinite(float(values.get(name, 0.0)))
+            except (TypeError, ValueError):
+                finite = False
+            if not finite:
+                handle.value = float(shown[name])
+
+    def effective(self, stiffness: float | None) -> OptimizationConfig:
+        """The wanted config as it runs: a demonstration without stiffness takes the slider's (uniform)."""
+        if self.demo is None or self.demo.stiffness_source != "uniform" or stiffness is None:
+            return self.wanted
+        key = (self.wanted, stiffness)
+        if self._effective is None or self._effective[0] != key:  # validated once per change, not per tick
+            self._effective = (key, replace(self.wanted, uniform_stiffness=stiffness))
+        return self._effective[1]
+
+    def maybe_optimize(self, stiffness: float) -> None:
+        """Start the newest wanted optimization when none is in flight (called by the loop every pass)."""
+        if self.demo_id is None or self._loading is not None:
+            return
+        shown = self.result.config if self.result is not None else None
+        job = self.live.next_job(self.demo_id, self.effective(stiffness), shown)
+        if job is None:
+            return
+        if not self.gui.optimize.progress.visible:
+            self.gui.optimize.progress.visible = True
+        self.gui.optimizer.submit("optimize", lambda: self.studio.optimize(job.recording_id, job.config), tag=job)
+
+    def optimized(self, outcome: Outcome) -> None:
+        job: Job = outcome.tag
+        draw = self.live.finished(job, outcome.error is None)
+        busy = self.live.in_flight is not None
+        if self.gui.optimize.progress.visible != busy:
+            self.gui.optimize.progress.visible = busy
+        if outcome.error is not None:
+            if job.recording_id == self.demo_id:
+                self.gui.set_status(f"{job.recording_id}: optimization failed: {outcome.error}")
+            return
+        if draw and job.recording_id == self.demo_id:
+            self.show_result(outcome.value)
+
+    def show_result(self, stored) -> None:
+        """Draw a stored result (only what changed), put its values in the panel, plot it, share it with the page."""
+        gui, result = self.gui, stored.result
+        self.view.draw_result(result)
+        self.result, self.stored = result, stored
+        self.version += 1
+        pos = result.position
+        self.solve_ms = 1e3 * (pos.search_seconds + pos.solve_seconds)
+        values = panel_values(self.wanted)  # while a slider moves, an older result never moves it back
+        for name, handle in gui.optimize.fields.items():
+            if handle.value != float(values[name]):
+                handle.value = float(values[name])
+        if gui.optimize.constraint.value != str(values["constraint"]):
+            gui.optimize.constraint.value = str(values["constraint"])
+        gui.optimize.summary.content = (
+            f"**{self.demo_id}** ({stored.result_id}): N + 1 = {pos.spline.n_control_points}, worst deviation / rho = "
+            f"{pos.max_violation_ratio:.4f}, J2 = {pos.J2:.3g}, {self.solve_ms:.0f} ms"
+        )
+        gui.set_status(f"{self.demo_id}: optimized (version {self.version})")
+        self.studio.selection.update(
+            "gui", recording_id=self.demo_id, parameters=config_parameters(result.config), result_id=stored.result_id
+        )
+        self._details = stored
+
+    def show_details(self) -> None:
+        """The plots, the history and the reach of the newest drawn result (the loop calls it after the scene
+        update went out, in its own batch: the spline reaches the screen first)."""
+        stored, self._details = self._details, None
+        if stored is None or stored is not self.stored:
+            return
+        result = stored.result
+        self.refresh_history()
+        derivatives = result.position.spline.evaluate_derivatives(result.demonstration.u, 2)
+        with self.gui.plots_folder:
+            self.plots.show(result, derivatives)
+        far = int(out_of_reach(derivatives[0]).sum())
+        if far:
+            self.gui.set_status(f"{self.demo_id}: optimized (version {self.version}); {far} optimized samples out of reach")
+
+    @property
+    def details_due(self) -> bool:
+        return self._details is not None
+
+    def restore(self, label: str | None) -> None:
+        stored = self.history_labels.get(label) if label else None
+        if stored is not None:
+            self.live.drew_other()  # newer than anything in flight
+            self.wanted = stored.result.config
+            self.show_result(stored)
+
+    def compare(self, label: str | None) -> None:
+        stored = self.history_labels.get(label) if label else None
+        self.view.draw_compare(stored.result if stored is not None else None)
+
+    def follow(self, selection) -> None:
+        """The page chose a recording, parameters or a result: the scene shows the same."""
+        if selection.recording_id is None or selection.recording_id != self.demo_id:
+            if selection.recording_id is not None:
+                self.select(selection.recording_id)
+            return
+        if selection.parameters:
+            try:
+                self.wanted = replace(
+                    OptimizationConfig.from_mapping(config_parameters(self.wanted) | selection.parameters),
+                    time_budget_s=GUI_TIME_BUDGET_S,
+                )
+            except TeachingError as error:
+                self.gui.set_status(f"the page's parameters were refused: {error}")
+        if selection.result_id is not None and (self.stored is None or self.stored.result_id != selection.result_id):
+            try:
+                stored = self.studio.result(self.demo_id, selection.result_id)
+            except TeachingError as error:
+                self.gui.set_status(f"{self.demo_id}: {error}")
+                return
+            self.live.drew_other()
+            self.wanted = replace(stored.result.config, time_budget_s=GUI_TIME_BUDGET_S)
+            self.show_result(stored)
+
+    def frame(self, client) -> None:
+        if self.demo is not None:
+            frame_points(self.gui.server, self.demo.position, [client] if client else None)
+
+    # ------------------------------------------------------------ history
+
+    def refresh_history(self) -> None:
+        """Rebuild the History menu and table, only when the history or the shown result changed."""
+        results = []
+        if self.demo_id is not None:
+            try:
+                results = self.studio.history(self.demo_id)
+            except TeachingError as error:
+                log.info("history of %s: %s", self.demo_id, error)
+        key = (self.demo_id, tuple(r.result_id for r in results), self.stored.result_id if self.stored else None)
+        if key == self._history_key:
+            return
+        self._history_key = key
+        labels = [_history_label(k, r) for k, r in enumerate(results)][::-1]
+        self.history_labels = dict(zip(labels, results[::-1], strict=True))
+        self.gui.history.choice.options = labels or ["(none yet)"]
+        rows = "\n".join(_history_row(k, r, r.result is self.result) for k, r in enumerate(results))
+        header = (
+            "| # | rho [mm] | lambda | constraint | N+1 | worst dev/rho | J2 | ms | |\n"
+            "|---|---|---|---|---|---|---|---|---|\n"
+        )
+        self.gui.history.table.content = header + rows if results else ""
+
+    # ------------------------------------------------------------ export
+
+    def download(self, fmt: str, rate_value, client) -> None:
+        message = self.gui.export.message
+        try:
+            rate = panels.checked_rate(rate_value)
+        except TeachingError as error:
+            message.content = f"**Refused:** {error}"
+            return
+        if self.demo_id is None or self.stored is None or client is None:
+            message.content = "**Nothing to export yet:** optimize a recording first."
+            return
+        stored, studio = self.stored, self.studio
+        rec, result_id = stored.recording_id, stored.result_id
+        exporters = {  # format -> (file suffix, whether the rate applies, the bytes)
+            "csv": ("trajectory.csv", True, lambda: studio.trajectory_csv(rec, rate, True, result_id).encode()),
+            "mcap": ("trajectory.mcap", True, lambda: studio.trajectory_mcap(rec, rate, result_id)),
+            "json": ("report.json", False, lambda: json.dumps(studio.report(rec, result_id), indent=2).encode()),
+        }
+        suffix, rated, job = exporters[fmt]
+        name = result_file_name(stored, suffix, rate if rated else None)
+        message.content = f"Preparing `{name}`..."
+        self.gui.jobs.submit("download", job, tag=(client, name))
+
+    def downloaded(self, outcome: Outcome) -> None:
+        client, name = outcome.tag
+        if outcome.error is not None:
+            self.gui.export.message.content = f"**Not exported:** {outcome.error}"
+            self.gui.set_status(f"{self.demo_id}: export refused: {outcome.error}")
+        else:
+            client.send_file_download(name, outcome.value)
+            self.gui.export.message.content = f"Downloaded `{name}`."
+
+
+def _history_label(k: int, stored) -> str:
+    c, pos = stored.result.config, stored.result.position
+    return (
+        f"#{k + 1} {stored.result_id}: rho {c.rho_min * 1e3:g}-{c.rho_max * 1e3:g} mm, lambda {c.lam:.0e}, "
+        f"{c.constraint.value}, N+1 {pos.spline.n_control_points}, worst {pos.max_violation_ratio:.3f}, "
+        f"J2 {pos.J2:.3g}, {stored.seconds * 1e3:.0f} ms"
+    )
+
+
+def _history_row(k: int, r, shown: bool) -> str:
+    c, pos = r.result.config, r.result.position
+    return (
+        f"| {k + 1} | {c.rho_min * 1e3:g}-{c.rho_max * 1e3:g} | {c.lam:.0e} | {c.constraint.value} | "
+        f"{pos.spline.n_control_points} | {pos.max_violation_ratio:.3f} | {pos.J2:.3g} | {r.seconds * 1e3:.0f} |"
+        f"{' **shown**' if shown else ''} |"
+    )
