@@ -365,3 +365,41 @@ def test_the_export_panel_refuses_a_bad_rate_with_the_valid_range(value, message
         Results.download(loop, "csv", good, "tab")
         client, name = submitted.pop()
         assert client == "tab" and name.endswith(suffix.replace("cylinder", "ball")), name
+
+
+def test_dragging_the_rho_min_slider_re_optimizes_without_enter(studio_gui):
+    """Slider moves sent as a browser sends them (no Enter, no form submit) redraw the spline with the newest value;
+    the demonstration is not sent again, and a fast drag runs fewer optimizations than it sent values."""
+    gui, port = studio_gui
+    wait_for(lambda: "playing" not in gui.status, timeout=120, what="a playback to end")
+    client = RawClient(port)
+    try:
+        client.receive(1.5)
+        slider = client.uuid_of("rho_min [mm]", "GuiSliderMessage")
+        # Every field valid first (another test may have left a refused value in one).
+        for label, value in (("log10 lambda", -5.0), ("rho_max [mm]", 25.0)):
+            client.send({"type": "GuiUpdateMessage", "uuid": client.uuid_of(label, "GuiSliderMessage"), "updates": {"value": value}})
+        wait_for(lambda: "Refused" not in gui.optimize.message.content, what="the fields to be valid")
+        version, submitted, backlog = gui.version, gui.results.live.submitted, len(client.messages)
+        start = gui.result
+        client.send({"type": "GuiUpdateMessage", "uuid": slider, "updates": {"value": 3.5}})
+        wait_for(
+            lambda: gui.version > version and gui.snapshot()["rho_min"] == pytest.approx(0.0035),
+            what="the spline of rho_min = 3.5 mm",
+        )
+        assert gui.result.position.max_violation_ratio <= 1 + 1e-6
+        values = np.round(np.linspace(3.6, 5.5, 20), 2)
+        for value in values:  # a drag: 20 values, 10 ms apart
+            client.send({"type": "GuiUpdateMessage", "uuid": slider, "updates": {"value": float(value)}})
+            client.receive(0.01)
+        wait_for(lambda: gui.result.config.rho_min == pytest.approx(values[-1] * 1e-3), what="the last value's spline")
+        assert gui.results.live.submitted - submitted < 1 + len(values)  # values in between were skipped
+        client.receive(0.5)
+        since = client.messages[backlog:]
+        assert "/demo/points" not in {m.get("name") for m in since}  # a rho change never resends the demonstration
+        assert any(m.get("name", "").startswith("/tube/") for m in since)  # the tube follows rho
+        moved = not np.array_equal(start.position.spline.control_points, gui.result.position.spline.control_points)
+        sent = any(m["type"] == "LineSegmentsMessage" and m["name"] == "/splines/constrained" for m in since)
+        assert sent or not moved  # a spline that changed was sent
+    finally:
+        client.close()

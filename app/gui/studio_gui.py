@@ -185,7 +185,7 @@ class StudioGui:
     recorder = property(lambda self: self.motion.recorder)
     result = property(lambda self: self.results.result)
     demo = property(lambda self: self.results.demo)
-    version = property(lambda self: self.results.version)
+    version = property(lambda self: self._snapshot.version)  # as published: the snapshot says the same
     wanted = property(lambda self: self.results.wanted)
 
     # ---------------------------------------------------------------- loop
