@@ -29,6 +29,7 @@ import tempfile
 import threading
 import time
 import urllib.request
+from functools import partial
 from pathlib import Path
 
 import msgspec
@@ -97,7 +98,9 @@ class SceneClient:
 
         context = multiprocessing.get_context("spawn")
         self._commands, self._arrivals = context.Queue(), context.Queue()
-        self._process = context.Process(target=_client_process, args=(port, self._commands, self._arrivals), daemon=True)
+        self._process = context.Process(
+            target=_client_process, args=(port, self._commands, self._arrivals), daemon=True
+        )
         self._process.start()
         self.seen: list[tuple] = []
 
@@ -257,20 +260,28 @@ def _panel(gui, client, values) -> tuple[list[float], list[float]]:
     return latencies, cores
 
 
+def _shows(rho_min: float, event: str, data: dict) -> bool:
+    """The selection event of the scene's result for this rho_min."""
+    return (
+        event == "selection"
+        and data.get("source") == "gui"
+        and bool(data.get("result_id"))
+        and abs(data["parameters"].get("rho_min", 0) - rho_min) < 1e-12
+    )
+
+
 def _page(gui, base: str, events: EventStream, values) -> tuple[list[float], list[float], list[float]]:
     optimized, selected, cores = [], [], []
     for value in values:
         since = len(events.events)
         body = json.dumps({"parameters": {"rho_min": value * 1e-3}}).encode()
-        request = urllib.request.Request(f"{base}/api/selection", body, {"Content-Type": "application/json"}, method="PUT")
+        request = urllib.request.Request(
+            f"{base}/api/selection", body, {"Content-Type": "application/json"}, method="PUT"
+        )
         start = time.perf_counter()
         urllib.request.urlopen(request, timeout=30).read()
         done = events.wait(lambda e, d: e == "optimized", since)
-        shown = events.wait(
-            lambda e, d: e == "selection" and d.get("source") == "gui" and d.get("result_id")
-            and abs(d["parameters"].get("rho_min", 0) - value * 1e-3) < 1e-12,
-            since,
-        )
+        shown = events.wait(partial(_shows, value * 1e-3), since)
         if done is None or shown is None:
             print(f"  the page heard nothing after rho_min = {value} mm")
             continue
@@ -299,8 +310,8 @@ def _drag(gui, client, low: float, high: float) -> None:
     finished = time.perf_counter()
     ran = gui.results.live.submitted - submitted
     print(
-        f"  drag of 20 values at 50 Hz: the last value's spline {1e3 * (finished - last_sent):.0f} ms after the last move "
-        f"(goal <= 200 ms); {ran} optimizations ran for 20 values (newest wins), "
+        f"  drag of 20 values at 50 Hz: the last value's spline {1e3 * (finished - last_sent):.0f} ms after the "
+        f"last move (goal <= 200 ms); {ran} optimizations ran for 20 values (newest wins), "
         f"{'none' if gui.results.live.in_flight is None else 'one'} still in flight"
     )
 
@@ -335,7 +346,7 @@ def main() -> None:
     print(f"Slider to spline (today, main 9e048df: median {TODAY['median_ms']} ms, max {TODAY['max_ms']} ms; "
           "goals: median <= 30 / p95 <= 60 ms at 6,000 samples, <= 60 / <= 120 ms at 57,000)")  # fmt: skip
     rng = np.random.default_rng(0)
-    for n, recording in recordings.items():
+    for recording in recordings.values():
         _select(gui, client, recording)
         print(f"{gui.demo.n_samples} samples ({recording}):")
         values = _walk(rng, args.moves)

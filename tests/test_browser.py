@@ -145,27 +145,49 @@ def test_canvas_renders_the_robot_beside_the_panel(page):
         page.screenshot(path=str(DOCS / "studio.png"))
 
 
-def test_panel_value_applies_on_enter_and_the_page_follows(page, studio):
-    """Typing rho_min in the panel optimizes only on Enter; the page's form then shows the same value."""
+def _drag(page, slider, fraction: float, frame=None) -> None:
+    """Drag a slider with the mouse (press, move in steps, release) to ``fraction`` of its track; no Enter."""
+    box = slider.bounding_box()
+    y = box["y"] + box["height"] / 2
+    page.mouse.move(box["x"] + box["width"] * 0.5, y)
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] * fraction, y, steps=12)
+    page.mouse.up()
+
+
+def test_dragging_the_panel_slider_re_optimizes_and_the_page_follows(page, studio):
+    """Dragging rho_min in the 3D panel (no Enter) re-optimizes while it moves; the page's form shows the value."""
     before = _scene(studio)
-    box = _panel_input(page, "rho_min [mm]")
-    box.fill("1.5")
-    time.sleep(1.0)
-    assert _scene(studio)["version"] == before["version"]  # typing alone does not optimize
-    box.press("Enter")
-    _until(lambda: abs(_scene(studio)["rho_min"] - 0.0015) < 1e-9, 60, "the scene's rho_min of 1.5 mm")
+    target = _frame(page).locator("label", has_text="rho_min [mm]").first.get_attribute("for")
+    track = _frame(page).locator(f"[id='{target}']")  # the Mantine slider's root (its track)
+    _drag(page, track, 0.12)  # to about 2.8 mm of the 0.5-20 mm range
+    _until(lambda: _scene(studio)["rho_min"] != before["rho_min"], 60, "the scene to optimize with the dragged value")
+    _until(lambda: _scene(studio)["version"] > before["version"], 60, "a new spline version")
     after = _scene(studio)
-    assert after["version"] > before["version"] and after["max_violation_ratio"] <= 1 + 1e-6
-    page.wait_for_function("document.querySelector('[data-key=rho_min]').value === '1.5'", timeout=20_000)
+    assert after["max_violation_ratio"] <= 1 + 1e-6 and 0.0005 <= after["rho_min"] <= 0.006
+    shown = f"{after['rho_min'] * 1e3:.6g}"
     page.wait_for_function(
-        f"document.getElementById('optimize-summary').textContent.includes('{after['result_id']}')", timeout=20_000
+        f"Math.abs(document.querySelector('[data-key=rho_min]').value - {shown}) < 1e-6", timeout=20_000
     )
+
+
+def test_dragging_the_page_slider_moves_the_scene(page, studio):
+    """The page's rho_max slider applies while it is dragged: the scene re-optimizes with the value it ends at."""
+    before = _scene(studio)
+    slider = page.locator("[data-slider=rho_max]")
+    _drag(page, slider, 0.6)
+    field = page.locator("[data-key=rho_max]")
+    _until(lambda: abs(float(field.input_value()) - before["rho_max"] * 1e3) > 1, 20, "the field to follow the slider")
+    wanted = float(field.input_value()) * 1e-3
+    _until(lambda: abs(_scene(studio)["rho_max"] - wanted) < 1e-9, 60, "the scene to optimize with the page's value")
+    summary = page.locator("#optimize-summary")
+    _until(lambda: _scene(studio)["result_id"] in summary.inner_text(), 30, "the page to show the scene's result")
 
 
 def test_page_value_moves_the_scene(page, studio):
     """A value typed in the page (applied on Enter) reaches the scene, which re-optimizes with it, once."""
     history = f"{studio[0].base}/api/recordings/{SAMPLE}/history"
-    before = len(_get(history))
+    before = {row["result_id"] for row in _get(history)}
     field = page.locator("[data-key=rho_max]")
     field.fill("30")
     field.press("Enter")
@@ -173,7 +195,8 @@ def test_page_value_moves_the_scene(page, studio):
     summary = page.locator("#optimize-summary")
     _until(lambda: _scene(studio)["result_id"] in summary.inner_text(), 30, "the page to show the scene's result")
     time.sleep(1.0)
-    assert len(_get(history)) == before + 1  # Enter applied the value; the scene optimized once
+    new = [row for row in _get(history) if row["result_id"] not in before]
+    assert len(new) == 1 and new[0]["rho_max"] == pytest.approx(0.030)  # Enter applied the value: optimized once
 
 
 def test_out_of_range_value_is_refused_in_its_unit_until_fixed(page):

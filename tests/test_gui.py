@@ -335,9 +335,9 @@ def test_the_export_panel_refuses_a_bad_rate_with_the_valid_range(value, message
     a valid rate and 0 are prepared. The click itself only records the request."""
     from types import SimpleNamespace
 
-    from app.gui.panels import export_panel
     from app.gui.results import Results
     from app.gui.state import Intents
+    from app.gui.use_panels import export_panel
 
     gui, intents = _FakeGui(), Intents()
     panel = export_panel(gui, intents)
@@ -351,7 +351,9 @@ def test_the_export_panel_refuses_a_bad_rate_with_the_valid_range(value, message
         stored=SimpleNamespace(
             recording_id=SAMPLE,
             result_id="r1",
-            result=SimpleNamespace(config=SimpleNamespace(rho_min=0.005, rho_max=0.025, lam=1e-5, constraint=SimpleNamespace(value="ball"))),
+            result=SimpleNamespace(
+                config=SimpleNamespace(rho_min=0.005, rho_max=0.025, lam=1e-5, constraint=SimpleNamespace(value="ball"))
+            ),
         ),
         studio=None,
     )
@@ -378,7 +380,13 @@ def test_dragging_the_rho_min_slider_re_optimizes_without_enter(studio_gui):
         slider = client.uuid_of("rho_min [mm]", "GuiSliderMessage")
         # Every field valid first (another test may have left a refused value in one).
         for label, value in (("log10 lambda", -5.0), ("rho_max [mm]", 25.0)):
-            client.send({"type": "GuiUpdateMessage", "uuid": client.uuid_of(label, "GuiSliderMessage"), "updates": {"value": value}})
+            client.send(
+                {
+                    "type": "GuiUpdateMessage",
+                    "uuid": client.uuid_of(label, "GuiSliderMessage"),
+                    "updates": {"value": value},
+                }
+            )
         wait_for(lambda: "Refused" not in gui.optimize.message.content, what="the fields to be valid")
         version, submitted, backlog = gui.version, gui.results.live.submitted, len(client.messages)
         start = gui.result

@@ -84,7 +84,7 @@ def test_a_result_older_than_a_restored_one_is_not_drawn():
 
 
 def test_a_failed_optimization_is_not_retried_until_the_values_change():
-    """The retry storm: a failing config (uniform stiffness applied) is submitted once, not whenever the worker frees."""
+    """No retry storm: a failing config (uniform stiffness applied) is submitted once, not whenever the worker frees."""
     live = LiveOptimization()
     config = replace(OptimizationConfig(rho_min=0.004), uniform_stiffness=0.3)
     job = live.next_job("rec", config, None)

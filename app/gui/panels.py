@@ -17,20 +17,15 @@ from types import SimpleNamespace
 import numpy as np
 
 from app.gui import requests as ask
-from app.gui.guidance import GUIDE_LAWS
 from app.gui.parameters import PANEL_PARAMETERS, panel_values
 from app.gui.result_view import SPLINES, legend_html
 from app.gui.state import Intents
-from app.splines import RATE, ConstraintType
+from app.splines import ConstraintType
 
 __all__ = [
-    "EXPORT_FORMATS",
     "FIRST_RUN_GUIDE",
     "NO_RECORDING",
     "STIFFNESS_SOURCES",
-    "execute_panel",
-    "export_panel",
-    "guide_panel",
     "help_panel",
     "history_panel",
     "legend_panel",
@@ -39,15 +34,13 @@ __all__ = [
     "recording_panel",
     "show_first_run_guide",
     "show_panel",
+    "from_user",
     "stiffness_panel",
     "teach_panel",
-    "checked_rate",
 ]
 
 NO_RECORDING = "(none)"
 STIFFNESS_SOURCES = ["slider", "sEMG replay"]  # the live-sEMG panel appends its own source
-# Export formats offered in the panel: label -> the suffix the Studio exports (a new format is one line).
-EXPORT_FORMATS = {"trajectory CSV": "csv", "trajectory MCAP (ROS 2)": "mcap", "report JSON": "json"}
 WORKSPACE_M = 2.0  # the hand may be dragged anywhere within this distance of the base [m]
 
 FIRST_RUN_GUIDE = """\
@@ -71,7 +64,7 @@ Reopen this guide with **Help** at the top of the panel.
 """
 
 
-def _user(event) -> bool:
+def from_user(event) -> bool:
     """Whether an update came from a browser (the loop's own assignments have no client)."""
     return event.client is not None
 
@@ -113,7 +106,7 @@ def recording_panel(gui, intents: Intents, options: list[str]) -> SimpleNamespac
 
     @dropdown.on_update
     def _(event) -> None:
-        if _user(event) and dropdown.value != NO_RECORDING:
+        if from_user(event) and dropdown.value != NO_RECORDING:
             intents.request(ask.Select(dropdown.value))
 
     @frame.on_click
@@ -154,12 +147,12 @@ def stiffness_panel(gui, intents: Intents, semg_files: list[str]) -> SimpleNames
 
     @source.on_update
     def _(event) -> None:
-        if _user(event):
+        if from_user(event):
             intents.set(source=source.value)
 
     @slider.on_update
     def _(event) -> None:
-        if not _user(event):
+        if not from_user(event):
             return
         value = float(slider.value)
         if not math.isfinite(value) or not 0.0 <= value <= 1.0:
@@ -169,7 +162,7 @@ def stiffness_panel(gui, intents: Intents, semg_files: list[str]) -> SimpleNames
 
     @semg_file.on_update
     def _(event) -> None:
-        if _user(event) and semg_file.value != NO_RECORDING:
+        if from_user(event) and semg_file.value != NO_RECORDING:
             intents.set(replay_file=semg_file.value)
 
     @play.on_click
@@ -179,7 +172,7 @@ def stiffness_panel(gui, intents: Intents, semg_files: list[str]) -> SimpleNames
 
     @seek.on_update
     def _(event) -> None:
-        if _user(event):
+        if from_user(event):
             value = float(seek.value)
             if math.isfinite(value) and value >= 0:
                 intents.request(ask.Seek(value))
@@ -210,12 +203,12 @@ def teach_panel(gui, intents: Intents) -> SimpleNamespace:
 
     @human.on_update
     def _(event) -> None:
-        if _user(event):
+        if from_user(event):
             intents.set(simulated_human=bool(human.value))
 
     @orientation.on_update
     def _(event) -> None:
-        if _user(event):
+        if from_user(event):
             intents.set(teach_orientation=bool(orientation.value))
 
     @record.on_click
@@ -285,7 +278,9 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
             initial_value=str(defaults["constraint"]),
             hint="cylinder: deviation across the path (paper's choice); ball: in any direction; box: per axis.",
         )
-        message = gui.add_markdown("Drag a slider: the spline follows. Type a value and press Enter, or click Optimize.")
+        message = gui.add_markdown(
+            "Drag a slider: the spline follows. Type a value and press Enter, or click Optimize."
+        )
         apply = gui.add_button("Optimize", hint="Optimize the selected recording with these values.")
         progress = gui.add_progress_bar(0.0, animated=True, visible=False)
         summary = gui.add_markdown("")
@@ -299,7 +294,7 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
         return out
 
     def moved(event) -> None:
-        if _user(event):
+        if from_user(event):
             intents.request(ask.PanelValues(values()))
 
     for handle in (*fields.values(), constraint):
@@ -345,12 +340,12 @@ def history_panel(gui, intents: Intents) -> SimpleNamespace:
 
     @compare.on_update
     def _(event) -> None:
-        if _user(event):
+        if from_user(event):
             intents.request(ask.Compare(choice.value if compare.value else None))
 
     @choice.on_update
     def _(event) -> None:
-        if _user(event) and compare.value:
+        if from_user(event) and compare.value:
             intents.request(ask.Compare(choice.value))
 
     return SimpleNamespace(choice=choice, compare=compare, table=table)
@@ -358,91 +353,3 @@ def history_panel(gui, intents: Intents) -> SimpleNamespace:
 
 def plots_panel(gui) -> object:
     return gui.add_folder("Plots", expand_by_default=False)
-
-
-def execute_panel(gui, intents: Intents) -> SimpleNamespace:
-    """Run the demonstration or the optimized trajectory on the simulated Panda; figures side by side."""
-    with gui.add_folder("Execute", expand_by_default=False):
-        gui.add_markdown(
-            "Plays the path on the simulated Panda (joint PD control). **PAV** = peak absolute value over the run, "
-            "per joint: tracking error [mrad] and torque [N m]. "
-            "Joints **J1-J7** count from the base (J1) to the flange (J7)."
-        )
-        raw = gui.add_button("Run demonstration", hint="The raw demonstration, as recorded.")
-        optimized = gui.add_button("Run optimized", hint="The constrained spline of the current optimization.")
-        figures = gui.add_markdown("")
-
-    raw.on_click(lambda _event: intents.request(ask.Execute("raw")))
-    optimized.on_click(lambda _event: intents.request(ask.Execute("optimized")))
-    return SimpleNamespace(figures=figures)
-
-
-def guide_panel(gui, intents: Intents) -> SimpleNamespace:
-    """Guidance along the optimized path, with its phase law shown and switchable while guiding."""
-    with gui.add_folder("Guide", expand_by_default=False):
-        law = gui.add_dropdown(
-            "Phase law",
-            list(GUIDE_LAWS),
-            initial_value="lqt",
-            hint="; ".join(f"{k}: {v}" for k, v in GUIDE_LAWS.items()) + ". Can be changed while guiding.",
-        )
-        start = gui.add_button("Start guidance", hint="The hand now drags the tool along the optimized path.")
-        stop = gui.add_button("Back to teaching", hint="Leave guidance; its markers are removed.")
-        text = gui.add_markdown(
-            "Not guiding. Drag the hand after Start: the reference (green ball) follows along the path."
-        )
-        phase_folder = gui.add_folder("Phase", expand_by_default=True)
-
-    @law.on_update
-    def _(event) -> None:
-        if _user(event) and law.value in GUIDE_LAWS:
-            intents.set(guide_method=law.value)
-
-    @start.on_click
-    def _(_event) -> None:
-        intents.set(mode="guide", guide_method=law.value, recording=False)
-
-    @stop.on_click
-    def _(_event) -> None:
-        intents.set(mode="teach")
-
-    return SimpleNamespace(law=law, text=text, phase_folder=phase_folder)
-
-
-def export_panel(gui, intents: Intents) -> SimpleNamespace:
-    """Download the current optimization: format and rate chosen here, the download starts at once."""
-    with gui.add_folder("Export", expand_by_default=False):
-        fmt = gui.add_dropdown("Format", list(EXPORT_FORMATS), hint="What to download.")
-        rate = gui.add_number(
-            "Rate [Hz] (0 = as recorded)",
-            0,
-            min=0,
-            max=RATE.high,
-            step=1,
-            hint=f"Sample the trajectory at this rate, {RATE.range_text()}; 0 keeps the demonstration's own times.",
-        )
-        download = gui.add_button("Download", hint="The file name carries the settings it was computed with.")
-        message = gui.add_markdown("")
-
-    @download.on_click
-    def _(event) -> None:
-        intents.request(ask.Download(EXPORT_FORMATS[fmt.value], rate.value, event.client))
-
-    return SimpleNamespace(format=fmt, rate=rate, message=message)
-
-
-def checked_rate(value) -> float | None:
-    """The export rate of the panel's field: None for 0 (the demonstration's own times), else a valid rate.
-
-    Raises:
-        InvalidParameterError: the rate is not 0 and outside RATE, with the valid range.
-    """
-    from app.errors import InvalidParameterError
-
-    if value == 0:
-        return None
-    try:
-        RATE.check(value)
-    except InvalidParameterError as error:
-        raise InvalidParameterError(f"{error} (or 0 for the demonstration's own times)") from None
-    return float(value)

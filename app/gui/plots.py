@@ -94,7 +94,10 @@ def _raw_motion(demo) -> tuple[np.ndarray, np.ndarray]:
 
 def result_plots(gui, result: OptimizationResult, limit: int = POINTS) -> list:
     """Add the four plots of one optimization to the current container; returns their handles."""
-    return [_plot(gui, title, t, curves) for title, (t, curves) in zip(_TITLES, result_plot_data(result, limit), strict=True)]
+    return [
+        _plot(gui, title, t, curves)
+        for title, (t, curves) in zip(_TITLES, result_plot_data(result, limit), strict=True)
+    ]
 
 
 class PlotSet:
@@ -112,7 +115,9 @@ class PlotSet:
 
     def show(self, result: OptimizationResult, derivatives=None) -> None:
         """Plot an optimization (call inside the plots' folder); derivatives: see :func:`result_plot_data`."""
-        data = [(t, *(values for _, _, values in curves)) for t, curves in result_plot_data(result, POINTS, derivatives)]
+        data = [
+            (t, *(values for _, _, values in curves)) for t, curves in result_plot_data(result, POINTS, derivatives)
+        ]
         if self._demo is not result.demonstration or len(self.handles) != len(data):
             self.clear()
             self.handles = result_plots(self.gui, result)

@@ -146,7 +146,11 @@ class ResultView:
         splines = {"approximating": pos.approximating, "smoothing": pos.smoothing, "constrained": pos.spline}
         for key, spline in splines.items():
             old = self.drawn.get(key)
-            if old is not None and old.shape == spline.control_points.shape and np.array_equal(old, spline.control_points):
+            if (
+                old is not None
+                and old.shape == spline.control_points.shape
+                and np.array_equal(old, spline.control_points)
+            ):
                 continue
             self._put(key, self._curve(f"/splines/{key}", spline, COLOURS[key], 0.0025))
             self.drawn[key] = spline.control_points

@@ -15,11 +15,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from app.errors import TeachingError
-from app.gui import panels
 from app.gui.optimizing import Job, LiveOptimization, same_config
 from app.gui.parameters import ParameterError, config_parameters, panel_config, panel_values
 from app.gui.plots import PlotSet
 from app.gui.result_view import ResultView, frame_points, out_of_reach
+from app.gui.use_panels import checked_rate
 from app.gui.worker import Outcome
 from app.selection import result_file_name
 from app.splines import OptimizationConfig
@@ -60,7 +60,9 @@ class Results:
         self.demo = None
         self.result = None
         self.stored = None  # the StoredResult drawn (its result_id names the exports)
-        self.wanted: OptimizationConfig = panel_config(panel_values(), OptimizationConfig(time_budget_s=GUI_TIME_BUDGET_S))
+        self.wanted: OptimizationConfig = panel_config(
+            panel_values(), OptimizationConfig(time_budget_s=GUI_TIME_BUDGET_S)
+        )
         self.live = LiveOptimization()
         self.version = 0  # increments each time new splines are drawn
         self.solve_ms = 0.0
@@ -225,7 +227,9 @@ class Results:
             self.plots.show(result, derivatives)
         far = int(out_of_reach(derivatives[0]).sum())
         if far:
-            self.gui.set_status(f"{self.demo_id}: optimized (version {self.version}); {far} optimized samples out of reach")
+            self.gui.set_status(
+                f"{self.demo_id}: optimized (version {self.version}); {far} optimized samples out of reach"
+            )
 
     @property
     def details_due(self) -> bool:
@@ -299,7 +303,7 @@ class Results:
     def download(self, fmt: str, rate_value, client) -> None:
         message = self.gui.export.message
         try:
-            rate = panels.checked_rate(rate_value)
+            rate = checked_rate(rate_value)
         except TeachingError as error:
             message.content = f"**Refused:** {error}"
             return

@@ -29,7 +29,7 @@ from collections.abc import Callable
 import numpy as np
 
 from app.errors import TeachingError
-from app.gui import panels
+from app.gui import panels, use_panels
 from app.gui import requests as ask
 from app.gui.live_panel import build_live_panel
 from app.gui.motion import LIVE_SOURCE, Motion
@@ -147,9 +147,9 @@ class StudioGui:
         self.show = panels.show_panel(gui, self.intents.request)
         panels.legend_panel(gui)
         self.plots_folder = panels.plots_panel(gui)
-        self.execute = panels.execute_panel(gui, self.intents)
-        self.guide = panels.guide_panel(gui, self.intents)
-        self.export = panels.export_panel(gui, self.intents)
+        self.execute = use_panels.execute_panel(gui, self.intents)
+        self.guide = use_panels.guide_panel(gui, self.intents)
+        self.export = use_panels.export_panel(gui, self.intents)
         self.results = Results(self)
 
     def add_stiffness_source(self, name: str, read: Callable[[], float | None]) -> None:
