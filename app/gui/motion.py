@@ -12,7 +12,6 @@ from dataclasses import replace
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from app.errors import TeachingError
 from app.gui.guidance import GUIDE_LAWS, GuidanceSession
 from app.gui.plots import phase_plot
 from app.gui.recorder import TakeRecorder
@@ -108,6 +107,7 @@ class Motion:
     # ------------------------------------------------------------ takes
 
     def save(self, name: str, live: bool) -> None:
+        """Store the take (the file is written by a worker; ``saved`` gets its outcome)."""
         gui = self.gui
         if self.recorder.count < 4:
             gui.set_status("nothing to save: record a take of at least 4 samples first")
@@ -115,16 +115,20 @@ class Motion:
         self.recorder.stop(self.sim.time)
         gui.intents.set(recording=False)
         demo = self.recorder.demonstration(with_orientation=self._orientation_taught, on_clock=live)
-        try:
-            if live:  # with the raw sEMG of the take, both on the LSL clock
-                entry = gui.studio.save_live_take(demo, name or "demonstration")
-            else:
-                entry = gui.studio.save_demonstration(demo, name or "demonstration")
-        except TeachingError as error:
-            gui.set_status(f"take not saved: {error}")
+        studio, label = gui.studio, name or "demonstration"
+        save = studio.save_live_take if live else studio.save_demonstration  # live: with the take's raw sEMG
+        gui.set_status(f"saving the take as {label!r}")
+        gui.loader.submit("save", lambda: save(demo, label), tag=self.recorder.count)
+
+    def saved(self, outcome: Outcome) -> None:
+        gui = self.gui
+        if outcome.error is not None:
+            gui.set_status(f"take not saved: {outcome.error}")
             return
-        self.recorder.clear()
-        gui.results.view.draw_trail(None)
+        entry = outcome.value
+        if self.recorder.count == outcome.tag and not self.recorder.active:  # the take saved, not a newer one
+            self.recorder.clear()
+            gui.results.view.draw_trail(None)
         gui.set_status(f"saved {entry.id} ({entry.n_samples} samples at {self.recorder.rate_hz:g} Hz)")
         if entry.id != gui.results.demo_id:
             gui.results.select(entry.id)

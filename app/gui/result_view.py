@@ -2,20 +2,30 @@
 
 A new optimization of the same demonstration redraws only what it changed: a rho change resends
 the tube and the splines whose control points moved, never the demonstration. The tube of a long
-take is decimated for drawing (at most ``TUBE_GLYPHS`` glyphs or rings, the narrowest kept).
+take is decimated for drawing (at most ``TUBE_GLYPHS`` glyphs or ``TUBE_RINGS`` rings, the narrowest
+kept; at most ``DEMO_POINTS`` points of the demonstration, its stiffest and most relaxed kept).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from app.gui.scene import COLOURS, box_glyphs, colormap, cylinder_glyphs, cylinder_orientations, tube_mesh
+from app.gui.scene import (
+    COLOURS,
+    box_glyphs,
+    colormap,
+    cylinder_glyphs,
+    cylinder_orientations,
+    decimate,
+    tube_mesh,
+)
 from app.splines import ConstraintType, Demonstration, OptimizationConfig, OptimizationResult
 
 __all__ = ["PANDA_REACH_M", "SPLINES", "TUBE_GLYPHS", "ResultView", "frame_points", "legend_html", "out_of_reach"]
 
 TUBE_GLYPHS = 600  # at most this many cylinders or boxes: the narrowest and widest of 300 stretches
 TUBE_RINGS = 900  # the ball's tube: at most this many rings of 14 vertices
+DEMO_POINTS = 20_000  # at most this many points of the demonstration
 
 # Franka's datasheet gives the Panda a maximum reach of 855 mm, measured from joint 2 (the shoulder).
 PANDA_REACH_M = 0.855
@@ -109,23 +119,26 @@ class ResultView:
         has_channel = demo.stiffness is not None or demo.tolerance is not None
         sigma = demo.sigma(OptimizationConfig()) if has_channel else np.zeros(demo.n_samples)
         scene = self.server.scene
+        shown = decimate(demo.n_samples, DEMO_POINTS, sigma)  # a long take: the stiffest and most relaxed kept
         self._put(
             "demonstration",
             scene.add_point_cloud(
                 "/demo/points",
-                demo.position.astype(np.float32),
-                colormap(sigma, 0, 1),
+                demo.position[shown].astype(np.float32),
+                colormap(sigma[shown], 0, 1),
                 point_size=0.004,
                 point_shape="circle",
             ),
         )
         far = out_of_reach(demo.position)
         if far.any():
+            outside = demo.position[far]
+            outside = outside[decimate(len(outside), TUBE_GLYPHS)]
             self._put(
                 "out of reach",
                 scene.add_point_cloud(
                     "/demo/out_of_reach",
-                    demo.position[far].astype(np.float32),
+                    outside.astype(np.float32),
                     COLOURS["out_of_reach"],
                     point_size=0.009,
                     point_shape="diamond",

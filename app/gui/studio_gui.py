@@ -106,6 +106,7 @@ class StudioGui:
             "load": self.results.loaded,
             "replay": self._replay_loaded,
             "lists": self._lists_loaded,
+            "save": self.motion.saved,
             "execute": lambda o: self.motion.finish_execution(o, TICK_S),
             "download": self.results.downloaded,
             "live": self._live_done,
