@@ -106,7 +106,7 @@ class Studio:
         self._lock = threading.RLock()
         self._calibration: CalibrationResult | Calibration | None = None
         self._saved_body: dict | None = None  # the JSON of a calibration loaded from disk
-        self._calibration_version = 0  # bumped with each new calibration: stiffness derived from sEMG is kept per version
+        self._calibration_version = 0  # bumped by each new calibration (sEMG stiffness is kept per version)
         self._history: dict[str, list[StoredResult]] = {}
         self._exports: dict[tuple, object] = {}  # (recording, result, export, kind) -> trajectory, CSV or MCAP
         self._placements: dict[str, Placement] = {}  # placements of read-only samples (not saved)
