@@ -106,9 +106,9 @@ class LivePanel:
         if options is not None:
             self.stream_dropdown.options = options
         if not status["connected"]:
-            self.state_text.content = f"**Not connected.** {note}"
-            self.gauge.value = 0.0
-            self.prompt_text.content = ""
+            _show(self.state_text, f"**Not connected.** {note}")
+            _gauge(self.gauge, 0.0)
+            _show(self.prompt_text, "")
             return
         mark = _STATE_MARK.get(status["state"], status["state"])
         stream = status["stream"]
@@ -122,22 +122,33 @@ class LivePanel:
             lines.append("No calibration: calibrate (guided) or upload an MVC recording.")
         if status["message"] or note:
             lines.append(status["message"] or note)
-        self.state_text.content = "  \n".join(lines)
+        _show(self.state_text, "  \n".join(lines))
         sigma = status["sigma"]
-        self.gauge.value = 0.0 if sigma is None or status["stale"] else 100.0 * sigma
+        _gauge(self.gauge, 0.0 if sigma is None or status["stale"] else 100.0 * sigma)
         capture = self.studio.live.capture_status()
         prompt = capture.get("prompt")
         if capture["state"] == "running" and prompt is not None:
             progress = 100.0 * prompt["elapsed_s"] / prompt["total_s"]
-            self.prompt_text.content = f"### {prompt['message']}\n{progress:.0f}% of the capture"
+            _show(self.prompt_text, f"### {prompt['message']}\n{progress:.0f}% of the capture")
         elif capture["state"] == "done":
             e_max = capture["calibration"]["e_max"]
             warnings = " ".join(capture.get("warnings", []))
-            self.prompt_text.content = f"Calibrated: e_max = {e_max:.4g}. {warnings}"
+            _show(self.prompt_text, f"Calibrated: e_max = {e_max:.4g}. {warnings}")
         elif capture["state"] == "failed":
-            self.prompt_text.content = f"Calibration failed: {capture['error']}"
+            _show(self.prompt_text, f"Calibration failed: {capture['error']}")
         else:
-            self.prompt_text.content = ""
+            _show(self.prompt_text, "")
+
+
+def _show(handle, content: str) -> None:
+    """Write a markdown widget only when its text changes (every write is a message to every tab)."""
+    if handle.content != content:
+        handle.content = content
+
+
+def _gauge(handle, value: float) -> None:
+    if handle.value != value:
+        handle.value = value
 
 
 def build_live_panel(

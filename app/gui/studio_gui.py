@@ -250,7 +250,8 @@ class StudioGui:
             if elapsed is not None:
                 self.motion.step(intents, self._stiffness, elapsed, self._ticks)
                 self.robot.update(self.motion.q_display)
-                self.stiffness.gauge.value = 100.0 * self._stiffness
+                if self.stiffness.gauge.value != 100.0 * self._stiffness:
+                    self.stiffness.gauge.value = 100.0 * self._stiffness
                 self.live.refresh()
                 self.updates += 1
         if elapsed is not None and self.results.details_due:
