@@ -93,6 +93,9 @@ class Motion:
 
     def _show_take(self, tick: int) -> None:
         rec, take = self.recorder, self.gui.teach.take
+        label = "Recording... (Stop ends the take)" if rec.active else "Record"
+        if self.gui.teach.record.label != label:  # the button shows that it records
+            self.gui.teach.record.label = label
         if rec.active:
             take.content = f"**recording** {rec.elapsed:.1f} s, {rec.count} samples ({rec.rate_hz:g} Hz)"
             if tick % TRAIL_EVERY == 0 and rec.count >= 2:

@@ -140,7 +140,8 @@ def stiffness_panel(gui, intents: Intents, semg_files: list[str]) -> SimpleNames
         )
         play = gui.add_button("Play / pause", hint="Start or pause the sEMG replay.")
         seek = gui.add_slider("Seek [s]", 0.0, 60.0, 0.1, 0.0, hint="Jump to a time of the sEMG file.")
-        gauge = gui.add_progress_bar(0.0, color="red")
+        gauge = gui.add_progress_bar(0.0, color="blue")
+        gauge_text = gui.add_markdown("sigma = 0.00 (relaxed)")
         gui.add_markdown("The bar is the stiffness you apply now (the paper's vibrotactile feedback).")
     if semg_files:
         intents.set(replay_file=semg_files[0])
@@ -177,7 +178,9 @@ def stiffness_panel(gui, intents: Intents, semg_files: list[str]) -> SimpleNames
             if math.isfinite(value) and value >= 0:
                 intents.request(ask.Seek(value))
 
-    return SimpleNamespace(source=source, slider=slider, semg_file=semg_file, seek=seek, gauge=gauge)
+    return SimpleNamespace(
+        source=source, slider=slider, semg_file=semg_file, seek=seek, gauge=gauge, gauge_text=gauge_text
+    )
 
 
 def teach_panel(gui, intents: Intents) -> SimpleNamespace:
@@ -196,7 +199,9 @@ def teach_panel(gui, intents: Intents) -> SimpleNamespace:
         )
         stop = gui.add_button("Stop", hint="Stop the take; save or discard it below.")
         take = gui.add_markdown("no take")
-        name = gui.add_text("Name", "my demonstration", hint="The saved recording's name (its id is made from it).")
+        name = gui.add_text(
+            "Name", "", hint="The saved recording's name (its id is made from it); empty: 'demonstration'."
+        )
         save = gui.add_button("Save", hint="Store the take as a recording; it is selected and optimized.")
         discard = gui.add_button("Discard", hint="Forget the take.")
         reset = gui.add_button("Hand back on the tool", hint="Put the dragged hand where the tool is now.")
@@ -231,7 +236,7 @@ def teach_panel(gui, intents: Intents) -> SimpleNamespace:
     def _(_event) -> None:
         intents.request(ask.ResetHand())
 
-    return SimpleNamespace(take=take, name=name, orientation=orientation)
+    return SimpleNamespace(take=take, name=name, orientation=orientation, record=record)
 
 
 def bind_hand(hand, intents: Intents) -> None:
@@ -307,13 +312,21 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
 
 def show_panel(gui, on_toggle) -> dict:
     """One checkbox per drawn layer; ``on_toggle(Toggle(name, visible))`` is called from the callback."""
-    names = ["robot", "demonstration", "tube", *(label for _, label, _ in SPLINES), "compare", "out of reach"]
+    layers = {  # checkbox label -> the layer's key in the views
+        "robot": "robot",
+        "task (waypoints, welding points)": "task",
+        "demonstration": "demonstration",
+        "tube": "tube",
+        **{label: key for key, label, _ in SPLINES},
+        "compare": "compare",
+        "out of reach": "out of reach",
+    }
     boxes = {}
     with gui.add_folder("Show", expand_by_default=False):
-        for name in names:
-            boxes[name] = gui.add_checkbox(name, True, hint=f"Show or hide the {name}.")
-    for name, box in boxes.items():
-        box.on_update(lambda _event, name=name, box=box: on_toggle(ask.Toggle(name, bool(box.value))))
+        for label, key in layers.items():
+            boxes[key] = gui.add_checkbox(label, True, hint=f"Show or hide the {label}.")
+    for key, box in boxes.items():
+        box.on_update(lambda event, key=key, box=box: from_user(event) and on_toggle(ask.Toggle(key, bool(box.value))))
     return boxes
 
 

@@ -25,25 +25,44 @@ def _rgb(key: str) -> str:
     return f"rgb({r},{g},{b})"
 
 
-def _plot(gui, title: str, t: np.ndarray, curves, x_label: str = "t [s]"):
+def _plot(gui, title: str, t: np.ndarray, curves, x_label: str = "t [s]", y_labels=None):
+    """One uPlot: time on x; one y axis labelled with its unit, or one axis per curve (left, then right).
+
+    Args:
+        curves: (label, colour, values) per curve.
+        y_labels: the y axis label (one string, shared by every curve), or one label per curve, each curve
+            then on a scale of its own (sigma [0-1] and rho [mm] never share an axis).
+    """
     import viser.uplot as uplot
 
-    series = (
-        uplot.Series(label=x_label),
-        *(uplot.Series(label=label, stroke=colour, width=1.5) for label, colour, _ in curves),
-    )
-    axes = (uplot.Axis(label=x_label), uplot.Axis())
+    own = isinstance(y_labels, (list, tuple))
+    series = [uplot.Series(label=x_label)]
+    axes = [uplot.Axis(label=x_label)]
+    scales = {"x": uplot.Scale(time=False)}
+    for k, (label, colour, _) in enumerate(curves):
+        if own:
+            key = f"y{k}"
+            scales[key] = uplot.Scale(auto=True)
+            series.append(uplot.Series(label=label, stroke=colour, width=1.5, scale=key))
+            axes.append(
+                uplot.Axis(scale=key, label=y_labels[k], side=3 if k == 0 else 1, stroke=colour, grid={"show": k == 0})
+            )
+        else:
+            series.append(uplot.Series(label=label, stroke=colour, width=1.5))
+    if not own:
+        axes.append(uplot.Axis(label=y_labels or ""))
     return gui.add_uplot(
         (np.asarray(t, float), *(np.asarray(values, float) for _, _, values in curves)),
-        series,
+        tuple(series),
         title=title,
-        scales={"x": uplot.Scale(time=False)},
-        axes=axes,
+        scales=scales,
+        axes=tuple(axes),
         height=PLOT_HEIGHT,
     )
 
 
 _TITLES = ("Stiffness sigma and tolerance rho", "Speed", "Acceleration", "Deviation / tolerance (must stay <= 1)")
+_Y_LABELS = (("sigma [0-1]", "rho [mm]"), "speed [m/s]", "acceleration [m/s^2]", "deviation / rho [1]")
 
 
 def result_plot_data(result: OptimizationResult, limit: int = POINTS, derivatives=None) -> list[tuple]:
@@ -142,4 +161,5 @@ def phase_plot(gui, history: np.ndarray):
         t,
         (("s [m]", _rgb("constrained"), history[:, 1]), ("s_dot [m/s]", "rgb(240,140,0)", history[:, 2])),
         x_label="t [s] (0 = now)",
+        y_labels=("s [m]", "s_dot [m/s]"),
     )

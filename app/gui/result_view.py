@@ -26,6 +26,8 @@ __all__ = ["PANDA_REACH_M", "SPLINES", "TUBE_GLYPHS", "ResultView", "frame_point
 TUBE_GLYPHS = 600  # at most this many cylinders or boxes: the narrowest and widest of 300 stretches
 TUBE_RINGS = 900  # the ball's tube: at most this many rings of 14 vertices
 DEMO_POINTS = 20_000  # at most this many points of the demonstration
+# The optimized spline is the thickest, so it stays visible where the others run along it.
+SPLINE_THICKNESS = {"approximating": 0.0015, "smoothing": 0.002, "constrained": 0.0045}
 
 # Franka's datasheet gives the Panda a maximum reach of 855 mm, measured from joint 2 (the shoulder).
 PANDA_REACH_M = 0.855
@@ -165,7 +167,7 @@ class ResultView:
                 and np.array_equal(old, spline.control_points)
             ):
                 continue
-            self._put(key, self._curve(f"/splines/{key}", spline, COLOURS[key], 0.0025))
+            self._put(key, self._curve(f"/splines/{key}", spline, COLOURS[key], SPLINE_THICKNESS[key]))
             self.drawn[key] = spline.control_points
 
     def _draw_tube(self, result: OptimizationResult) -> None:

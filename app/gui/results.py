@@ -104,6 +104,7 @@ class Results:
         gui.recording.dropdown.value = loaded.recording_id
         self.studio.selection.update("gui", recording_id=loaded.recording_id)
         far = self.view.draw_demonstration(demo)
+        gui.robot.show_task(loaded.recording_id)
         self.view.drop("tube", "approximating", "smoothing", "constrained", "compare")
         self.plots.clear()
         gui.motion.forget_executions()
@@ -119,6 +120,7 @@ class Results:
         if recording_id != self.demo_id:
             return
         self.view.clear()
+        self.gui.robot.show_task(None)
         self.demo_id, self.demo, self.result, self.stored = None, None, None, None
         self.live.forget()
         self.refresh_history()
@@ -206,7 +208,8 @@ class Results:
             gui.optimize.constraint.value = str(values["constraint"])
         gui.optimize.summary.content = (
             f"**{self.demo_id}** ({stored.result_id}): N + 1 = {pos.spline.n_control_points}, worst deviation / rho = "
-            f"{pos.max_violation_ratio:.4f}, J2 = {pos.J2:.3g}, {self.solve_ms:.0f} ms"
+            f"{pos.max_violation_ratio:.4f} (1 = at the tolerance), J2 = {pos.J2:.3g} m^2, "
+            f"solved in {self.solve_ms:.0f} ms"
         )
         gui.set_status(f"{self.demo_id}: optimized (version {self.version})")
         self.studio.selection.update(
@@ -328,7 +331,7 @@ class Results:
             self.gui.export.message.content = f"**Not exported:** {outcome.error}"
             self.gui.set_status(f"{self.demo_id}: export refused: {outcome.error}")
         else:
-            client.send_file_download(name, outcome.value)
+            client.send_file_download(name, outcome.value, save_immediately=True)  # one click, one download
             self.gui.export.message.content = f"Downloaded `{name}`."
 
 

@@ -102,22 +102,47 @@ class RobotView:
         )
 
     def _task_scene(self) -> None:
-        """The obstacle course's waypoints and accuracy zones (paper 000 Fig. 9), the welding points."""
+        """The obstacle course's waypoints and accuracy zones (paper 000 Fig. 9), the welding points.
+
+        Drawn hidden: each task is shown with the recordings of that task only (:meth:`show_task`).
+        """
         scene = self.server.scene
         points = np.array([p for p, _ in OBSTACLE_COURSE])
-        for k, (point, zone) in enumerate(OBSTACLE_COURSE):
-            scene.add_icosphere(f"/task/waypoint_{k}", radius=0.008, color=ZONE_COLOURS[zone], position=point)
+        course = [
+            scene.add_icosphere(
+                f"/task/waypoint_{k}", radius=0.008, color=ZONE_COLOURS[zone], position=point, visible=False
+            )
+            for k, (point, zone) in enumerate(OBSTACLE_COURSE)
+        ]
         segments = np.stack([points[:-1], points[1:]], axis=1)
         colours = np.array([ZONE_COLOURS[z] for _, z in OBSTACLE_COURSE[1:]], np.uint8)[:, None, :].repeat(2, axis=1)
-        scene.add_line_segments("/task/course", segments, colours, thickness=0.002)
-        for name, tilt in (("left", 0.5), ("right", -0.5)):  # Fig. 14: the tool tilts +-0.5 rad about x
+        course.append(scene.add_line_segments("/task/course", segments, colours, thickness=0.002, visible=False))
+        welding = [
             scene.add_frame(
                 f"/task/welding_{name}",
                 axes_length=0.04,
                 axes_radius=0.002,
                 position=TILTED_WELDING_POINTS[name],
                 wxyz=rpy_to_wxyz(np.array([np.pi + tilt, 0.0, 0.0])),
+                visible=False,
             )
+            for name, tilt in (("left", 0.5), ("right", -0.5))  # Fig. 14: the tool tilts +-0.5 rad about x
+        ]
+        self.tasks = {"obstacle_course": course, "tilted_welding": welding}
+        self.task_shown: str | None = None
+        self.task_visible = True
+
+    def show_task(self, recording_id: str | None = None, visible: bool | None = None) -> None:
+        """Show the task a recording belongs to (its id starts with the task's name), hide the others."""
+        if visible is not None:
+            self.task_visible = visible
+        if recording_id is not None or visible is None:
+            self.task_shown = next((t for t in self.tasks if (recording_id or "").startswith(t)), None)
+        for task, nodes in self.tasks.items():
+            shown = self.task_visible and task == self.task_shown
+            for node in nodes:
+                if node.visible != shown:
+                    node.visible = shown
 
     def update(self, q: np.ndarray) -> None:
         """Move the link frames to configuration q, Shape (7,) [rad]."""

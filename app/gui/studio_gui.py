@@ -250,8 +250,7 @@ class StudioGui:
             if elapsed is not None:
                 self.motion.step(intents, self._stiffness, elapsed, self._ticks)
                 self.robot.update(self.motion.q_display)
-                if self.stiffness.gauge.value != 100.0 * self._stiffness:
-                    self.stiffness.gauge.value = 100.0 * self._stiffness
+                self._show_gauge(intents)
                 self.live.refresh()
                 self.updates += 1
         if elapsed is not None and self.results.details_due:
@@ -275,6 +274,8 @@ class StudioGui:
     def _toggle(self, request: ask.Toggle) -> None:
         if request.name == "robot":
             self.robot.set_visible(request.visible)
+        elif request.name == "task":
+            self.robot.show_task(visible=request.visible)
         else:
             self.results.view.set_visible(request.name, request.visible)
 
@@ -332,6 +333,23 @@ class StudioGui:
             self.loader.submit("replay", lambda: self.replay.load(file), tag=file)
         sigma = self.replay.stiffness(file, intents["replay_playing"], elapsed)
         return float(intents["stiffness"]) if sigma is None else sigma
+
+    def _show_gauge(self, intents: dict) -> None:
+        """The stiffness bar: its value, its number and its colour on the precision scale; the replay's position."""
+        sigma, gauge = self._stiffness, self.stiffness.gauge
+        if gauge.value != round(100.0 * sigma, 1):
+            gauge.value = round(100.0 * sigma, 1)
+            gauge.color = "blue" if sigma < 1 / 3 else ("yellow" if sigma < 2 / 3 else "red")
+            word = "relaxed" if sigma < 1 / 3 else ("intermediate" if sigma < 2 / 3 else "stiff")
+            self.stiffness.gauge_text.content = f"sigma = {sigma:.2f} ({word})"
+        if self._ticks % 10 == 0 and intents["source"] == "sEMG replay" and self.replay.t is not None:
+            position = round(self.replay.time, 1)
+            if self.stiffness.seek.value != position:
+                self.stiffness.seek.value = position  # the loop's write: no Seek request comes back
+            if intents["replay_playing"]:
+                self.set_status(
+                    f"replaying the sEMG of {self.replay.file}: {position:.1f} of {self.replay.duration:.0f} s"
+                )
 
     def _replay_loaded(self, outcome: Outcome) -> None:
         if outcome.error is not None:
