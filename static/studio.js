@@ -151,6 +151,12 @@ async function sendLive(key) {
   } finally { live.inFlight = false; }
 }
 
+function numberText(value) {
+  // As both faces write a parameter: 1e-5, not 0.00001; 5, not 5.000000
+  const text = String(+value.toPrecision(6));
+  return Math.abs(value) > 0 && Math.abs(value) < 1e-3 ? (+value.toPrecision(3)).toExponential() : text;
+}
+
 function fieldValue(key) {
   // The field's value in SI units, or throws an Error in the field's own unit.
   const p = spec(key);
@@ -208,7 +214,7 @@ function showParameters(parameters) {
     const p = spec(key);
     if (!p.choices) showSlider(key, parameters[key]);
     if (live.dragging === key) continue; // the field shows the value being dragged
-    input.value = p.choices ? parameters[key] : String(+(parameters[key] * display(p).scale).toPrecision(6));
+    input.value = p.choices ? parameters[key] : numberText(parameters[key] * display(p).scale);
     applied[key] = input.value;
     $(`error-${key}`).textContent = "";
   }

@@ -185,8 +185,9 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
     saved = gui.studio.store.demonstration(gui.snapshot()["recording"])
     assert saved.n_samples == len(t)
     np.testing.assert_allclose(np.diff(saved.t), 0.01, rtol=0, atol=1e-9)
-    assert gui.recording.dropdown.value == gui.snapshot()["recording"]
-    assert gui.snapshot()["recording"] in gui.recording.dropdown.options
+    assert gui.recording.dropdown.value == "dragged"  # the menu shows the name the take was saved under
+    assert gui.id_of(gui.recording.dropdown.value) == gui.snapshot()["recording"]
+    assert "dragged" in gui.recording.dropdown.options
     wait_for(
         lambda: gui.result is not None and gui.result.demonstration.n_samples == len(t), what="the take's optimization"
     )

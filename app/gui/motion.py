@@ -218,6 +218,7 @@ class Motion:
             self._playback = None
             self.sim.reset(self.q_display)
             self.hand_to_tool()
+            self.gui.set_status(f"{self.gui.results.demo_id}: execution played; the figures are in Execute")
         else:
             self._playback = (q, k + 1)
 

@@ -27,6 +27,7 @@ __all__ = [
     "NO_RECORDING",
     "STIFFNESS_SOURCES",
     "help_panel",
+    "lambda_text",
     "history_panel",
     "legend_panel",
     "optimize_panel",
@@ -98,7 +99,7 @@ def recording_panel(gui, intents: Intents, options: list[str]) -> SimpleNamespac
         dropdown = gui.add_dropdown(
             "Demonstration",
             options or [NO_RECORDING],
-            hint="The recording shown, optimized and exported. The page's list selects the same one.",
+            hint="The recording shown, optimized and exported, by its name. The page's list selects the same one.",
         )
         status = gui.add_markdown("ready")
         summary = gui.add_markdown("")
@@ -277,6 +278,7 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
         fields = {}
         for p in PANEL_PARAMETERS:
             fields[p.name] = gui.add_slider(p.label, p.low, p.high, p.step, float(defaults[p.name]), hint=p.hint)
+        lam_text = gui.add_markdown(lambda_text(panel_config_lambda(defaults)))
         constraint = gui.add_dropdown(
             "Constraint",
             [c.value for c in ConstraintType],
@@ -290,7 +292,13 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
         progress = gui.add_progress_bar(0.0, animated=True, visible=False)
         summary = gui.add_markdown("")
     handles = SimpleNamespace(
-        form=form, fields=fields, constraint=constraint, message=message, progress=progress, summary=summary
+        form=form,
+        fields=fields,
+        constraint=constraint,
+        message=message,
+        progress=progress,
+        summary=summary,
+        lam_text=lam_text,
     )
 
     def values() -> dict:
@@ -308,6 +316,24 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
     form.on_submit(lambda _event: intents.request(ask.Optimize(values())))
     apply.on_click(lambda event: form.submit())
     return handles
+
+
+def _number(value: float) -> str:
+    """A parameter as both faces write it: 1e-05 as 1e-5, 0.005 as 0.005."""
+    text = f"{value:.3g}"
+    if "e" in text:
+        mantissa, exponent = text.split("e")
+        text = f"{mantissa}e{int(exponent)}"
+    return text
+
+
+def panel_config_lambda(values: dict) -> float:
+    """lambda of the panel's values (its slider is log10 lambda)."""
+    return next(p for p in PANEL_PARAMETERS if p.name == "lam").to_config(float(values["lam"]))
+
+
+def lambda_text(lam: float) -> str:
+    return f"lambda = {_number(lam)} (the slider is log10 lambda)"
 
 
 def show_panel(gui, on_toggle) -> dict:

@@ -255,9 +255,15 @@ def frame_points(server, points: np.ndarray, clients=None) -> None:
     points = np.asarray(points, dtype=float)
     low, high = points.min(axis=0), points.max(axis=0)
     centre = 0.5 * (low + high)
-    radius = max(float(np.linalg.norm(high - low)) * 0.5, 0.1)
+    radius = max(float(np.linalg.norm(high - low)) * 0.5, 0.1)  # the bounding sphere of the path
     direction = np.array([1.35, -0.95, 0.85]) - np.array([0.45, 0.0, 0.25])
     direction /= np.linalg.norm(direction)
     for client in clients if clients is not None else server.get_clients().values():
-        client.camera.look_at = centre
-        client.camera.position = centre + 2.6 * radius * direction
+        camera = client.camera
+        aspect = camera.image_width / camera.image_height if camera.image_height else 1.0
+        fov = camera.fov or np.deg2rad(50.0)  # before the tab reported its camera: viser's default
+        # The narrower of the vertical and horizontal fields of view must hold the whole sphere.
+        half = 0.5 * min(fov, 2 * np.arctan(np.tan(0.5 * fov) * aspect))
+        distance = 1.1 * radius / np.sin(max(half, 0.05))
+        camera.look_at = centre
+        camera.position = centre + distance * direction

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from app.errors import TeachingError
+from app.gui import panels
 from app.gui.optimizing import Job, LiveOptimization, same_config
 from app.gui.parameters import ParameterError, config_parameters, panel_config, panel_values
 from app.gui.plots import PlotSet
@@ -75,8 +76,11 @@ class Results:
     # ------------------------------------------------------------ selecting a recording
 
     def select(self, recording_id: str) -> None:
-        """Load a recording in a worker; it is shown when it arrives (the newest selection wins)."""
-        if recording_id == self._loading:
+        """Load a recording in a worker; it is shown when it arrives (the newest selection wins).
+
+        Choosing the recording already shown (and loaded) changes nothing: it is not optimized again.
+        """
+        if recording_id == self._loading or (recording_id == self.demo_id and self._loading is None):
             return
         self._loading = recording_id
         self.gui.set_status(f"{recording_id}: loading")
@@ -101,7 +105,7 @@ class Results:
         self.demo_id, self.demo, self.result, self.stored = loaded.recording_id, demo, None, None
         self.live.forget()
         gui.ensure_listed(loaded.recording_id)
-        gui.recording.dropdown.value = loaded.recording_id
+        gui.recording.dropdown.value = gui.label_of(loaded.recording_id)
         self.studio.selection.update("gui", recording_id=loaded.recording_id)
         far = self.view.draw_demonstration(demo)
         gui.robot.show_task(loaded.recording_id)
@@ -142,10 +146,17 @@ class Results:
         if message.content:
             message.content = ""
         self.wanted = config
+        self.show_lambda()
         if self.demo_id is None and self._loading is None:
             self.gui.set_status("select a recording first")
         elif apply and self.result is not None and same_config(self.result.config, self.effective(None)):
             self.gui.set_status(f"{self.demo_id}: already optimized with these values")
+
+    def show_lambda(self) -> None:
+        """lambda as a number under its log10 slider (as the page shows it)."""
+        text = panels.lambda_text(self.wanted.lam)
+        if self.gui.optimize.lam_text.content != text:
+            self.gui.optimize.lam_text.content = text
 
     def _undo_non_finite(self, values: dict) -> None:
         """Never share a NaN with the other tabs: a non-finite field goes back to the wanted value."""
@@ -204,6 +215,7 @@ class Results:
         for name, handle in gui.optimize.fields.items():
             if handle.value != float(values[name]):
                 handle.value = float(values[name])
+        self.show_lambda()
         if gui.optimize.constraint.value != str(values["constraint"]):
             gui.optimize.constraint.value = str(values["constraint"])
         gui.optimize.summary.content = (

@@ -82,7 +82,7 @@ class StudioGui:
         self.live_jobs = Worker("studio-live", outcomes, wake)  # the Live panel's buttons (may wait for a stream)
         self._build()
         self._handlers: dict[type, Callable] = {
-            ask.Select: lambda r: self.results.select(r.recording_id),
+            ask.Select: lambda r: self.results.select(self.id_of(r.recording_id)),
             ask.Save: lambda r: self.motion.save(r.name, self._live_take()),
             ask.Discard: lambda r: self.motion.discard(),
             ask.Optimize: lambda r: self.results.parameters(r.values, apply=True),
@@ -136,9 +136,11 @@ class StudioGui:
         panels.bind_hand(self.robot.hand, self.intents)
         self.replay = Replay(self.studio)
         self.help = panels.help_panel(gui, self.intents)
-        ids, semg_ids = self._lists()  # the constructor's thread, not the loop's
-        self.recording = panels.recording_panel(gui, self.intents, ids)
-        self.stiffness = panels.stiffness_panel(gui, self.intents, semg_ids)
+        self._labels: dict[str, str] = {}  # recording id -> the name the menus show
+        self._ids: dict[str, str] = {}  # and back
+        labels, semg_labels = self._label(self._lists())  # the constructor's thread, not the loop's
+        self.recording = panels.recording_panel(gui, self.intents, labels)
+        self.stiffness = panels.stiffness_panel(gui, self.intents, semg_labels)
         with gui.add_folder("Live sEMG", expand_by_default=False):
             self.live = build_live_panel(gui, self.studio, run=self._live_action)
         self.add_stiffness_source(LIVE_SOURCE, self.live.stiffness)
@@ -176,10 +178,22 @@ class StudioGui:
         if selection.source != "gui":
             self.intents.request(ask.SelectionChanged(selection))
 
-    def _lists(self) -> tuple[list[str], list[str]]:
-        """The recordings and those with sEMG (a worker's job: it lists the folder)."""
-        entries = self.studio.store.list()
-        return [e.id for e in entries], [e.id for e in entries if e.has_semg]
+    def _lists(self) -> list[tuple[str, str, bool]]:
+        """(id, name, has sEMG) of every recording (a worker's job: it lists the folder)."""
+        return [(e.id, e.name, e.has_semg) for e in self.studio.store.list()]
+
+    def _label(self, entries: list[tuple[str, str, bool]]) -> tuple[list[str], list[str]]:
+        """The menus show names (the id only where two share a name); returns the labels and those with sEMG."""
+        names = [name for _, name, _ in entries]
+        labels = {rid: (name if names.count(name) == 1 else f"{name} ({rid})") for rid, name, _ in entries}
+        self._labels, self._ids = labels, {label: rid for rid, label in labels.items()}
+        return list(labels.values()), [labels[rid] for rid, _, semg in entries if semg]
+
+    def label_of(self, recording_id: str) -> str:
+        return self._labels.get(recording_id, recording_id)
+
+    def id_of(self, label: str | None) -> str | None:
+        return self._ids.get(label, label)
 
     # The shown state, for tests and the bench (the loop owns it; read it, never write it).
     sim = property(lambda self: self.motion.sim)
@@ -302,15 +316,18 @@ class StudioGui:
         if outcome.error is not None:
             self.set_status(f"listing the recordings failed: {outcome.error}")
             return
-        ids, semg_ids = outcome.value
-        self.recording.dropdown.options = ids or [panels.NO_RECORDING]
-        self.stiffness.semg_file.options = semg_ids or [panels.NO_RECORDING]
+        labels, semg_labels = self._label(outcome.value)
+        self.recording.dropdown.options = labels or [panels.NO_RECORDING]
+        self.stiffness.semg_file.options = semg_labels or [panels.NO_RECORDING]
 
     def ensure_listed(self, recording_id: str) -> None:
         """A recording shown before the lists caught up is offered in the menu at once."""
         options = list(self.recording.dropdown.options)
-        if recording_id not in options:
-            self.recording.dropdown.options = [o for o in options if o != panels.NO_RECORDING] + [recording_id]
+        if self.label_of(recording_id) not in options:
+            self._labels.setdefault(recording_id, recording_id)
+            self._ids.setdefault(recording_id, recording_id)
+            others = [o for o in options if o != panels.NO_RECORDING]
+            self.recording.dropdown.options = [*others, self.label_of(recording_id)]
 
     def _live_take(self) -> bool:
         return self._source == LIVE_SOURCE and self.live.stiffness() is not None
@@ -328,7 +345,7 @@ class StudioGui:
             return float(intents["stiffness"]) if sigma is None else float(np.clip(sigma, 0.0, 1.0))
         if intents["source"] != "sEMG replay":
             return float(intents["stiffness"])
-        file = intents["replay_file"]
+        file = self.id_of(intents["replay_file"])
         if self.replay.want(file):
             self.loader.submit("replay", lambda: self.replay.load(file), tag=file)
         sigma = self.replay.stiffness(file, intents["replay_playing"], elapsed)
