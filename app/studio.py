@@ -86,6 +86,7 @@ class StoredResult:
             "max_violation_ratio": position.max_violation_ratio,
             "J2": position.J2,
             "seconds": self.seconds,
+            "compute_seconds": self.result.compute_seconds,
         }
 
 

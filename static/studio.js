@@ -10,6 +10,7 @@ const state = {
   recordings: [],
   blocked: null, // why the actions are disabled (e.g. a failed upload), or null
   errors: {}, // field key -> message
+  history: [], // the selected recording's optimizations (GET .../history)
 };
 
 // The fields of the optimize form, in order; their defaults, units and ranges come from /api/config.
@@ -299,6 +300,7 @@ async function refreshHistory() {
   let rows = [];
   try { rows = await api(`/api/recordings/${enc(id)}/history`); } catch (error) { rows = []; }
   if (request !== historyRequests) return;
+  state.history = rows;
   body.replaceChildren();
   rows.forEach((row, k) => {
     const tr = document.createElement("tr");
@@ -324,7 +326,8 @@ async function refreshHistory() {
   if (!state.blocked) {
     $("optimize-summary").textContent = current
       ? `${recordingName(id)} (${current.result_id}): N + 1 = ${current.n_control_points}, worst deviation / rho = ` +
-        `${current.max_violation_ratio.toFixed(4)}, J2 = ${current.J2.toPrecision(3)}, ${(current.seconds * 1000).toFixed(0)} ms`
+        `${current.max_violation_ratio.toFixed(4)} (1 = at the tolerance), J2 = ${current.J2.toPrecision(3)} m^2, ` +
+        `solved in ${(current.compute_seconds * 1000).toFixed(0)} ms`
       : `${recordingName(id)}: not optimized yet`;
   }
 }
@@ -337,6 +340,12 @@ $("optimize-form").addEventListener("submit", async (event) => {
   if (!id || state.blocked) { status(state.blocked || "select a recording first", true); return; }
   const parameters = checkedParameters();
   if (!parameters) { status(Object.values(state.errors)[0], true); return; }
+  const shown = state.history.find((row) => row.result_id === state.selection.result_id);
+  if (shown && FORM_KEYS.every((key) => (key === "constraint" ? shown[key] === parameters[key]
+    : Math.abs(shown[key] - parameters[key]) <= 1e-12 * Math.max(1, Math.abs(parameters[key]))))) {
+    status(`${recordingName(id)}: already optimized with these values (${shown.result_id})`);
+    return; // the same optimization is not run again, and adds no History row
+  }
   status(`optimizing ${recordingName(id)}...`);
   try {
     const report = await api(`/api/recordings/${enc(id)}/optimize`, {
@@ -360,13 +369,15 @@ $("download-button").addEventListener("click", async () => {
   const format = EXPORT_FORMATS[$("export-format").selectedIndex];
   const rate = $("export-rate").value.trim();
   const message = $("download-message");
-  if (format.rate && rate && !(Number(rate) > 0 && Number(rate) <= (state.config.max_rate_hz || 2000))) {
-    message.textContent = `the rate must be a finite number in (0, ${state.config.max_rate_hz || 2000}] Hz (blank: the demonstration's own times), got ${rate}`;
+  const asRecorded = rate === "" || Number(rate) === 0; // as in the 3D panel: 0 (or blank) keeps the demonstration's times
+  if (format.rate && !asRecorded && !(Number(rate) > 0 && Number(rate) <= (state.config.max_rate_hz || 2000))) {
+    message.textContent = `the rate must be a finite number in (0, ${state.config.max_rate_hz || 2000}] Hz ` +
+      `(0 or blank: the demonstration's own times), got ${rate}`;
     message.className = "error";
     return;
   }
   const query = new URLSearchParams({ result });
-  if (format.rate && rate) query.set("rate", rate);
+  if (format.rate && !asRecorded) query.set("rate", rate);
   message.textContent = `preparing ${format.label} of ${recordingName(id)}...`;
   message.className = "";
   try {

@@ -210,7 +210,7 @@ class Results:
         self.result, self.stored = result, stored
         self.version += 1
         pos = result.position
-        self.solve_ms = 1e3 * (pos.search_seconds + pos.solve_seconds)
+        self.solve_ms = 1e3 * result.compute_seconds  # the optimization's own time, as the page shows it
         values = panel_values(self.wanted)  # while a slider moves, an older result never moves it back
         for name, handle in gui.optimize.fields.items():
             if handle.value != float(values[name]):
@@ -308,7 +308,7 @@ class Results:
         self.gui.history.choice.options = labels or ["(none yet)"]
         rows = "\n".join(_history_row(k, r, r.result is self.result) for k, r in enumerate(results))
         header = (
-            "| # | rho [mm] | lambda | constraint | N+1 | worst dev/rho | J2 | ms | |\n"
+            "| # | rho [mm] | lambda | constraint | N+1 | worst dev/rho [1] | J2 [m^2] | ms | |\n"
             "|---|---|---|---|---|---|---|---|---|\n"
         )
         self.gui.history.table.content = header + rows if results else ""
@@ -352,7 +352,7 @@ def _history_label(k: int, stored) -> str:
     return (
         f"#{k + 1} {stored.result_id}: rho {c.rho_min * 1e3:g}-{c.rho_max * 1e3:g} mm, lambda {c.lam:.0e}, "
         f"{c.constraint.value}, N+1 {pos.spline.n_control_points}, worst {pos.max_violation_ratio:.3f}, "
-        f"J2 {pos.J2:.3g}, {stored.seconds * 1e3:.0f} ms"
+        f"J2 {pos.J2:.3g} m^2, {stored.result.compute_seconds * 1e3:.0f} ms"
     )
 
 
@@ -360,6 +360,7 @@ def _history_row(k: int, r, shown: bool) -> str:
     c, pos = r.result.config, r.result.position
     return (
         f"| {k + 1} | {c.rho_min * 1e3:g}-{c.rho_max * 1e3:g} | {c.lam:.0e} | {c.constraint.value} | "
-        f"{pos.spline.n_control_points} | {pos.max_violation_ratio:.3f} | {pos.J2:.3g} | {r.seconds * 1e3:.0f} |"
+        f"{pos.spline.n_control_points} | {pos.max_violation_ratio:.3f} | {pos.J2:.3g} | "
+        f"{r.result.compute_seconds * 1e3:.0f} |"
         f"{' **shown**' if shown else ''} |"
     )

@@ -174,6 +174,12 @@ class OptimizationResult:
         metrics["jerk_mav"], metrics["jerk_mhav"] = jerk_mav_mhav(jerk)
         return metrics
 
+    @property
+    def compute_seconds(self) -> float:
+        """The optimization's own time [s]: every channel's searches and solves (the figure both faces show)."""
+        channels = [self.position] + ([self.orientation.result] if self.orientation is not None else [])
+        return sum(c.search_seconds + c.solve_seconds + c.minimal_seconds for c in channels)
+
     def report(self) -> dict:
         """The optimization report JSON of docs/formats.md."""
         out = self.position.report()
