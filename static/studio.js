@@ -460,11 +460,25 @@ $("calibration-form").addEventListener("submit", async (event) => {
 
 // ------------------------------------------------------------------ events and start
 
+async function showReach(selection) {
+  // The scene counts the samples beyond the Panda's reach: both faces say so at upload and after each optimization.
+  let scene;
+  try { scene = await api("/api/scene"); } catch (error) { return; }
+  if (scene.result_id !== selection.result_id || !(scene.out_of_reach || scene.optimized_out_of_reach)) return;
+  const optimized = scene.optimized_out_of_reach ? `, ${scene.optimized_out_of_reach} optimized samples` : "";
+  status(`${recordingName(selection.recording_id)}: ${scene.out_of_reach} samples out of the Panda's reach${optimized}`, true);
+}
+
 function listen() {
   const events = new EventSource("/api/events");
   const data = (event) => JSON.parse(event.data);
   let opened = false; // the first event of each connection is the studio's current selection
-  events.addEventListener("selection", (event) => { applySelection(data(event), opened); opened = false; });
+  events.addEventListener("selection", (event) => {
+    const selection = data(event);
+    applySelection(selection, opened);
+    opened = false;
+    if (selection.source === "gui" && selection.result_id) showReach(selection);
+  });
   for (const name of ["recording", "deleted"]) {
     events.addEventListener(name, () => refreshRecordings().catch((error) => status(error.message, true)));
   }

@@ -127,6 +127,8 @@ class LivePanel:
         _gauge(self.gauge, 0.0 if sigma is None or status["stale"] else 100.0 * sigma)
         capture = self.studio.live.capture_status()
         prompt = capture.get("prompt")
+        if capture["state"] in ("done", "failed") and note.startswith("guided calibration"):
+            self._say("calibrated from the stream" if capture["state"] == "done" else "the guided calibration failed")
         if capture["state"] == "running" and prompt is not None:
             progress = 100.0 * prompt["elapsed_s"] / prompt["total_s"]
             _show(self.prompt_text, f"### {prompt['message']}\n{progress:.0f}% of the capture")

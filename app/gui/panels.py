@@ -28,6 +28,7 @@ __all__ = [
     "STIFFNESS_SOURCES",
     "help_panel",
     "lambda_text",
+    "number_text",
     "history_panel",
     "legend_panel",
     "optimize_panel",
@@ -289,7 +290,10 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
             "Drag a slider: the spline follows. Type a value and press Enter, or click Optimize."
         )
         apply = gui.add_button("Optimize", hint="Optimize the selected recording with these values.")
-        progress = gui.add_progress_bar(0.0, animated=True, visible=False)
+        progress = gui.add_progress_bar(100.0, animated=True, visible=False)
+        cancel = gui.add_button(
+            "Cancel", disabled=True, hint="Stop waiting for the optimization in flight; the shown spline stays."
+        )
         summary = gui.add_markdown("")
     handles = SimpleNamespace(
         form=form,
@@ -299,6 +303,7 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
         progress=progress,
         summary=summary,
         lam_text=lam_text,
+        cancel=cancel,
     )
 
     def values() -> dict:
@@ -314,11 +319,12 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
         handle.on_update(moved)
 
     form.on_submit(lambda _event: intents.request(ask.Optimize(values())))
+    cancel.on_click(lambda _event: intents.request(ask.Cancel()))
     apply.on_click(lambda event: form.submit())
     return handles
 
 
-def _number(value: float) -> str:
+def number_text(value: float) -> str:
     """A parameter as both faces write it: 1e-05 as 1e-5, 0.005 as 0.005."""
     text = f"{value:.3g}"
     if "e" in text:
@@ -333,7 +339,7 @@ def panel_config_lambda(values: dict) -> float:
 
 
 def lambda_text(lam: float) -> str:
-    return f"lambda = {_number(lam)} (the slider is log10 lambda)"
+    return f"lambda = {number_text(lam)} (the slider is log10 lambda)"
 
 
 def show_panel(gui, on_toggle) -> dict:

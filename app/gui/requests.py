@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
+    "Cancel",
     "Compare",
     "Discard",
     "Download",
@@ -64,6 +65,11 @@ class PanelValues:
     """A slider moved: the panel's values (its units), applied live; the newest wins."""
 
     values: dict
+
+
+@dataclass(frozen=True)
+class Cancel:
+    """Stop waiting for the optimization in flight: its result is not drawn, the shown one stays."""
 
 
 @dataclass(frozen=True)

@@ -71,6 +71,7 @@ class Results:
         self._history_key: tuple | None = None
         self._loading: str | None = None
         self._details = None  # the drawn result whose plots and history are still to be drawn
+        self.far = (0, None)  # samples out of reach: of the demonstration, of the optimized path (None: not yet)
         self._effective: tuple | None = None  # (wanted, stiffness) -> the config with the uniform stiffness
 
     # ------------------------------------------------------------ selecting a recording
@@ -108,6 +109,7 @@ class Results:
         gui.recording.dropdown.value = gui.label_of(loaded.recording_id)
         self.studio.selection.update("gui", recording_id=loaded.recording_id)
         far = self.view.draw_demonstration(demo)
+        self.far = (far, None)
         gui.robot.show_task(loaded.recording_id)
         self.view.drop("tube", "approximating", "smoothing", "constrained", "compare")
         self.plots.clear()
@@ -186,22 +188,48 @@ class Results:
         job = self.live.next_job(self.demo_id, self.effective(stiffness), shown)
         if job is None:
             return
-        if not self.gui.optimize.progress.visible:
-            self.gui.optimize.progress.visible = True
+        self._busy(True)
+        c = job.config
+        self.gui.set_status(
+            f"{self.demo_id}: optimizing (rho {c.rho_min * 1e3:g}-{c.rho_max * 1e3:g} mm, lambda "
+            f"{panels.number_text(c.lam)}, {c.constraint.value})"
+        )
         self.gui.optimizer.submit("optimize", lambda: self.studio.optimize(job.recording_id, job.config), tag=job)
 
     def optimized(self, outcome: Outcome) -> None:
         job: Job = outcome.tag
         draw = self.live.finished(job, outcome.error is None)
-        busy = self.live.in_flight is not None
-        if self.gui.optimize.progress.visible != busy:
-            self.gui.optimize.progress.visible = busy
+        self._busy(self.live.in_flight is not None)
         if outcome.error is not None:
             if job.recording_id == self.demo_id:
-                self.gui.set_status(f"{job.recording_id}: optimization failed: {outcome.error}")
+                stale = " (the spline shown is for the values before)" if self.result is not None else ""
+                self.gui.set_status(f"{job.recording_id}: optimization failed: {outcome.error}{stale}")
             return
         if draw and job.recording_id == self.demo_id:
             self.show_result(outcome.value)
+
+    def _busy(self, busy: bool) -> None:
+        """The progress bar and Cancel while an optimization is in flight."""
+        optimize = self.gui.optimize
+        if optimize.progress.visible != busy:
+            optimize.progress.visible = busy
+            optimize.cancel.disabled = not busy
+
+    def cancel(self) -> None:
+        """Stop waiting: the result in flight is not drawn; the panel goes back to the shown values."""
+        if self.live.in_flight is None:
+            self.gui.set_status(f"{self.demo_id or 'studio'}: no optimization is running")
+            return
+        self.live.drew_other()
+        if self.result is not None:
+            self.wanted = replace(self.result.config, time_budget_s=GUI_TIME_BUDGET_S)
+            for name, value in panel_values(self.wanted).items():
+                handle = self.gui.optimize.fields.get(name)
+                if handle is not None and handle.value != float(value):
+                    handle.value = float(value)
+            self.show_lambda()
+        self._busy(False)
+        self.gui.set_status(f"{self.demo_id}: cancelled; the spline of version {self.version} stays")
 
     def show_result(self, stored) -> None:
         """Draw a stored result (only what changed), put its values in the panel, plot it, share it with the page."""
@@ -241,6 +269,7 @@ class Results:
         with self.gui.plots_folder:
             self.plots.show(result, derivatives)
         far = int(out_of_reach(derivatives[0]).sum())
+        self.far = (self.far[0], far)
         if far:
             self.gui.set_status(
                 f"{self.demo_id}: optimized (version {self.version}); {far} optimized samples out of reach"

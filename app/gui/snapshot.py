@@ -34,6 +34,8 @@ class SceneSnapshot:
     mode: str = "teach"
     guide_law: str | None = None
     optimizing: bool = False
+    out_of_reach: int = 0  # samples of the demonstration out of the Panda's reach
+    optimized_out_of_reach: int | None = None  # samples of the optimized path (None until it is drawn)
 
     def to_dict(self) -> dict:
         out = asdict(self)

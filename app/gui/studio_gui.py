@@ -88,6 +88,7 @@ class StudioGui:
             ask.Optimize: lambda r: self.results.parameters(r.values, apply=True),
             ask.PanelValues: lambda r: self.results.parameters(r.values, apply=False),
             ask.Execute: lambda r: self.motion.start_execution(r.which),
+            ask.Cancel: lambda r: self.results.cancel(),
             ask.Download: lambda r: self.results.download(r.fmt, r.rate_hz, r.client),
             ask.ResetHand: lambda r: self.motion.hand_to_tool(),
             ask.Frame: lambda r: self.results.frame(r.client),
@@ -408,6 +409,8 @@ class StudioGui:
             mode="guide" if motion.guide is not None else "teach",
             guide_law=motion.guide.method if motion.guide is not None else None,
             optimizing=results.live.in_flight is not None,
+            out_of_reach=results.far[0],
+            optimized_out_of_reach=results.far[1],
         )
 
     def snapshot(self) -> dict:
