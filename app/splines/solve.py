@@ -58,7 +58,7 @@ _CONVERGED = 1e-7  # a relaxation this close to feasible is accepted as the opti
 _NEARLY = 1.05  # a QP spline this close to feasible: skip the next round's LP (it runs if the QP fails)
 _NEAR = 0.95  # samples above this ratio join the working set before they are violated
 _ROUNDING = 1e-9  # added to every move in updated_ratios (units of the samples), for rounding
-_POLISH_ROWS = 2000  # the most active rows of a polish (a dense m x m system)
+_POLISH_ROWS = 600  # the most active rows of a polish: a dense m x m factorization a step (~10 ms at 600)
 _POLISH_STEPS = 12  # active-set corrections a polish tries before PIQP takes over
 SOLVER_NAME = "casadi/piqp (working set)"
 
@@ -295,13 +295,15 @@ def _working_set_solve(qp, problem, lam, warm_start, deadline, max_rounds, warm_
         return _no_active_solution(problem, lam, control_points, ratios if exact else qp.ratios(control_points))
     rounds = 0
     converged = False
+    polishing = True  # until a polish fails: then the active set moves too much for it, PIQP for the rest
     while rounds < max_rounds:
         if deadline is not None and time.perf_counter() > deadline:
             break
         qp.extend(control_points, ratios)
         previous = control_points
         try:
-            polished = qp.polish(control_points) if rounds else None
+            polished = qp.polish(control_points) if rounds and polishing else None
+            polishing = polishing and (polished is not None or not rounds)
             control_points = polished if polished is not None else qp.solve(control_points)
         except _QPFailedSignal as failure:
             margin, certificate = qp.phase_one(*qp.center_and_radius())
