@@ -4,7 +4,8 @@ viser serves its client and its websocket through ``websockets.asyncio.server.se
 neither the Host nor the Origin of a connection, so any web page could drive the shared scene.
 :func:`guarded_viser_server` starts the viser server with its ``process_request`` hook wrapped:
 every HTTP request and websocket handshake whose Host or Origin the policy refuses is answered 403
-before viser sees it.
+before viser sees it, and its ``process_response`` hook adds the framing policy to every answer:
+only the studio's page (the other port) may show the scene in a frame.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from websockets.http11 import Response
 
 from app.security import OriginPolicy
 
-__all__ = ["guarded_viser_server"]
+__all__ = ["frame_ancestors", "guarded_viser_server"]
 
 _PATCH_LOCK = threading.Lock()
 
@@ -34,6 +35,31 @@ def _refusal(reason: str) -> Response:
         Headers({"Content-Type": "text/plain; charset=utf-8", "Content-Length": str(len(body))}),
         body,
     )
+
+
+def frame_ancestors(policy: OriginPolicy, scene_port: int) -> str:
+    """The scene's ``Content-Security-Policy``: the studio's page origins (its ports but the scene's) may
+    frame it, and no one else.
+
+    The page embeds the scene in an iframe, so the scene cannot answer ``X-Frame-Options: SAMEORIGIN``
+    (the page is another origin: another port), and X-Frame-Options has no way to name another origin
+    (``ALLOW-FROM`` is obsolete and ignored by current browsers). CSP ``frame-ancestors`` can, and every
+    current browser honours it; a browser too old for it frames the scene as before.
+    """
+    return "frame-ancestors " + (" ".join(policy.page_origins(exclude_port=scene_port)) or "'none'")
+
+
+def _framed(csp: str, inner):
+    def process_response(connection, request, response):
+        if inner is not None:
+            response = inner(connection, request, response) or response
+        if response is not None:
+            if "Content-Security-Policy" in response.headers:
+                del response.headers["Content-Security-Policy"]
+            response.headers["Content-Security-Policy"] = csp
+        return response
+
+    return process_response
 
 
 def _guard(policy: OriginPolicy, inner):
@@ -49,11 +75,13 @@ def _guard(policy: OriginPolicy, inner):
 
 
 @contextmanager
-def _guarded_serve(policy: OriginPolicy):
+def _guarded_serve(policy: OriginPolicy, scene_port: int):
     original = websockets.asyncio.server.serve
 
     def serve(*args, **kwargs):
+        port = args[2] if len(args) > 2 else kwargs.get("port", scene_port)  # the port viser tries now
         kwargs["process_request"] = _guard(policy, kwargs.get("process_request"))
+        kwargs["process_response"] = _framed(frame_ancestors(policy, int(port)), kwargs.get("process_response"))
         return original(*args, **kwargs)
 
     with _PATCH_LOCK:
@@ -70,5 +98,5 @@ def guarded_viser_server(policy: OriginPolicy, **kwargs):
 
     # ViserServer binds its socket (calling serve) before its constructor returns; it prints its
     # own banner even when not verbose, which would give the user a second address to open.
-    with _guarded_serve(policy), contextlib.redirect_stdout(io.StringIO()):
+    with _guarded_serve(policy, int(kwargs.get("port", 8080))), contextlib.redirect_stdout(io.StringIO()):
         return viser.ViserServer(**kwargs)

@@ -20,7 +20,7 @@ from fastapi.responses import FileResponse, HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from app.api import calibration, events, recordings, selection, streams, trajectories
-from app.api.guard import BodyLimit, HostOriginGuard
+from app.api.guard import BodyLimit, FrameGuard, HostOriginGuard
 from app.api.uploads import MAX_UPLOAD_BYTES, UploadTooLargeError
 from app.errors import BusyError, StorageError, TeachingError
 from app.parameters import describe
@@ -149,5 +149,6 @@ def create_app(studio: Studio, viser_url: str = "", scene_state=None, policy: Or
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     app.add_middleware(BodyLimit, max_bytes=MAX_UPLOAD_BYTES + 65536)
-    app.add_middleware(HostOriginGuard, policy=policy)  # added last: runs first
+    app.add_middleware(HostOriginGuard, policy=policy)
+    app.add_middleware(FrameGuard)  # added last: runs first, so that every answer carries its headers
     return app

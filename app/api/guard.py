@@ -1,6 +1,7 @@
-"""ASGI middleware at the API's border: Host and Origin checks, and the request size limit.
+"""ASGI middleware at the API's border: Host, Origin and Fetch Metadata checks, framing headers,
+and the request size limit.
 
-Both are plain ASGI (not FastAPI's ``@middleware("http")``) so that they see every request before
+All are plain ASGI (not FastAPI's ``@middleware("http")``) so that they see every request before
 any body is read, including chunked bodies that carry no Content-Length.
 """
 
@@ -10,9 +11,20 @@ import json
 
 from app.security import OriginPolicy
 
-__all__ = ["BodyLimit", "HostOriginGuard"]
+__all__ = ["API_PREFIX", "FRAME_HEADERS", "BodyLimit", "FrameGuard", "HostOriginGuard"]
 
 _STATE_CHANGING = {"POST", "PUT", "PATCH", "DELETE"}
+API_PREFIX = "/api/"
+"""Every route under it, reads included, answers only the studio's own pages: its exports run the
+inverse kinematics and the time laws (seconds of work, megabytes of answer), and no page of another
+site has any use for the others (it could not read them: no CORS)."""
+
+FRAME_HEADERS = [
+    (b"content-security-policy", b"frame-ancestors 'self'"),
+    (b"x-frame-options", b"SAMEORIGIN"),  # for browsers that do not know frame-ancestors
+]
+"""Only the studio's own pages may frame its pages (clickjacking: a site showing the studio in an
+invisible frame over its own buttons)."""
 
 
 async def _send_json(send, status: int, detail: str, headers: list | None = None) -> None:
@@ -36,7 +48,11 @@ def _header(scope, name: bytes) -> str | None:
 
 
 class HostOriginGuard:
-    """Refuse requests not addressed to the studio (421) and state changes from other pages (403).
+    """Refuse requests not addressed to the studio (421), and state changes, websockets and reads of
+    the API from other pages (403), by the policy's :meth:`~app.security.OriginPolicy.request_allowed`.
+
+    A GET is refused too, not only a state change: an ``<img>`` on any site can send one (with
+    ``Sec-Fetch-Site: cross-site`` and no ``Origin``), and an export costs the studio seconds of work.
 
     Args:
         app: the ASGI application.
@@ -57,11 +73,45 @@ class HostOriginGuard:
                 send, 421, f"this studio answers only to its own address: open it at http://127.0.0.1:{port}/"
             )
         state_changing = scope["type"] == "websocket" or scope.get("method") in _STATE_CHANGING
-        if state_changing and not self.policy.origin_allowed(_header(scope, b"origin")):
+        api_read = not state_changing and scope.get("path", "").startswith(API_PREFIX)
+        if (state_changing or api_read) and not self.policy.request_allowed(
+            _header(scope, b"sec-fetch-site"), _header(scope, b"origin")
+        ):
             if scope["type"] == "websocket":
                 return await send({"type": "websocket.close", "code": 1008})
+            if api_read:
+                return await _send_json(
+                    send,
+                    403,
+                    "the studio's API answers only the studio's own page, not other web sites: open the studio "
+                    "and download from there, or use a client that is not a browser (curl, a script)",
+                )
             return await _send_json(send, 403, "requests from other web pages are refused; use the studio's own page")
         return await self.app(scope, receive, send)
+
+
+class FrameGuard:
+    """Add FRAME_HEADERS to every HTTP answer (the refusals of the other middleware included).
+
+    Args:
+        app: the ASGI application.
+    """
+
+    def __init__(self, app) -> None:
+        self.app = app
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+
+        async def framed_send(event):
+            if event["type"] == "http.response.start":
+                names = {name for name, _ in FRAME_HEADERS}
+                headers = [(k, v) for k, v in event.get("headers", ()) if k.lower() not in names]
+                event = event | {"headers": headers + FRAME_HEADERS}
+            await send(event)
+
+        await self.app(scope, receive, framed_send)
 
 
 class BodyLimit:

@@ -16,10 +16,11 @@ from app.io.demonstration import demonstration_csv, parse_demonstration_csv, rea
 from app.io.mcap import read_trajectory_mcap, trajectory_mcap
 from app.io.report import read_report_spline, read_report_splines, report_trajectory, trajectory_csv
 from app.io.semg import parse_calibration_json, parse_semg_csv, read_calibration, read_semg, semg_csv
-from app.io.table import MAX_ROWS, csv_text, numeric_table, read_text
+from app.io.table import MAX_ROWS, MAX_TIME_S, csv_text, numeric_table, read_text
 
 __all__ = [
     "MAX_ROWS",
+    "MAX_TIME_S",
     "PRIVATE",
     "atomic_write_bytes",
     "atomic_write_text",

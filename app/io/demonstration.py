@@ -9,7 +9,7 @@ import numpy as np
 
 from app.demonstration import Demonstration
 from app.errors import DemonstrationError
-from app.io.table import csv_text, numeric_table, read_text
+from app.io.table import check_times, csv_text, numeric_table, read_text
 
 __all__ = ["demonstration_csv", "parse_demonstration_csv", "read_demonstration"]
 
@@ -40,6 +40,7 @@ def parse_demonstration_csv(text: str) -> Demonstration:
     tolerance = column("tolerance")
     axis_tolerance = column("tolerance_x", "tolerance_y", "tolerance_z", what="a per-axis tolerance")
     weight = column("weight")
+    check_times(body[:, index["t"]], "demonstration")
     return Demonstration(
         t=body[:, index["t"]],
         position=column("x", "y", "z"),

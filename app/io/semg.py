@@ -8,8 +8,9 @@ import os
 import numpy as np
 
 from app.errors import DemonstrationError, InvalidParameterError, SignalError
-from app.io.table import csv_text, numeric_table, read_text
+from app.io.table import check_times, csv_text, numeric_table, read_text
 from app.semg import Calibration, SemgRecording
+from app.semg.filters import MAX_SEMG_RATE_HZ
 
 __all__ = ["parse_calibration_json", "parse_semg_csv", "read_calibration", "read_semg", "semg_csv"]
 
@@ -52,6 +53,12 @@ def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
                 f"previous one, at a rate of {1 / step:.6g} Hz); resample the recording to a fixed rate"
             )
         rate = float(np.round(1.0 / step, 6))  # the rate as written, without rounding noise
+        check_times(t, "sEMG")
+        if not rate <= MAX_SEMG_RATE_HZ:  # checked here, where the message can name the times
+            raise SignalError(
+                f"the sEMG samples are {step:.3g} s apart, a rate of {1 / step:.3g} Hz; sEMG rates are at most "
+                f"{MAX_SEMG_RATE_HZ:g} Hz (1000 Hz is usual): is the t column in seconds?"
+            )
     else:
         if rate_hz is None:
             raise SignalError(
@@ -59,8 +66,10 @@ def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
                 "(--semg-rate HZ on the command line, the rate field over HTTP)"
             )
         rate = float(rate_hz)
-        if not np.isfinite(rate) or rate <= 0:
-            raise InvalidParameterError(f"the sEMG rate must be a finite number > 0 Hz, got {rate_hz}")
+        if not np.isfinite(rate) or not 0 < rate <= MAX_SEMG_RATE_HZ:
+            raise InvalidParameterError(
+                f"the sEMG rate must be a finite number in (0, {MAX_SEMG_RATE_HZ:g}] Hz, got {rate_hz:g} Hz"
+            )
         t = np.arange(body.shape[0]) / rate
     return SemgRecording(t, body[:, channels], rate, [names[k] for k in channels], timed=bool(time_columns))
 

@@ -15,9 +15,23 @@ import numpy as np
 
 from app.errors import DemonstrationError
 
-__all__ = ["MAX_FIELD_CHARS", "MAX_ROWS", "csv_text", "is_number", "numeric_table", "read_text"]
+__all__ = [
+    "MAX_FIELD_CHARS",
+    "MAX_ROWS",
+    "MAX_TIME_S",
+    "check_times",
+    "csv_text",
+    "is_number",
+    "numeric_table",
+    "read_text",
+]
 
 MAX_ROWS = 2_000_000  # about 33 minutes at 1 kHz; larger files are refused, not loaded
+MAX_TIME_S = 1e10
+"""[s], the largest |t| of a sample (about 317 years, so Unix times in seconds fit). Every duration and
+sample count that follows from t stays finite and representable (a spline's acceleration divides by
+duration^2, its jerk by duration^3; an export's rows are duration x rate), and steps of a
+millisecond stay resolvable at that magnitude."""
 MAX_FIELD_CHARS = 1000  # a number never needs more; longer cells are refused with a message
 _BLOCK = 20_000  # rows converted to numbers at a time
 
@@ -129,6 +143,23 @@ def _check_cells(row: list[str], number: int, what: str) -> None:
                 f"row {number} of the {what} file has a cell of {len(cell)} characters; "
                 f"cells are numbers or names of at most {MAX_FIELD_CHARS} characters"
             )
+
+
+def check_times(t: np.ndarray, what: str) -> None:
+    """Refuse a time column with a finite value beyond MAX_TIME_S, naming the first such sample (NaN and
+    inf have their own messages where the times are checked).
+
+    Args:
+        t: Shape (n,), the file's t column [s].
+        what: what the file is, for the message ("demonstration", "sEMG").
+    """
+    far = np.abs(np.where(np.isfinite(t), t, 0.0)) > MAX_TIME_S
+    if far.any():
+        j = int(np.argmax(far))
+        raise DemonstrationError(
+            f"sample {j} of the {what} file has t = {t[j]:g} s; times are seconds within "
+            f"+-{MAX_TIME_S:g} s (about 317 years): is the t column in another unit?"
+        )
 
 
 def csv_text(columns: dict[str, np.ndarray], fmt: str | list[str] = "%.17g") -> str:

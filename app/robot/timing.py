@@ -18,6 +18,12 @@ A time law is the map t -> u(t) from time [s] to the spline parameter u in [0, 1
   time-optimal law with the path length as one more coordinate, bounded by the speed.
 
 Every re-timed law starts at t = 0, at rest.
+
+Sizes are bounded before anything is allocated: a TOPP-RA law lasts at most MAX_TIMED_SECONDS
+(checked on its phase-plane profile, whose size is the path grid's, before the law is tabulated),
+and its table has at most MAX_TABLE_ROWS samples (longer laws get a coarser table). Callers that
+can estimate a duration earlier (a constant speed along a known path length) check it with
+:func:`check_timed_duration` before any work.
 """
 
 from __future__ import annotations
@@ -30,12 +36,16 @@ import scipy.interpolate
 import scipy.ndimage
 
 from app.errors import InvalidParameterError
+from app.splines.sampling import MAX_EXPORT_ROWS, MAX_RATE_HZ
 
 __all__ = [
     "DEFAULT_SPEED",
+    "MAX_TABLE_ROWS",
+    "MAX_TIMED_SECONDS",
     "TIME_LAWS",
     "TimeLaw",
     "TimeLawName",
+    "check_timed_duration",
     "constant_speed_law",
     "demonstration_law",
     "stretch_factor",
@@ -49,6 +59,10 @@ ROTATION_LENGTH = 0.1  # [m] of path per [rad] of tool rotation, constant-speed 
 SMOOTHING_SECONDS = 0.01  # [s], width of each box filter on TOPP-RA laws (jerk ratio ~0.5, ~5 % longer)
 TABLE_STEP = 5e-4  # [s], sampling of re-timed laws before their C2 interpolation
 LIMIT_SHARE = 0.95  # share of each limit that TOPP-RA may use (room for the smoothing)
+MAX_TIMED_SECONDS = MAX_EXPORT_ROWS / MAX_RATE_HZ
+"""[s] (2,500 s), the longest time-optimal or constant-speed law: the longest trajectory an export at
+the top rate can hold. A slower timing would be refused at export anyway, after the work."""
+MAX_TABLE_ROWS = 1_000_000  # samples of a TOPP-RA law's table (about 190 MB while it is built)
 
 
 class TimeLawName(StrEnum):
@@ -154,6 +168,32 @@ def _invert(t_nodes: np.ndarray, u_nodes: np.ndarray, x_nodes: np.ndarray, times
     return np.minimum(u, u_nodes[i + 1])
 
 
+_SHORTER = {  # what shortens a TOPP-RA law that is too long
+    TimeLawName.TIME_OPTIMAL: "the path is too long for one trajectory: split the demonstration",
+    TimeLawName.CONSTANT_SPEED: "choose a higher speed, or split the demonstration",
+}
+
+
+def check_timed_duration(name: TimeLawName, duration: float, advice: str, cause: str = "") -> None:
+    """Refuse a re-timed law that lasts (or would last at least) more than MAX_TIMED_SECONDS.
+
+    Args:
+        name: the time law, for the message.
+        duration: its duration, or a lower bound of it (then ``cause`` says why) [s].
+        advice: what would make it shorter, for the message.
+        cause: how the lower bound was found, for the message ("" when duration is the law's own).
+
+    Raises:
+        InvalidParameterError: duration is over the bound (or not finite).
+    """
+    if not duration <= MAX_TIMED_SECONDS:
+        least = "at least " if cause else ""
+        raise InvalidParameterError(
+            f"the {name.value} timing of this path{cause} would last {least}{duration:.4g} s, more than the "
+            f"{MAX_TIMED_SECONDS:g} s a re-timed trajectory may last; {advice}"
+        )
+
+
 def _toppra_law(
     name: TimeLawName, u_path: np.ndarray, path_values: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
 ) -> TimeLaw:
@@ -182,13 +222,16 @@ def _toppra_law(
     du = np.diff(u_path)
     dt = 2.0 * du / (np.sqrt(x[1:]) + np.sqrt(x[:-1]))  # exact for constant d2u/dt2 per interval
     t_nodes = np.r_[0.0, np.cumsum(dt)]
-    times = np.arange(0.0, t_nodes[-1] + TABLE_STEP, TABLE_STEP)
+    # The profile has the path grid's size; the table below has the duration's: check it first.
+    check_timed_duration(name, float(t_nodes[-1]), _SHORTER[name])
+    step = max(TABLE_STEP, float(t_nodes[-1]) / MAX_TABLE_ROWS)
+    times = np.arange(0.0, t_nodes[-1] + step, step)
     u = _invert(t_nodes, u_path, x, np.minimum(times, t_nodes[-1]))
-    width = max(1, int(round(SMOOTHING_SECONDS / TABLE_STEP)))
+    width = max(1, int(round(SMOOTHING_SECONDS / step)))
     padded = np.r_[np.zeros(width), u, np.ones(2 * width)]
     for _ in range(2):  # two box filters: path acceleration continuous, jerk bounded
         padded = scipy.ndimage.uniform_filter1d(padded, width, mode="nearest")
-    t_all = np.arange(len(padded)) * TABLE_STEP
+    t_all = np.arange(len(padded)) * step
     moving = np.nonzero((padded > 1e-12) & (padded < 1.0 - 1e-12))[0]
     first, last = max(moving[0] - 1, 0), min(moving[-1] + 1, len(padded) - 1)
     return _table_law(name, t_all[first : last + 1] - t_all[first], padded[first : last + 1])

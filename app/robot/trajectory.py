@@ -15,6 +15,11 @@ One function, :func:`robot_trajectory`, composes every export (CSV, MCAP, the re
 
 When a pose of the path is out of the Panda's reach (after placement), the Cartesian trajectory
 is still exported, without joints; ``first_unreachable`` names the first sample out of reach.
+
+Every size is checked before the work that allocates it (:func:`_check_sizes`, before the IK):
+the export's rows (duration x rate, MAX_EXPORT_ROWS) and a re-timed law's duration
+(MAX_TIMED_SECONDS; for ``constant-speed`` estimated as path length / speed). The IK grid and the
+limit check's grid are bounded by construction (_MAX_PATH_POINTS, _MAX_CHECK_ROWS).
 """
 
 from __future__ import annotations
@@ -25,20 +30,24 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.interpolate
 
+from app.errors import InvalidParameterError
 from app.robot.config import ExportConfig
 from app.robot.ik import follow_path
 from app.robot.limits import PANDA_LIMITS, LimitRatios, limit_ratios
 from app.robot.model import PANDA_HOME, PandaModel
 from app.robot.placement import Placement
 from app.robot.timing import (
+    MAX_TIMED_SECONDS,
     ROTATION_LENGTH,
     TimeLaw,
     TimeLawName,
+    check_timed_duration,
     constant_speed_law,
     demonstration_law,
     stretch_factor,
     time_optimal_law,
 )
+from app.splines.sampling import MAX_EXPORT_ROWS, MAX_RATE_HZ
 
 __all__ = [
     "RobotTrajectory",
@@ -142,7 +151,7 @@ class RobotTrajectory:
 class _Path:
     """The placed Cartesian path and the joint path as functions of u."""
 
-    def __init__(self, result, placement: Placement, model: PandaModel, joints: bool) -> None:
+    def __init__(self, result, placement: Placement) -> None:
         self.position = result.position.spline
         self.orientation = None if result.orientation is None else result.orientation
         self.placement = placement
@@ -153,17 +162,21 @@ class _Path:
         elif len(u) > _MAX_PATH_POINTS:  # a long, densely sampled demonstration: every k-th sample
             u = u[np.unique(np.linspace(0, len(u) - 1, _MAX_PATH_POINTS).round().astype(int))]
         self.u = u
-        self.home_rotation = model.tool_pose(PANDA_HOME)[1]
+        self.home_rotation = None  # the ready pose's tool orientation, kept when none was taught (follow)
         self.q_spline = None
         self.unreachable_u: float | None = None
         self.ik = None
-        if joints:
-            ik = follow_path(model, self.points(u), self.rotations(u))
-            self.ik = ik
-            if ik.complete:
-                self.q_spline = scipy.interpolate.CubicSpline(u, ik.q, axis=0)
-            else:
-                self.unreachable_u = float(u[ik.first_unreachable])
+        self._length: np.ndarray | None = None
+
+    def follow(self, model: PandaModel) -> None:
+        """The joint path: minimum-norm IK on the grid, then a C2 spline in u (or the first pose out of reach)."""
+        self.home_rotation = model.tool_pose(PANDA_HOME)[1]
+        ik = follow_path(model, self.points(self.u), self.rotations(self.u))
+        self.ik = ik
+        if ik.complete:
+            self.q_spline = scipy.interpolate.CubicSpline(self.u, ik.q, axis=0)
+        else:
+            self.unreachable_u = float(self.u[ik.first_unreachable])
 
     def points(self, u: np.ndarray, derivative: int = 0) -> np.ndarray:
         values = self.position.evaluate(u, derivative)
@@ -180,6 +193,8 @@ class _Path:
     def length(self) -> np.ndarray:
         """Shape (m,): path length from the start at self.u [m], a rotation counting ROTATION_LENGTH per rad
         (Simpson's rule on each interval)."""
+        if self._length is not None:
+            return self._length
         u = self.u
         middle = 0.5 * (u[1:] + u[:-1])
 
@@ -189,7 +204,8 @@ class _Path:
 
         ends = rate(u)
         steps = np.diff(u) / 6.0 * (ends[1:] + 4.0 * rate(middle) + ends[:-1])
-        return np.r_[0.0, np.cumsum(steps)]
+        self._length = np.r_[0.0, np.cumsum(steps)]
+        return self._length
 
     def angular_rate(self, u: np.ndarray) -> np.ndarray:
         """Shape (k, 3): d(angle)/du of the tool in the world frame [rad] (zero without orientation)."""
@@ -212,6 +228,65 @@ def _time_law(path: _Path, options: ExportConfig, demo) -> TimeLaw:
     if name is TimeLawName.CONSTANT_SPEED:
         return constant_speed_law(path.u, joint_path, path.points(path.u), path.length(), PANDA_LIMITS, options.speed)
     return time_optimal_law(path.u, joint_path, path.points(path.u), PANDA_LIMITS)
+
+
+def _export_rate(options: ExportConfig, demo) -> float:
+    """The export's rate [Hz]: the one asked for, else the demonstration's mean rate."""
+    return options.rate_hz or (demo.n_samples - 1) / demo.duration
+
+
+def _check_sizes(path: _Path, options: ExportConfig, demo) -> None:
+    """Refuse, from the parameters and the path alone, an export whose time law or rows would be too large.
+
+    The duration is known exactly for the demonstration's timing and bounded below for the others:
+    ``scaled`` only stretches the demonstration's, ``constant-speed`` moves along the path length at
+    most at ``speed``. Rows are duration x rate (at the demonstration's own samples: their count).
+    The limits are MAX_TIMED_SECONDS for a re-timed law and MAX_EXPORT_ROWS for an export.
+
+    Raises:
+        InvalidParameterError: what is too large, and which speed or rate would fit.
+    """
+    name = options.time_law
+    duration, advice = demo.duration, ""
+    if name is TimeLawName.CONSTANT_SPEED:
+        length = float(path.length()[-1])
+        duration = length / options.speed
+        if not duration <= MAX_TIMED_SECONDS:
+            check_timed_duration(
+                name,
+                duration,
+                f"choose a speed >= {_up(length / MAX_TIMED_SECONDS):g} m/s",
+                f" ({length:.3g} m at {options.speed:.3g} m/s)",
+            )
+    elif name is TimeLawName.TIME_OPTIMAL:
+        return  # bounded by the Panda's limits; checked on TOPP-RA's profile before it is tabulated
+    if name is TimeLawName.DEMONSTRATION and options.rate_hz is None:
+        return  # the demonstration's own samples (a file holds at most app.io.MAX_ROWS)
+    rate = _export_rate(options, demo)
+    if not 0 < rate <= MAX_RATE_HZ:
+        return  # an invalid rate is refused with its own message when the samples are taken
+    rows = np.floor(duration * rate + 1e-9) + 1
+    if rows > MAX_EXPORT_ROWS:
+        if name is TimeLawName.CONSTANT_SPEED:
+            advice = f", or a speed >= {_up(options.speed * rows / MAX_EXPORT_ROWS):g} m/s"
+        least = "at least " if name is not TimeLawName.DEMONSTRATION else ""
+        raise InvalidParameterError(
+            f"the export would last {least}{duration:.4g} s at {rate:.4g} Hz: {rows:.4g} rows, more than the "
+            f"{MAX_EXPORT_ROWS} an export may have; choose a rate <= {_down((MAX_EXPORT_ROWS - 1) / duration):g} Hz"
+            f"{advice}"
+        )
+
+
+def _down(value: float, digits: int = 3) -> float:
+    """value rounded down to digits significant digits (a bound that still fits when shown)."""
+    scale = 10.0 ** (np.floor(np.log10(value)) - digits + 1)
+    return float(np.floor(value / scale) * scale)
+
+
+def _up(value: float, digits: int = 3) -> float:
+    """value rounded up to digits significant digits."""
+    scale = 10.0 ** (np.floor(np.log10(value)) - digits + 1)
+    return float(np.ceil(value / scale) * scale)
 
 
 def _check(path: _Path, law: TimeLaw, rate_hz: float) -> LimitRatios:
@@ -237,9 +312,11 @@ def robot_trajectory(result, options: ExportConfig | None = None, model: PandaMo
         The sampled trajectory with its limit ratios; without joints when out of reach.
     """
     options = options or ExportConfig()
-    model = model or shared_model()
     demo = result.demonstration
-    path = _Path(result, options.placement, model, options.joints)
+    path = _Path(result, options.placement)
+    _check_sizes(path, options, demo)  # before the model, the IK, the time law and the samples
+    if options.joints:
+        path.follow(model or shared_model())
     law = _time_law(path, options, demo)
     check_rate = max(CHECK_RATE_HZ, options.rate_hz or 0.0)
     ratios = _check(path, law, check_rate)
@@ -253,7 +330,7 @@ def robot_trajectory(result, options: ExportConfig | None = None, model: PandaMo
     if options.rate_hz is None and law.name is TimeLawName.DEMONSTRATION:
         times = demo.t
     else:
-        rate = options.rate_hz or (demo.n_samples - 1) / demo.duration
+        rate = _export_rate(options, demo)
         if law.name is not TimeLawName.DEMONSTRATION:
             # A whole number of sample periods: the last sample is the end, at rest, one period after
             # the one before it (stretching by less than a period only lowers the ratios).

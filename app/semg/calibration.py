@@ -16,7 +16,7 @@ import numpy as np
 
 from app.errors import InvalidParameterError, SignalError
 from app.parameters import ParameterSpec
-from app.semg.filters import MAINS_HZ, EmgChainConfig, check_notch_rate, envelope
+from app.semg.filters import MAINS_HZ, MAX_SEMG_RATE_HZ, EmgChainConfig, check_notch_rate, envelope
 
 __all__ = ["MAX_CHANNELS", "Calibration", "CalibrationResult", "calibrate", "stiffness", "stiffness_at"]
 
@@ -95,6 +95,10 @@ class Calibration:
         if not _is_number(self.mains_hz) or float(self.mains_hz) not in MAINS_HZ:
             raise InvalidParameterError(f"mains_hz must be 50 or 60 [Hz], got {_shown(self.mains_hz)}")
         object.__setattr__(self, "mains_hz", float(self.mains_hz))
+        if self.rate_hz > MAX_SEMG_RATE_HZ:  # its own message: the range above is the notch's
+            raise InvalidParameterError(
+                f"rate_hz must be at most {MAX_SEMG_RATE_HZ:g} Hz (the highest sEMG rate), got {self.rate_hz:g} Hz"
+            )
         try:
             check_notch_rate(self.rate_hz, self.mains_hz)  # the recording went through the notch at this rate
         except InvalidParameterError as error:

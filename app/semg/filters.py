@@ -20,10 +20,23 @@ import scipy.signal
 
 from app.errors import InvalidParameterError, SignalError
 
-__all__ = ["ALIGNMENTS", "MAINS_HZ", "EmgChain", "EmgChainConfig", "centred_rms", "check_notch_rate", "envelope"]
+__all__ = [
+    "ALIGNMENTS",
+    "MAINS_HZ",
+    "MAX_SEMG_RATE_HZ",
+    "EmgChain",
+    "EmgChainConfig",
+    "centred_rms",
+    "check_notch_rate",
+    "envelope",
+]
 
 ALIGNMENTS = ("centred", "causal")
 MAINS_HZ = (50.0, 60.0)  # the mains frequencies the notch is made for [Hz]
+MAX_SEMG_RATE_HZ = 100_000.0
+"""[Hz], the highest sEMG rate: surface EMG amplifiers record at 1-10 kHz, intramuscular EMG up to
+about 50 kHz. A live chain keeps one RMS window (0.2 s) of samples per channel; this bounds it
+(20,000 samples a channel) before it is allocated."""
 
 _REBASE = 2**12  # samples between re-basings of the running sums (4 s at 1 kHz)
 
@@ -58,8 +71,10 @@ class EmgChainConfig:
     window_s: float = 0.2
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.rate_hz) or self.rate_hz <= 0:
-            raise InvalidParameterError(f"the sEMG rate must be > 0 Hz, got {self.rate_hz}")
+        if not np.isfinite(self.rate_hz) or not 0 < self.rate_hz <= MAX_SEMG_RATE_HZ:
+            raise InvalidParameterError(
+                f"the sEMG rate must be a finite number in (0, {MAX_SEMG_RATE_HZ:g}] Hz, got {self.rate_hz:g} Hz"
+            )
         if self.mains_hz not in MAINS_HZ:
             raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
         check_notch_rate(self.rate_hz, self.mains_hz)
