@@ -93,11 +93,17 @@ class SharedSelection:
 
 
 def download_name(
-    recording_id: str, result_id: str, parameters: dict, suffix: str, rate_hz: float | None = None
+    recording_id: str,
+    result_id: str,
+    parameters: dict,
+    suffix: str,
+    rate_hz: float | None = None,
+    time_law: str | None = None,
+    speed: float | None = None,
 ) -> str:
     """The file name of an export, carrying the settings it was computed with.
 
-    Example: ``course_3f2a_rho5-25mm_lambda1e-05_cylinder_100Hz_trajectory.csv``.
+    Example: ``course_3f2a_rho5-25mm_lambda1e-05_cylinder_scaled_100Hz_trajectory.csv``.
 
     Args:
         recording_id: the recording.
@@ -105,17 +111,23 @@ def download_name(
         parameters: its parameters by HTTP key, SI units (rho_min, rho_max, lambda, constraint).
         suffix: ``"trajectory.csv"``, ``"report.json"``, ...
         rate_hz: the export rate, None for the demonstration's own times.
+        time_law: the export's time law (each law gives another file), or None.
+        speed: the constant-speed law's tool speed [m/s] (named with that law only).
     """
     rho = f"rho{parameters['rho_min'] * 1e3:g}-{parameters['rho_max'] * 1e3:g}mm"
     lam = f"lambda{parameters['lambda']:.0e}"
+    law = f"_{time_law}" if time_law else ""
+    if time_law == "constant-speed" and speed:
+        law += f"-{speed:g}mps"
     rate = f"_{rate_hz:g}Hz" if rate_hz else ""
-    return f"{recording_id}_{result_id}_{rho}_{lam}_{parameters['constraint']}{rate}_{suffix}"
+    return f"{recording_id}_{result_id}_{rho}_{lam}_{parameters['constraint']}{law}{rate}_{suffix}"
 
 
-def result_file_name(stored, suffix: str, rate_hz: float | None = None) -> str:
+def result_file_name(stored, suffix: str, rate_hz: float | None = None, export=None) -> str:
     """:func:`download_name` of a stored result (``recording_id``, ``result_id``, ``result.config``).
 
     The one name both faces give a download: the API's ``Content-Disposition`` and the 3D panel's file.
+    ``export``: the ExportConfig the file was computed with (its time law and speed are named), or None.
     """
     config = stored.result.config
     parameters = {
@@ -124,4 +136,6 @@ def result_file_name(stored, suffix: str, rate_hz: float | None = None) -> str:
         "lambda": config.lam,
         "constraint": config.constraint.value,
     }
-    return download_name(stored.recording_id, stored.result_id, parameters, suffix, rate_hz)
+    law = export.time_law.value if export is not None else None
+    speed = export.speed if export is not None else None
+    return download_name(stored.recording_id, stored.result_id, parameters, suffix, rate_hz, law, speed)

@@ -9,7 +9,7 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
 from app.api.schema import HTTP_DEFAULT_BUDGET_S, OptimizeRequest
-from app.api.trajectories import export_headers
+from app.api.trajectories import ExportQuery, export_config, export_headers
 from app.api.uploads import read_upload
 from app.robot import ExportConfig, Placement
 from app.selection import result_file_name
@@ -18,11 +18,6 @@ from app.splines import OptimizationConfig
 __all__ = ["router"]
 
 router = APIRouter(prefix="/api/recordings", tags=["recordings"])
-
-ResultQuery = Annotated[
-    str | None, Query(max_length=40, description="an optimization's result_id (default: the latest)")
-]
-
 
 def _studio(request: Request):
     return request.app.state.studio
@@ -92,10 +87,14 @@ async def history(request: Request, recording_id: str) -> list[dict]:
 
 
 @router.get("/{recording_id}/report.json")
-async def report(request: Request, recording_id: str, result: ResultQuery = None) -> JSONResponse:
-    """The report of an optimization: ``?result=ID``, or the latest (the last one to finish)."""
+async def report(request: Request, recording_id: str, query: Annotated[ExportQuery, Query()]) -> JSONResponse:
+    """The report of an optimization (``?result=ID``, or the latest: the last one to finish), its export's part
+    for the optimization's time law or the one asked (``time_law``, ``speed``): the page reads the limit
+    ratios from it before a download."""
     studio = _studio(request)
-    stored = await run_in_threadpool(studio.result, recording_id, result)
-    body = await run_in_threadpool(studio.report, recording_id, stored.result_id)
-    name = result_file_name(stored, "report.json")
-    return JSONResponse(body, headers={"Content-Disposition": f'inline; filename="{name}"'})
+    stored = await run_in_threadpool(studio.result, recording_id, query.result)
+    export = await export_config(studio, stored, query)
+    body = await run_in_threadpool(studio.report, recording_id, stored.result_id, export)
+    name = result_file_name(stored, "report.json", None, export or stored.export)
+    headers = export_headers(body) | {"Content-Disposition": f'inline; filename="{name}"'}
+    return JSONResponse(body, headers=headers)

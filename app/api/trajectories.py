@@ -21,7 +21,7 @@ from app.robot import TIME_LAWS, ExportConfig, Placement
 from app.selection import result_file_name
 from app.splines import RATE
 
-__all__ = ["export_headers", "router"]
+__all__ = ["ExportQuery", "export_config", "export_headers", "router"]
 
 router = APIRouter(prefix="/api/recordings", tags=["exports"])
 
@@ -45,6 +45,13 @@ def export_headers(report: dict) -> dict[str, str]:
     exceeded = report.get("limits_exceeded") or []
     if exceeded:
         headers["X-Limits-Exceeded"] = ", ".join(exceeded)
+    ratios = {k: v for k, v in (report.get("limit_ratios") or {}).items() if v is not None}
+    if ratios:
+        headers["X-Limit-Ratios"] = "; ".join(f"{k}={v:.4g}" for k, v in ratios.items())
+    limiting = report.get("limiting")
+    if limiting:
+        joint = f" of joint {limiting['joint']}" if limiting.get("joint") else ""
+        headers["X-Limiting"] = f"{limiting['quantity']}{joint}={limiting['ratio']:.4g}"
     bad = report.get("first_unreachable")
     if bad:
         x, y, z = bad["position"]
@@ -56,19 +63,24 @@ def _studio(request: Request):
     return request.app.state.studio
 
 
+async def export_config(studio, stored, query: ExportQuery) -> ExportConfig | None:
+    """The export config of a query's time law and speed over the stored result's (None: the result's own)."""
+    if query.time_law is None and query.speed is None:
+        return None
+    base = stored.export
+    placement = await run_in_threadpool(studio.placement, stored.recording_id)
+    return ExportConfig(query.time_law or base.time_law, query.speed or base.speed, placement)
+
+
 async def _download(request: Request, recording_id: str, query: ExportQuery, suffix: str) -> Response:
     """One export (``suffix`` csv or mcap) of the stored result, with the query's overrides of its export config."""
     studio = _studio(request)
     stored = await run_in_threadpool(studio.result, recording_id, query.result)
-    export = None
-    if query.time_law is not None or query.speed is not None:
-        base = stored.export
-        placement = await run_in_threadpool(studio.placement, recording_id)
-        export = ExportConfig(query.time_law or base.time_law, query.speed or base.speed, placement)
+    export = await export_config(studio, stored, query)
     write = studio.trajectory_csv if suffix == "csv" else studio.trajectory_mcap
     body = await run_in_threadpool(write, recording_id, rate_hz=query.rate, result_id=stored.result_id, export=export)
     trajectory = await run_in_threadpool(studio.trajectory, stored.recording_id, stored.result_id, export)
-    name = result_file_name(stored, f"trajectory.{suffix}", query.rate)
+    name = result_file_name(stored, f"trajectory.{suffix}", query.rate, export or stored.export)
     headers = export_headers(trajectory.report()) | {
         "Content-Disposition": f'attachment; filename="{name}"',
         "X-Result-Id": stored.result_id,

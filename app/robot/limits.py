@@ -91,6 +91,22 @@ class LimitRatios:
         """The keys whose ratio is above 1."""
         return [k for k, v in self.values.items() if v > 1.0]
 
+    def limiting(self) -> dict | None:
+        """The quantity nearest to (or furthest over) its limit: ``{"quantity", "joint", "ratio"}``.
+
+        ``joint`` is 1-7 for the joint quantities (the joint whose ratio is largest), None for the
+        Cartesian ones; None when no ratio is known.
+        """
+        known = {k: v for k, v in self.values.items() if not np.isnan(v)}
+        if not known:
+            return None
+        quantity = max(known, key=known.get)
+        joint = None
+        row = LIMIT_KEYS.index(quantity)
+        if row < self.per_joint.shape[0] and not np.all(np.isnan(self.per_joint[row])):
+            joint = int(np.nanargmax(self.per_joint[row])) + 1
+        return {"quantity": quantity, "joint": joint, "ratio": float(known[quantity])}
+
     def as_dict(self) -> dict[str, float | None]:
         """The report's ``limit_ratios`` object: a number per key, None where unknown (no joints)."""
         return {k: (None if np.isnan(v) else float(v)) for k, v in self.values.items()}

@@ -142,6 +142,7 @@ class RobotTrajectory:
             "time_stretch": float(self.time_law.stretch),
             "limit_ratios": self.ratios.as_dict(),
             "limits_exceeded": self.ratios.exceeded,
+            "limiting": self.ratios.limiting(),
             "placement": self.placement.to_dict(),
             "first_unreachable": None if self.first_unreachable is None else self.first_unreachable.as_dict(),
             "n_trajectory_samples": int(len(self.columns["t"])),
