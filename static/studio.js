@@ -238,6 +238,7 @@ function applySelection(selection, fresh = false) {
   showParameters(selection.parameters || {});
   updateActions();
   refreshHistory();
+  refreshLimits();
 }
 
 function updateActions() {
@@ -364,23 +365,97 @@ function filename(response, fallback) {
   return match ? match[1] : fallback;
 }
 
-$("download-button").addEventListener("click", async () => {
+// ------------------------------------------------------------------ export: time law, limits, download
+
+function exportChoice() {
+  // The chosen time law and speed as query fields, or throws an Error saying what is valid.
+  const law = $("export-law").value;
+  const choice = { time_law: law };
+  if (law === "constant-speed") {
+    const text = $("export-speed").value.trim();
+    const spec = state.config.export_parameters.find((p) => p.key === "speed" || p.name === "speed");
+    const speed = text === "" ? spec.default : Number(text);
+    if (!Number.isFinite(speed) || speed <= 0 || (spec.max != null && speed > spec.max)) {
+      throw new Error(`the speed must be a number in (0, ${spec.max}] m/s, got ${text}`);
+    }
+    choice.speed = String(speed);
+  }
+  return choice;
+}
+
+function showLimits(report) {
+  // The limit ratios of a timing: red above 1, with the limiting quantity and joint.
+  const box = $("limits");
+  box.replaceChildren();
+  const ratios = report.limit_ratios || {};
+  const table = document.createElement("table");
+  for (const [key, value] of Object.entries(ratios)) {
+    if (value == null) continue;
+    const tr = document.createElement("tr");
+    const name = document.createElement("td");
+    name.textContent = key.replace("_", " ");
+    const cell = document.createElement("td");
+    cell.textContent = `${value.toFixed(2)}x`;
+    if (value > 1) { cell.className = "over"; name.className = "over"; }
+    tr.append(name, cell);
+    table.append(tr);
+  }
+  const title = document.createElement("p");
+  const limiting = report.limiting;
+  title.textContent = `${report.time_law}, ${report.duration_s.toFixed(1)} s: ` + (limiting
+    ? `${limiting.quantity.replace("_", " ")}${limiting.joint ? ` of joint ${limiting.joint}` : ""} is at ` +
+      `${limiting.ratio.toFixed(2)}x its limit` : "no joints (out of reach)");
+  if (limiting && limiting.ratio > 1) title.className = "error";
+  box.append(title, table);
+}
+
+async function exportReport(id, result, choice) {
+  const query = new URLSearchParams({ result, ...choice });
+  const report = await api(`/api/recordings/${enc(id)}/report.json?${query}`);
+  showLimits(report);
+  return report;
+}
+
+let summaryTimer = null;
+function refreshLimits() {
+  // The summary shows the limit ratios of the chosen law for the shown result, once it stays shown.
+  clearTimeout(summaryTimer);
+  summaryTimer = setTimeout(async () => {
+    const { recording_id: id, result_id: result } = state.selection;
+    if (!id || !result) { $("limits").replaceChildren(); return; }
+    let choice;
+    try { choice = exportChoice(); } catch (error) { return; }
+    try { await exportReport(id, result, choice); } catch (error) { $("limits").textContent = error.message; }
+  }, 800);
+}
+
+async function download(choice, confirmed = false) {
   const { recording_id: id, result_id: result } = state.selection;
   const format = EXPORT_FORMATS[$("export-format").selectedIndex];
   const rate = $("export-rate").value.trim();
   const message = $("download-message");
-  const asRecorded = rate === "" || Number(rate) === 0; // as in the 3D panel: 0 (or blank) keeps the demonstration's times
+  $("over-limits").hidden = true;
+  const asRecorded = rate === "" || Number(rate) === 0; // as in the 3D panel: 0 (or blank) keeps the timing's samples
   if (format.rate && !asRecorded && !(Number(rate) > 0 && Number(rate) <= (state.config.max_rate_hz || 2000))) {
     message.textContent = `the rate must be a finite number in (0, ${state.config.max_rate_hz || 2000}] Hz ` +
       `(0 or blank: the demonstration's own times), got ${rate}`;
     message.className = "error";
     return;
   }
-  const query = new URLSearchParams({ result });
-  if (format.rate && !asRecorded) query.set("rate", rate);
-  message.textContent = `preparing ${format.label} of ${recordingName(id)}...`;
+  message.textContent = `preparing ${format.label} of ${recordingName(id)} (${choice.time_law})...`;
   message.className = "";
   try {
+    const report = await exportReport(id, result, choice);
+    if (report.limits_exceeded?.length && !confirmed) { // ask inside the page before it goes
+      $("over-limits-text").textContent = `The ${choice.time_law} timing exceeds the Panda's limits ` +
+        `(${report.limits_exceeded.join(", ").replaceAll("_", " ")}): a real Panda would stop with a reflex.`;
+      $("over-limits").hidden = false;
+      message.textContent = "";
+      pending.choice = choice;
+      return;
+    }
+    const query = new URLSearchParams({ result, ...choice });
+    if (format.rate && !asRecorded) query.set("rate", rate);
     const response = await fetch(`/api/recordings/${enc(id)}/${format.file}?${query}`);
     if (!response.ok) {
       const body = response.headers.get("content-type")?.includes("json") ? await response.json() : {};
@@ -395,13 +470,36 @@ $("download-button").addEventListener("click", async () => {
     link.remove();
     setTimeout(() => URL.revokeObjectURL(link.href), 10_000);
     const unreachable = response.headers.get("x-first-unreachable");
-    message.textContent = `downloaded ${link.download}` + (unreachable ? `; out of the Panda's reach from ${unreachable}` : "");
+    const over = response.headers.get("x-limits-exceeded");
+    message.textContent = `downloaded ${link.download}` + (over ? `; over the Panda's limits (${over})` : "; within the Panda's limits") +
+      (unreachable ? `; out of the Panda's reach from ${unreachable}` : "");
+    message.className = over || unreachable ? "error" : "";
   } catch (error) {
     message.textContent = `not downloaded: ${error.message}`;
     message.className = "error";
     status(`${recordingName(id)}: download refused: ${error.message}`, true);
   }
+}
+
+const pending = { choice: null };
+
+$("download-button").addEventListener("click", () => {
+  let choice;
+  try { choice = exportChoice(); } catch (error) {
+    $("download-message").textContent = error.message;
+    $("download-message").className = "error";
+    return;
+  }
+  download(choice);
 });
+$("download-anyway").addEventListener("click", () => pending.choice && download(pending.choice, true));
+$("download-scaled").addEventListener("click", () => { $("export-law").value = "scaled"; showSpeed(); download({ time_law: "scaled" }); });
+
+function showSpeed() {
+  $("export-speed-label").hidden = $("export-law").value !== "constant-speed";
+}
+$("export-law").addEventListener("change", () => { showSpeed(); refreshLimits(); });
+$("export-speed").addEventListener("change", refreshLimits);
 
 $("upload-form").addEventListener("submit", async (event) => {
   event.preventDefault();
@@ -496,6 +594,9 @@ $("guide-close").addEventListener("click", () => localStorage.setItem("teaching-
     state.config = await api("/api/config");
     if (state.config.viser_url) $("viser").src = state.config.viser_url;
     for (const format of EXPORT_FORMATS) $("export-format").append(new Option(format.label, format.file));
+    for (const law of state.config.time_laws) $("export-law").append(new Option(law, law));
+    $("export-law").value = state.config.export_parameters.find((p) => p.name === "time_law")?.default || "scaled";
+    showSpeed();
     buildFields();
     await refreshRecordings();
     applySelection(await api("/api/selection"));

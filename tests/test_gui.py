@@ -317,7 +317,7 @@ class _FakeGui:
         self.handles[label] = _FakeHandle(value[0] if isinstance(value, list) else value)
         return self.handles[label]
 
-    add_dropdown = add_number = add_button = add_markdown = _add
+    add_dropdown = add_number = add_button = add_markdown = add_text = add_html = _add
 
 
 _OR_ZERO = " (or 0 for the demonstration's own times)"
@@ -332,42 +332,40 @@ _OR_ZERO = " (or 0 for the demonstration's own times)"
     ],
 )
 def test_the_export_panel_refuses_a_bad_rate_with_the_valid_range(value, message):
-    """A NaN, too high or negative rate: the loop says a finite number in (0, 2000] Hz (or 0) and downloads nothing;
-    a valid rate and 0 are prepared. The click itself only records the request."""
+    """A NaN, too high or negative rate: the loop says a finite number in (0, 2000] Hz (or 0) and prepares nothing;
+    a valid rate, 0 and an empty field are prepared. The click itself only records the request."""
     from types import SimpleNamespace
 
-    from app.gui.results import Results
+    from app.gui.exporting import Exports
     from app.gui.state import Intents
     from app.gui.use_panels import export_panel
 
     gui, intents = _FakeGui(), Intents()
     panel = export_panel(gui, intents)
-    (click,) = gui.handles["Download"].clicks
+    click = gui.handles["Download"].clicks[0]
     submitted = []
-    loop = SimpleNamespace(  # the part of the loop's state the download handler reads
-        gui=SimpleNamespace(
-            export=panel, jobs=SimpleNamespace(submit=lambda *a, **k: submitted.append(k["tag"])), set_status=print
-        ),
-        demo_id=SAMPLE,
-        stored=SimpleNamespace(
-            recording_id=SAMPLE,
-            result_id="r1",
-            result=SimpleNamespace(
-                config=SimpleNamespace(rho_min=0.005, rho_max=0.025, lam=1e-5, constraint=SimpleNamespace(value="ball"))
-            ),
-        ),
+    stored = SimpleNamespace(
+        recording_id=SAMPLE, result_id="r1", export=SimpleNamespace(time_law=SimpleNamespace(value="scaled"), speed=0.1)
+    )
+    loop = SimpleNamespace(  # the part of the loop the download handler reads
+        export=panel,
+        jobs=SimpleNamespace(submit=lambda kind, job, tag: submitted.append((kind, tag))),
+        results=SimpleNamespace(demo_id=SAMPLE, stored=stored),
         studio=None,
+        set_status=print,
     )
     panel.rate.value = value
     click(SimpleNamespace(client="tab"))
     (request,) = intents.take()[1]
     assert request.fmt == "csv" and request.client == "tab" and (request.rate_hz == value or math.isnan(value))
-    Results.download(loop, request.fmt, request.rate_hz, request.client)
+    Exports(loop).download(request)
     assert panel.message.content == message and submitted == []
-    for good, suffix in ((250, "_250Hz_trajectory.csv"), (0, "_cylinder_trajectory.csv")):
-        Results.download(loop, "csv", good, "tab")
-        client, name = submitted.pop()
-        assert client == "tab" and name.endswith(suffix.replace("cylinder", "ball")), name
+    for good in (250, 0, ""):
+        panel.rate.value = good
+        click(SimpleNamespace(client="tab"))
+        (request,) = intents.take()[1]
+        Exports(loop).download(request)
+        assert submitted.pop() == ("download", "tab")
 
 
 def test_dragging_the_rho_min_slider_re_optimizes_without_enter(studio_gui):

@@ -81,11 +81,15 @@ class Execute:
 
 @dataclass(frozen=True)
 class Download:
-    """Send one tab a file of the shown optimization (format suffix, rate or None for the demonstration's times)."""
+    """Send one tab a file of the shown optimization: format suffix, the rate field (0 or empty: the timing's own
+    samples), the time law and the speed field; ``confirmed``: over the limits, the user said download anyway."""
 
     fmt: str
-    rate_hz: float | None
+    rate_hz: Any
     client: Any
+    time_law: str | None = None
+    speed: Any = None
+    confirmed: bool = False
 
 
 @dataclass(frozen=True)

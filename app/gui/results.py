@@ -1,14 +1,12 @@
-"""The recording shown and its optimizations: loading, live re-optimization, drawing, history, exports.
+"""The recording shown and its optimizations: loading, live re-optimization, drawing, history.
 
 Owned by the GUI loop (:class:`app.gui.studio_gui.StudioGui`): every method runs in its thread.
 What reads files or computes for long runs in a worker and comes back as an outcome: loading a
-recording (``load``), optimizing it (``optimize``, newest wins: :mod:`app.gui.optimizing`) and
-preparing a download (``download``).
+recording (``load``) and optimizing it (``optimize``, newest wins: :mod:`app.gui.optimizing`).
 """
 
 from __future__ import annotations
 
-import json
 import logging
 from dataclasses import dataclass, replace
 
@@ -20,9 +18,7 @@ from app.gui.optimizing import Job, LiveOptimization, same_config
 from app.gui.parameters import ParameterError, config_parameters, panel_config, panel_values
 from app.gui.plots import PlotSet
 from app.gui.result_view import ResultView, frame_points, out_of_reach
-from app.gui.use_panels import checked_rate
 from app.gui.worker import Outcome
-from app.selection import result_file_name
 from app.splines import OptimizationConfig
 
 __all__ = ["GUI_TIME_BUDGET_S", "Loaded", "Results"]
@@ -341,39 +337,6 @@ class Results:
             "|---|---|---|---|---|---|---|---|---|\n"
         )
         self.gui.history.table.content = header + rows if results else ""
-
-    # ------------------------------------------------------------ export
-
-    def download(self, fmt: str, rate_value, client) -> None:
-        message = self.gui.export.message
-        try:
-            rate = checked_rate(rate_value)
-        except TeachingError as error:
-            message.content = f"**Refused:** {error}"
-            return
-        if self.demo_id is None or self.stored is None or client is None:
-            message.content = "**Nothing to export yet:** optimize a recording first."
-            return
-        stored, studio = self.stored, self.studio
-        rec, result_id = stored.recording_id, stored.result_id
-        exporters = {  # format -> (file suffix, whether the rate applies, the bytes)
-            "csv": ("trajectory.csv", True, lambda: studio.trajectory_csv(rec, rate, True, result_id).encode()),
-            "mcap": ("trajectory.mcap", True, lambda: studio.trajectory_mcap(rec, rate, result_id)),
-            "json": ("report.json", False, lambda: json.dumps(studio.report(rec, result_id), indent=2).encode()),
-        }
-        suffix, rated, job = exporters[fmt]
-        name = result_file_name(stored, suffix, rate if rated else None)
-        message.content = f"Preparing `{name}`..."
-        self.gui.jobs.submit("download", job, tag=(client, name))
-
-    def downloaded(self, outcome: Outcome) -> None:
-        client, name = outcome.tag
-        if outcome.error is not None:
-            self.gui.export.message.content = f"**Not exported:** {outcome.error}"
-            self.gui.set_status(f"{self.demo_id}: export refused: {outcome.error}")
-        else:
-            client.send_file_download(name, outcome.value, save_immediately=True)  # one click, one download
-            self.gui.export.message.content = f"Downloaded `{name}`."
 
 
 def _history_label(k: int, stored) -> str:

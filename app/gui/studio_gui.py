@@ -26,11 +26,10 @@ import threading
 import time
 from collections.abc import Callable
 
-import numpy as np
-
 from app.errors import TeachingError
 from app.gui import panels, use_panels
 from app.gui import requests as ask
+from app.gui.exporting import Exports
 from app.gui.live_panel import build_live_panel
 from app.gui.motion import LIVE_SOURCE, Motion
 from app.gui.results import Results
@@ -38,6 +37,7 @@ from app.gui.robot_view import RobotView
 from app.gui.scene import wxyz_from_matrix
 from app.gui.snapshot import SceneSnapshot
 from app.gui.state import Intents
+from app.gui.stiffness import StiffnessReader
 from app.gui.worker import Outcome, Worker
 from app.robot import PandaModel
 from app.studio import Studio
@@ -69,9 +69,6 @@ class StudioGui:
         self.tick_seconds = 0.0
         self.status = "ready"
         self._ticks = 0
-        self._source = "slider"  # the stiffness source of the last tick
-        self._stiffness = 0.0
-        self._sources: dict[str, Callable[[], float | None]] = {}  # stiffness sources besides slider and replay
         self._snapshot = SceneSnapshot()
         outcomes: queue.Queue[Outcome] = queue.Queue()
         self._outcomes = outcomes
@@ -89,7 +86,7 @@ class StudioGui:
             ask.PanelValues: lambda r: self.results.parameters(r.values, apply=False),
             ask.Execute: lambda r: self.motion.start_execution(r.which),
             ask.Cancel: lambda r: self.results.cancel(),
-            ask.Download: lambda r: self.results.download(r.fmt, r.rate_hz, r.client),
+            ask.Download: self.exports.download,
             ask.ResetHand: lambda r: self.motion.hand_to_tool(),
             ask.Frame: lambda r: self.results.frame(r.client),
             ask.Seek: lambda r: setattr(self.replay, "time", r.seconds),
@@ -105,11 +102,11 @@ class StudioGui:
         self._outcome_handlers: dict[str, Callable[[Outcome], None]] = {
             "optimize": self.results.optimized,
             "load": self.results.loaded,
-            "replay": self._replay_loaded,
+            "replay": self.sigma.replay_loaded,
             "lists": self._lists_loaded,
             "save": self.motion.saved,
             "execute": lambda o: self.motion.finish_execution(o, TICK_S),
-            "download": self.results.downloaded,
+            "download": self.exports.downloaded,
             "live": self._live_done,
         }
         studio.listeners.append(self._on_studio_event)
@@ -123,8 +120,6 @@ class StudioGui:
     # ---------------------------------------------------------------- composition
 
     def _build(self) -> None:
-        from app.gui.replay import Replay
-
         gui = self.server.gui
         gui.configure_theme(control_width="medium", show_share_button=False, show_logo=False)
         gui.set_panel_label("Teaching studio")
@@ -135,7 +130,8 @@ class StudioGui:
         p, R = self.motion.sim.tool_pose()
         self.robot.build(self.motion.sim.q, p, wxyz_from_matrix(R))
         panels.bind_hand(self.robot.hand, self.intents)
-        self.replay = Replay(self.studio)
+        self.sigma = StiffnessReader(self)
+        self.replay = self.sigma.replay
         self.help = panels.help_panel(gui, self.intents)
         self._labels: dict[str, str] = {}  # recording id -> the name the menus show
         self._ids: dict[str, str] = {}  # and back
@@ -155,6 +151,7 @@ class StudioGui:
         self.guide = use_panels.guide_panel(gui, self.intents)
         self.export = use_panels.export_panel(gui, self.intents)
         self.results = Results(self)
+        self.exports = Exports(self)
 
     def add_stiffness_source(self, name: str, read: Callable[[], float | None]) -> None:
         """Offer another stiffness source in the Stiffness panel (call while building, before the loop runs).
@@ -164,8 +161,8 @@ class StudioGui:
             read: called by the loop each tick; sigma in [0, 1], or None when it has no data (the slider's
                 value is used then).
         """
-        self._sources[name] = read
-        self.stiffness.source.options = [*panels.STIFFNESS_SOURCES, *self._sources]
+        self.sigma.sources[name] = read
+        self.stiffness.source.options = [*panels.STIFFNESS_SOURCES, *self.sigma.sources]
 
     def _live_action(self, name: str, run: Callable[[], None]) -> None:
         self.intents.request(ask.LiveAction(name, run))
@@ -260,12 +257,12 @@ class StudioGui:
                     break
                 self._isolated(self._outcome_handlers[outcome.kind], outcome)
             if elapsed is not None:
-                self._stiffness = self._read_stiffness(intents, elapsed)
+                stiffness = self.sigma.read(intents, elapsed)
             self.results.maybe_optimize(float(intents["stiffness"]))
             if elapsed is not None:
-                self.motion.step(intents, self._stiffness, elapsed, self._ticks)
+                self.motion.step(intents, stiffness, elapsed, self._ticks)
                 self.robot.update(self.motion.q_display)
-                self._show_gauge(intents)
+                self.sigma.show(intents, self._ticks)
                 self.live.refresh()
                 self.updates += 1
         if elapsed is not None and self.results.details_due:
@@ -331,51 +328,11 @@ class StudioGui:
             self.recording.dropdown.options = [*others, self.label_of(recording_id)]
 
     def _live_take(self) -> bool:
-        return self._source == LIVE_SOURCE and self.live.stiffness() is not None
+        return self.sigma.source == LIVE_SOURCE and self.live.stiffness() is not None
 
     def _live_done(self, outcome: Outcome) -> None:
         if outcome.error is not None:
             self.set_status(f"live sEMG {outcome.tag}: {outcome.error}")
-
-    # ---------------------------------------------------------------- stiffness
-
-    def _read_stiffness(self, intents: dict, elapsed: float) -> float:
-        self._source = intents["source"]
-        if intents["source"] in self._sources:
-            sigma = self._sources[intents["source"]]()
-            return float(intents["stiffness"]) if sigma is None else float(np.clip(sigma, 0.0, 1.0))
-        if intents["source"] != "sEMG replay":
-            return float(intents["stiffness"])
-        file = self.id_of(intents["replay_file"])
-        if self.replay.want(file):
-            self.loader.submit("replay", lambda: self.replay.load(file), tag=file)
-        sigma = self.replay.stiffness(file, intents["replay_playing"], elapsed)
-        return float(intents["stiffness"]) if sigma is None else sigma
-
-    def _show_gauge(self, intents: dict) -> None:
-        """The stiffness bar: its value, its number and its colour on the precision scale; the replay's position."""
-        sigma, gauge = self._stiffness, self.stiffness.gauge
-        if gauge.value != round(100.0 * sigma, 1):
-            gauge.value = round(100.0 * sigma, 1)
-            gauge.color = "blue" if sigma < 1 / 3 else ("yellow" if sigma < 2 / 3 else "red")
-            word = "relaxed" if sigma < 1 / 3 else ("intermediate" if sigma < 2 / 3 else "stiff")
-            self.stiffness.gauge_text.content = f"sigma = {sigma:.2f} ({word})"
-        if self._ticks % 10 == 0 and intents["source"] == "sEMG replay" and self.replay.t is not None:
-            position = round(self.replay.time, 1)
-            if self.stiffness.seek.value != position:
-                self.stiffness.seek.value = position  # the loop's write: no Seek request comes back
-            if intents["replay_playing"]:
-                self.set_status(
-                    f"replaying the sEMG of {self.replay.file}: {position:.1f} of {self.replay.duration:.0f} s"
-                )
-
-    def _replay_loaded(self, outcome: Outcome) -> None:
-        if outcome.error is not None:
-            self.set_status(f"sEMG replay of {outcome.tag}: {outcome.error}")
-            return
-        self.replay.loaded(outcome.value)
-        self.stiffness.seek.max = self.replay.duration
-        self.set_status(f"replaying the sEMG of {outcome.tag} ({self.replay.duration:.0f} s): press Play")
 
     # ---------------------------------------------------------------- status
 

@@ -13,12 +13,24 @@ from app.gui import requests as ask
 from app.gui.guidance import GUIDE_LAWS
 from app.gui.panels import from_user
 from app.gui.state import Intents
+from app.parameters import specs
+from app.robot import TIME_LAWS, ExportConfig
 from app.splines import RATE
 
-__all__ = ["EXPORT_FORMATS", "checked_rate", "execute_panel", "export_panel", "guide_panel"]
+__all__ = [
+    "EXPORT_FORMATS",
+    "checked_rate",
+    "checked_speed",
+    "execute_panel",
+    "export_panel",
+    "guide_panel",
+    "limits_html",
+]
 
 # Export formats offered in the panel: label -> the suffix the Studio exports (a new format is one line).
 EXPORT_FORMATS = {"trajectory CSV": "csv", "trajectory MCAP (ROS 2)": "mcap", "report JSON": "json"}
+SPEED = next(s for s in specs(ExportConfig) if s.name == "speed")
+_DEFAULT_LAW = next(s for s in specs(ExportConfig) if s.name == "time_law").default
 
 
 def execute_panel(gui, intents: Intents) -> SimpleNamespace:
@@ -71,33 +83,101 @@ def guide_panel(gui, intents: Intents) -> SimpleNamespace:
 
 
 def export_panel(gui, intents: Intents) -> SimpleNamespace:
-    """Download the current optimization: format and rate chosen here, the download starts at once."""
+    """Download the current optimization: format, time law, speed and rate chosen here.
+
+    The fields are text, never clamped: the loop checks them with the page's messages. A download
+    over the Panda's limits asks first: *Download anyway* or *Use the scaled law*.
+    """
     with gui.add_folder("Export", expand_by_default=False):
         fmt = gui.add_dropdown("Format", list(EXPORT_FORMATS), hint="What to download.")
-        rate = gui.add_number(
-            "Rate [Hz] (0 = as recorded)",
-            0,
-            min=0,
-            max=RATE.high,
-            step=1,
-            hint=f"Sample the trajectory at this rate, {RATE.range_text()}; 0 keeps the demonstration's own times.",
+        law = gui.add_dropdown(
+            "Time law",
+            list(TIME_LAWS),
+            initial_value=str(_DEFAULT_LAW),
+            hint="demonstration: its own times; scaled: slowed into the Panda's limits; time-optimal: as fast as "
+            "the limits allow; constant-speed: the tool at the speed below.",
+        )
+        speed = gui.add_text(
+            "Speed [m/s]", "", hint=f"constant-speed only: {SPEED.range_text()}; empty: {SPEED.default:g}."
+        )
+        rate = gui.add_text(
+            "Rate [Hz]",
+            "",
+            hint=f"Sample the trajectory at this rate, {RATE.range_text()}; 0 or empty: the timing's own samples.",
         )
         download = gui.add_button("Download", hint="The file name carries the settings it was computed with.")
+        limits = gui.add_html("")
+        anyway = gui.add_button("Download anyway", visible=False, color="red", hint="Over the Panda's limits.")
+        scaled = gui.add_button("Use the scaled law", visible=False, hint="Slowed until every limit holds.")
         message = gui.add_markdown("")
 
     @download.on_click
     def _(event) -> None:
-        intents.request(ask.Download(EXPORT_FORMATS[fmt.value], rate.value, event.client))
+        intents.request(ask.Download(EXPORT_FORMATS[fmt.value], rate.value, event.client, law.value, speed.value))
 
-    return SimpleNamespace(format=fmt, rate=rate, message=message)
+    @anyway.on_click
+    def _(event) -> None:
+        intents.request(ask.Download(EXPORT_FORMATS[fmt.value], rate.value, event.client, law.value, speed.value, True))
+
+    @scaled.on_click
+    def _(event) -> None:
+        intents.request(ask.Download(EXPORT_FORMATS[fmt.value], rate.value, event.client, "scaled", "", True))
+
+    return SimpleNamespace(
+        format=fmt, law=law, speed=speed, rate=rate, message=message, limits=limits, anyway=anyway, scaled=scaled
+    )
+
+
+def checked_speed(text) -> float | None:
+    """The constant-speed law's speed of the panel's field (None for empty: the default)."""
+    if text is None or str(text).strip() == "":
+        return None
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"speed must be a number in {SPEED.range_text()}, got {str(text)[:20]!r}") from None
+    SPEED.check(value)
+    return value
+
+
+def limits_html(report: dict) -> str:
+    """The limit ratios of an export's report, red above 1, with the limiting quantity and joint."""
+    rows = []
+    for key, value in (report.get("limit_ratios") or {}).items():
+        if value is None:
+            continue
+        style = ' style="color:#c62828;font-weight:bold"' if value > 1 else ""
+        rows.append(f"<tr{style}><td>{key.replace('_', ' ')}</td><td>{value:.2f}x</td></tr>")
+    limiting = report.get("limiting")
+    if limiting:
+        joint = f" of joint {limiting['joint']}" if limiting.get("joint") else ""
+        colour = "#c62828" if limiting["ratio"] > 1 else "inherit"
+        head = (
+            f'<b style="color:{colour}">{limiting["quantity"].replace("_", " ")}{joint}: '
+            f"{limiting['ratio']:.2f}x its limit</b>"
+        )
+    else:
+        head = "<b>no joints (out of the Panda's reach)</b>"
+    law = f"{report.get('time_law')}, {report.get('duration_s', 0):.1f} s"
+    return f'<div style="font-size:0.8em">{law}: {head}<table>{"".join(rows)}</table></div>'
 
 
 def checked_rate(value) -> float | None:
-    """The export rate of the panel's field: None for 0 (the demonstration's own times), else a valid rate.
+    """The export rate of the panel's field: None for 0 or empty (the timing's own samples), else a valid rate.
 
     Raises:
         InvalidParameterError: the rate is not 0 and outside RATE, with the valid range.
     """
+    if isinstance(value, str):
+        if value.strip() == "":
+            return None
+        try:
+            value = float(value)
+        except ValueError:
+            raise InvalidParameterError(
+                f"rate must be a number in {RATE.range_text()}, got {value[:20]!r} "
+                "(or 0 for the demonstration's own times)"
+            ) from None
     if value == 0:
         return None
     try:
