@@ -211,11 +211,11 @@ def _core_ms(gui) -> float:
     return 1e3 * CORE.get(id(gui.result), float("nan"))
 
 
-def _long_take(folder: Path, n: int) -> str:
+def _long_take(folder: Path, n: int, samples: Path) -> str:
     """The sample resampled to n samples (its own stiffness column, no sEMG): a long take."""
     from app.io import parse_demonstration_csv
 
-    demo = parse_demonstration_csv((ROOT / "recordings" / f"{SAMPLE}.csv").read_text())
+    demo = parse_demonstration_csv((samples / f"{SAMPLE}.csv").read_text())
     t = np.linspace(demo.t[0], demo.t[-1], n)
     position = np.stack([np.interp(t, demo.t, demo.position[:, k]) for k in range(3)], axis=1)
     long = Demonstration(t=t, position=position, stiffness=np.interp(t, demo.t, demo.stiffness))
@@ -320,12 +320,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[6000, 57000])
     parser.add_argument("--moves", type=int, default=12, help="slider moves timed per face and size")
+    parser.add_argument(
+        "--samples",
+        type=Path,
+        default=ROOT / "recordings",
+        help="the folder of the sample files (e.g. an older version of the sample, to compare)",
+    )
     args = parser.parse_args()
     import uvicorn
 
     folder = Path(tempfile.mkdtemp(prefix="studio-bench-"))
     for name in FILES:
-        shutil.copy(ROOT / "recordings" / name, folder / name)
+        shutil.copy(args.samples / name, folder / name)
     studio = Studio.open(folder)
     studio.set_calibration_from_semg((folder / FILES[2]).read_text(), persist=False)
     _time_the_core(studio.optimizer)
@@ -342,7 +348,7 @@ def main() -> None:
     events = EventStream(base)
     recordings = {}
     for n in args.sizes:
-        recordings[n] = SAMPLE if n == 6000 else _long_take(folder, n)
+        recordings[n] = SAMPLE if n == 6000 else _long_take(folder, n, args.samples)
     print(f"Slider to spline (today, main 9e048df: median {TODAY['median_ms']} ms, max {TODAY['max_ms']} ms; "
           "goals: median <= 30 / p95 <= 60 ms at 6,000 samples, <= 60 / <= 120 ms at 57,000)")  # fmt: skip
     rng = np.random.default_rng(0)

@@ -244,9 +244,16 @@ class StudioGui:
         self._ticks += 1
 
     def _pass(self, elapsed: float | None) -> None:
-        """Answer the requests and outcomes; on a tick (``elapsed`` given) also step and redraw."""
+        """Answer the requests and outcomes; on a tick (``elapsed`` given) also step and redraw.
+
+        Three batches, each flushed at once (viser otherwise holds a batch up to a 60 Hz window): what
+        the requests and outcomes changed (a new spline), then the simulation's redraw, then the plots
+        and History of a result drawn before this pass.
+        """
         self.intents.wake.clear()
+        details_due = self.results.details_due
         intents, requests = self.intents.take()
+        answered = bool(requests)
         with self.server.atomic():
             for request in requests:
                 self._isolated(self._handlers[type(request)], request)
@@ -255,21 +262,24 @@ class StudioGui:
                     outcome = self._outcomes.get_nowait()
                 except queue.Empty:
                     break
+                answered = True
                 self._isolated(self._outcome_handlers[outcome.kind], outcome)
-            if elapsed is not None:
-                stiffness = self.sigma.read(intents, elapsed)
             self.results.maybe_optimize(float(intents["stiffness"]))
-            if elapsed is not None:
-                self.motion.step(intents, stiffness, elapsed, self._ticks)
-                self.robot.update(self.motion.q_display)
-                self.sigma.show(intents, self._ticks)
-                self.live.refresh()
-                self.updates += 1
-        if elapsed is not None and self.results.details_due:
-            # At the tick after the spline went out: plots and history in a batch of their own, so that
-            # computing them never delays sending the new spline.
+        if answered:
+            self.server.flush()
+        if elapsed is None:
+            return
+        with self.server.atomic():
+            stiffness = self.sigma.read(intents, elapsed)
+            self.motion.step(intents, stiffness, elapsed, self._ticks)
+            self.robot.update(self.motion.q_display)
+            self.sigma.show(intents, self._ticks)
+            self.live.refresh()
+            self.updates += 1
+        if details_due and self.results.details_due:  # never in the pass that drew the spline
             with self.server.atomic():
                 self.results.show_details()
+            self.server.flush()
 
     def _isolated(self, handle, item) -> None:
         """Handle one request or outcome; a failure is reported and never drops the others of the pass."""
