@@ -370,7 +370,7 @@ def test_the_export_panel_refuses_a_bad_rate_with_the_valid_range(value, message
 
 def test_dragging_the_rho_min_slider_re_optimizes_without_enter(studio_gui):
     """Slider moves sent as a browser sends them (no Enter, no form submit) redraw the spline with the newest value;
-    the demonstration is not sent again, and a fast drag runs fewer optimizations than it sent values."""
+    the demonstration is not sent again, and a drag never runs more than one optimization per value."""
     gui, port = studio_gui
     wait_for(lambda: "playing" not in gui.status, timeout=120, what="a playback to end")
     client = RawClient(port)
