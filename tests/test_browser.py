@@ -147,6 +147,7 @@ def test_canvas_renders_the_robot_beside_the_panel(page):
 
 def _drag(page, slider, fraction: float, frame=None) -> None:
     """Drag a slider with the mouse (press, move in steps, release) to ``fraction`` of its track; no Enter."""
+    slider.scroll_into_view_if_needed()
     box = slider.bounding_box()
     y = box["y"] + box["height"] / 2
     page.mouse.move(box["x"] + box["width"] * 0.5, y)
