@@ -10,7 +10,8 @@ import argparse
 import sys
 
 from app.errors import InvalidParameterError
-from app.parameters import ParameterSpec, specs
+from app.parameters import ParameterSpec, parse_number, specs
+from app.semg.filters import MAX_SEMG_RATE_HZ
 
 __all__ = [
     "PORT",
@@ -26,7 +27,7 @@ __all__ = [
 
 SEMG_RATE = ParameterSpec(
     name="semg_rate", default=None, help="rate of an sEMG file without a t column", unit="Hz", low=0.0, low_open=True,
-    flag="--semg-rate",
+    high=MAX_SEMG_RATE_HZ, flag="--semg-rate",
 )  # fmt: skip
 PORT = ParameterSpec(name="port", default=8000, help="a TCP port", low=1, high=65535)
 
@@ -46,7 +47,7 @@ def checked(spec: ParameterSpec):
             value = text
         else:
             try:
-                value = float(text)
+                value = parse_number(text)  # strict: "1_0" is not 10
             except ValueError:
                 value = text  # spec.check says what was expected
         try:

@@ -6,6 +6,7 @@ from app.lsl.config import LiveConfig
 from app.lsl.discovery import StreamDescription, StreamSelector
 from app.lsl.errors import StreamFormatError
 from app.semg import Calibration
+from app.semg.filters import MAX_SEMG_RATE_HZ
 
 __all__ = ["check_stream", "pick_channels"]
 
@@ -45,7 +46,7 @@ def check_stream(stream: StreamDescription, selector: StreamSelector, config: Li
 
     Raises:
         StreamFormatError: text samples, a type other than the selector's (``EMG`` by default) or a
-            nominal rate below ``config.min_rate_hz``.
+            nominal rate below ``config.min_rate_hz`` or above MAX_SEMG_RATE_HZ.
     """
     if stream.channel_format in _TEXT_FORMATS:
         raise StreamFormatError(
@@ -62,4 +63,9 @@ def check_stream(stream: StreamDescription, selector: StreamSelector, config: Li
         raise StreamFormatError(
             f"stream {stream.name!r} runs at {stream.rate_hz:g} Hz, below the {config.min_rate_hz:g} Hz the sEMG "
             "chain needs (1000 Hz is usual); raise the device's sampling rate"
+        )
+    if stream.rate_hz > MAX_SEMG_RATE_HZ:
+        raise StreamFormatError(
+            f"stream {stream.name!r} says it runs at {stream.rate_hz:g} Hz, above the {MAX_SEMG_RATE_HZ:g} Hz an "
+            "sEMG rate may have; set the device's nominal rate"
         )

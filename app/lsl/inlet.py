@@ -32,6 +32,7 @@ from app.lsl.status import Gap, LiveStatus
 from app.semg import Calibration, EmgChain, EmgChainConfig
 from app.semg import stiffness_at as resample_stiffness
 from app.semg.calibration import stiffness as stiffness_eq1
+from app.semg.filters import MAX_SEMG_RATE_HZ
 
 __all__ = ["LiveSemg", "StiffnessListener"]
 
@@ -383,15 +384,21 @@ class LiveSemg:
         t_all = np.concatenate(self._pending_t)
         if len(t_all) < 3 or t_all[-1] - t_all[0] < self.config.rate_estimate_s:
             return x[:0], t[:0]
-        rate = 1.0 / float(np.median(np.diff(t_all)))
-        if rate < self.config.min_rate_hz:
+        step = float(np.median(np.diff(t_all)))
+        rate = 1.0 / step if step > 0 else np.inf
+        if not self.config.min_rate_hz <= rate <= MAX_SEMG_RATE_HZ:  # the chain's range, checked here
             self._pending_t.clear()
             self._pending_x.clear()
+            where = (
+                f"below the {self.config.min_rate_hz:g} Hz the sEMG chain needs"
+                if rate < self.config.min_rate_hz
+                else f"above the {MAX_SEMG_RATE_HZ:g} Hz an sEMG rate may have (are its timestamps in seconds?)"
+            )
             with self._lock:
                 self._warning_at = self._pylsl.local_clock()
                 self._warning = (
-                    f"stream {self.stream.name!r} sends samples at about {rate:.0f} Hz (irregular rate), below the "
-                    f"{self.config.min_rate_hz:g} Hz the sEMG chain needs; its samples are not used"
+                    f"stream {self.stream.name!r} sends samples at about {rate:.6g} Hz (irregular rate), {where}; "
+                    "its samples are not used"
                 )
             return x[:0], t[:0]
         with self._lock:

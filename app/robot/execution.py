@@ -24,6 +24,7 @@ from scipy.spatial.transform import Rotation
 from app.errors import InvalidParameterError
 from app.robot.kinematics import trajectory_ik
 from app.robot.model import JOINT_DAMPING, PandaModel
+from app.splines.sampling import MAX_EXPORT_ROWS
 
 __all__ = [
     "FRANKA_DAMPING",
@@ -129,14 +130,25 @@ def execute_joint_trajectory(
         t: Shape (n,), sample times [s], increasing.
         q_samples: Shape (n, 7), joint positions [rad].
         controller: default: the Panda's joint impedance controller with Franka's example gains.
+
+    Raises:
+        InvalidParameterError: fewer than 4 samples, or more than MAX_EXPORT_ROWS physics steps (refused
+            before anything is allocated).
     """
     import mujoco
 
     controller = controller or JointImpedanceController()
+    t = np.asarray(t, dtype=float)
     if len(t) < 4:
         raise InvalidParameterError(f"a trajectory needs at least 4 samples to execute, got {len(t)}")
-    spline = scipy.interpolate.CubicSpline(t, q_samples, axis=0, bc_type="not-a-knot")
     dt = model.timestep
+    steps = (t[-1] - t[0]) / dt
+    if not steps <= MAX_EXPORT_ROWS:  # the physics steps, counted before anything is allocated
+        raise InvalidParameterError(
+            f"the trajectory lasts {t[-1] - t[0]:.4g} s: {steps:.4g} physics steps of {dt * 1e3:g} ms, more than the "
+            f"{MAX_EXPORT_ROWS} an execution may take ({MAX_EXPORT_ROWS * dt:g} s); execute a shorter trajectory"
+        )
+    spline = scipy.interpolate.CubicSpline(t, q_samples, axis=0, bc_type="not-a-knot")
     times = np.arange(t[0], t[-1] + 0.5 * dt, dt)
     q_ref, v_ref, a_ref = spline(times), spline(times, 1), spline(times, 2)
     data = mujoco.MjData(model.mj_model)
