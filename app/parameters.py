@@ -9,12 +9,31 @@ configuration calls in ``__post_init__``.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import MISSING, dataclass, field, fields
 from typing import Any
 
 from app.errors import InvalidParameterError
 
-__all__ = ["ParameterSpec", "check_bounds", "describe", "from_mapping", "parameter", "specs"]
+__all__ = ["ParameterSpec", "check_bounds", "describe", "from_mapping", "parameter", "parse_number", "specs"]
+
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
+
+
+def parse_number(value: Any) -> float:
+    """A number from a value or its text, strictly: ASCII digits, one sign, '.', an exponent (Python's
+    float() also reads "1_0" as 10, other scripts' digits and surrounding spaces).
+
+    Raises:
+        TypeError, ValueError: not a number (True and False are not numbers either).
+    """
+    if isinstance(value, bool):
+        raise TypeError("a bool is not a number")
+    if isinstance(value, str):
+        if len(value) > 100 or not _NUMBER.fullmatch(value.strip()):
+            raise ValueError(f"not a number: {value[:40]!r}")
+        return float(value)
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -68,9 +87,7 @@ class ParameterSpec:
         valid = self.range_text()
         kind, finite = (f"{text} {valid}".rstrip() for text in (self.kind(), "a finite number"))
         try:
-            if isinstance(value, bool):  # True is not a number, whatever Python says
-                raise TypeError
-            number = float(value)
+            number = parse_number(value)  # strict: True, "1_0" and other scripts' digits are not numbers
         except (TypeError, ValueError):
             shown = repr(value[:40]) if isinstance(value, str) else str(value)[:40]
             raise InvalidParameterError(f"{self.key} must be {kind}, got {shown}") from None

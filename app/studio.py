@@ -18,33 +18,45 @@ Who owns what (threads):
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import json
 import logging
 import multiprocessing
+import os
 import secrets
 import threading
 import time
+from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
 
 from app.errors import BudgetExceededError, BusyError, SignalError, StorageError, TeachingError
-from app.io import parse_demonstration_csv, parse_semg_csv, trajectory_csv, write_json
+from app.io import parse_demonstration_csv, parse_semg_csv, write_json
+from app.io.report import trajectory_csv_chunks
+from app.io.semg import MissingRateError, check_calibration_length
 from app.lsl import LiveLink
 from app.recordings import NotFoundError, Recording, RecordingStore
-from app.robot import ExportConfig, Placement, RobotTrajectory, robot_trajectory
+from app.results import ORIGINS, ByteCache, ResultStore
+from app.robot import ExportConfig, Placement, RobotTrajectory
+from app.robot.trajectory import TimedPath, check_export_size, joint_path, path_bytes, timed_path
 from app.selection import SharedSelection
 from app.semg import Calibration, CalibrationResult, calibrate, semg_stiffness_for_demonstration
 from app.splines import Demonstration, OptimizationConfig, OptimizationResult, TrajectoryOptimizer
 
-__all__ = ["CALIBRATION_FILE", "StoredResult", "Studio"]
+__all__ = ["CALIBRATION_FILE", "Export", "StoredResult", "Studio"]
 
 log = logging.getLogger(__name__)
 
 CALIBRATION_FILE = "calibration.json"  # the current calibration, in the user's recordings folder
-HISTORY_LENGTH = 20  # optimizations kept per recording
-EXPORTS_KEPT = 16  # robot trajectories (and their CSV / MCAP files) kept in memory
+TIMED_BYTES = 256 * 2**20  # joint paths (the IK per result) and timed paths (per time law) kept, each at most
+EXPORTS_BYTES = 256 * 2**20  # export files (CSV, MCAP) kept in memory
+EXPORT_KEPT_BYTES = 16 * 2**20  # a larger export is written on the fly, a block of rows at a time, never kept
+EXPORT_WAIT_S = 30.0  # an export waits at most this long for a free slot (the optimizations' slots)
+_CSV_ROW_BYTES = 20  # bytes per value of a trajectory CSV row (%.17g and a comma), for the size estimate
 
 
 @dataclass(frozen=True)
@@ -59,6 +71,7 @@ class StoredResult:
         seconds: how long it took, waiting included [s].
         export: the time law and speed asked with it (its exports use them; the placement is the
             recording's current one).
+        origin: who asked for it: ``"api"`` (an HTTP caller) or ``"scene"`` (the 3D scene).
     """
 
     result_id: str
@@ -67,10 +80,17 @@ class StoredResult:
     created: str
     seconds: float
     export: ExportConfig = ExportConfig()
+    origin: str = "api"
 
     def report(self) -> dict:
-        """The report JSON (docs/formats.md) with this result's identity."""
-        return self.result.report() | {"result_id": self.result_id, "recording_id": self.recording_id}
+        """The report JSON (docs/formats.md) with this result's identity and the export asked with it
+        (``export``: time law, speed; the export's figures come with report.json and the downloads)."""
+        report = self.result.report()
+        report["J2"] = _roughness(report["J2"])
+        if isinstance(report.get("orientation"), dict):
+            report["orientation"]["J2"] = _roughness(report["orientation"]["J2"])
+        asked = {"time_law": self.export.time_law.value, "speed": self.export.speed}
+        return report | {"result_id": self.result_id, "recording_id": self.recording_id, "export": asked}
 
     def summary(self) -> dict:
         """One row of the optimization history."""
@@ -84,10 +104,16 @@ class StoredResult:
             "constraint": config.constraint.value,
             "n_control_points": position.spline.n_control_points,
             "max_violation_ratio": position.max_violation_ratio,
-            "J2": position.J2,
+            "J2": _roughness(position.J2),
             "seconds": self.seconds,
             "compute_seconds": self.result.compute_seconds,
+            "origin": self.origin,
         }
+
+
+def _roughness(j2: float) -> float:
+    """J2 as shown: an integral of a square is >= 0, so a rounding residue below 0 (-2e-15) shows as 0."""
+    return max(float(j2), 0.0)
 
 
 class Studio:
@@ -108,8 +134,10 @@ class Studio:
         self._calibration: CalibrationResult | Calibration | None = None
         self._saved_body: dict | None = None  # the JSON of a calibration loaded from disk
         self._calibration_version = 0  # bumped by each new calibration (sEMG stiffness is kept per version)
-        self._history: dict[str, list[StoredResult]] = {}
-        self._exports: dict[tuple, object] = {}  # (recording, result, export, kind) -> trajectory, CSV or MCAP
+        self._results = ResultStore()  # every result by id: callers' kept >= 10 min, the scene's apart
+        self._paths = ByteCache(TIMED_BYTES, path_bytes)  # (recording, result, placement, joints) -> the IK's path
+        self._timed = ByteCache(TIMED_BYTES, lambda timed: timed.nbytes)  # (recording, result, timing) -> TimedPath
+        self._files = ByteCache(EXPORTS_BYTES, len, EXPORT_KEPT_BYTES)  # (..., rate, kind) -> CSV or MCAP bytes
         self._placements: dict[str, Placement] = {}  # placements of read-only samples (not saved)
         self._generation: dict[str, int] = {}  # bumped on delete: late results of a deleted recording are dropped
         self._slots = threading.BoundedSemaphore(max_running)
@@ -184,7 +212,8 @@ class Studio:
             mains_hz: 50 or 60.
             persist: save it (atomically) as the calibration used after a restart.
         """
-        recording = parse_semg_csv(text, rate_hz)
+        recording = _parse(functools.partial(parse_semg_csv, rate_hz=rate_hz), text)  # a large file: in a child
+        check_calibration_length(recording)
         result = calibrate(recording.signal, recording.rate_hz, mains_hz)
         if rate_hz is not None and recording.timed:
             note = (
@@ -218,7 +247,12 @@ class Studio:
         """Validate and store an uploaded demonstration (and its sEMG)."""
         demo = _parse(parse_demonstration_csv, demonstration_text)  # validates before anything is written
         if semg_text is not None:
-            recording = _parse(parse_semg_csv, semg_text)
+            try:
+                recording = _parse(parse_semg_csv, semg_text)
+            except MissingRateError:
+                raise SignalError(
+                    "the sEMG file has no t column; the sEMG of a recording needs one, on the demonstration's clock"
+                ) from None
             calibration = self.calibration
             if calibration is not None:
                 semg_stiffness_for_demonstration(demo, recording, calibration)  # validates alignment
@@ -265,8 +299,10 @@ class Studio:
         self.store.delete(recording_id)
         with self._lock:
             self._generation[recording_id] = self._generation.get(recording_id, 0) + 1
-            self._history.pop(recording_id, None)
-            self._exports = {k: v for k, v in self._exports.items() if k[0] != recording_id}
+            self._results.drop(recording_id)
+        self._paths.forget(lambda key: key[0] == recording_id)
+        self._timed.forget(lambda key: key[0] == recording_id)
+        self._files.forget(lambda key: key[0] == recording_id)
         self._notify("deleted", recording_id)
 
     def demonstration(self, recording_id: str, semg_alignment: str = "centred") -> Demonstration:
@@ -300,53 +336,72 @@ class Studio:
 
     # Optimizations ---------------------------------------------------------------------------
 
+    @contextlib.contextmanager
+    def _admission(self, budget_s: float, what: str):
+        """One of max_running slots, waited for at most budget_s among at most max_waiting others.
+
+        Raises:
+            BusyError: max_running jobs run and max_waiting wait already (at once, with Retry-After).
+            BudgetExceededError: no slot freed within budget_s.
+        """
+        if not self._admitted.acquire(blocking=False):
+            raise BusyError(
+                f"the studio is busy with other optimizations and exports; try {what} again in a moment", 2.0
+            )
+        try:
+            if not self._slots.acquire(timeout=budget_s):
+                raise BudgetExceededError(f"no slot for {what} became free within the time budget of {budget_s:g} s")
+            try:
+                yield
+            finally:
+                self._slots.release()
+        finally:
+            self._admitted.release()
+
     def optimize(
         self,
         recording_id: str,
         config: OptimizationConfig,
         export: ExportConfig | None = None,
         place: Placement | None = None,
+        origin: str = "api",
     ) -> StoredResult:
         """Optimize a recording on the bounded pool; the result becomes its latest.
+
+        Returns as soon as the splines are solved: the robot's part of the result (IK, time law, limit
+        ratios) is computed on its first export or report (:meth:`timed`), once per time law.
 
         Args:
             export: the time law and speed of this result's exports (default: the demonstration's timing).
             place: a new placement of the recording, saved with it before the optimization (None: unchanged).
+            origin: ``"api"`` (an HTTP caller: its result stays downloadable for at least 10 minutes) or
+                ``"scene"`` (the 3D scene's own optimizations, kept apart: they never evict a caller's).
 
         Raises:
             BusyError: max_running optimizations run and max_waiting wait already.
             BudgetExceededError: no slot freed, or the optimization did not finish, within the budget.
         """
+        if origin not in ORIGINS:
+            raise ValueError(f"origin must be one of {', '.join(ORIGINS)}, got {origin!r}")
         start = time.perf_counter()
         with self._lock:
             generation = self._generation.get(recording_id, 0)
         demo = self.demonstration(recording_id, config.semg_alignment)
         if place is not None:
             self.set_placement(recording_id, place)
-        if not self._admitted.acquire(blocking=False):
-            raise BusyError("the studio is busy with other optimizations; try again in a moment", 2.0)
-        try:
-            if not self._slots.acquire(timeout=config.time_budget_s):
-                raise BudgetExceededError(
-                    f"no optimization slot became free within the time budget of {config.time_budget_s:g} s"
-                )
+        with self._admission(config.time_budget_s, "the optimization"):
+            remaining = config.time_budget_s - (time.perf_counter() - start)
+            budgeted = replace(config, time_budget_s=max(remaining, 1e-3))
             try:
-                remaining = config.time_budget_s - (time.perf_counter() - start)
-                budgeted = replace(config, time_budget_s=max(remaining, 1e-3))
-                try:
-                    result = self.optimizer.optimize(demo, budgeted)
-                except BudgetExceededError as error:
-                    waited = config.time_budget_s - remaining
-                    if waited < 0.5:
-                        raise
-                    raise BudgetExceededError(
-                        f"{error} (of the time budget of {config.time_budget_s:g} s, {waited:.1f} s went by "
-                        "waiting for other optimizations to finish)"
-                    ) from error
-            finally:
-                self._slots.release()
-        finally:
-            self._admitted.release()
+                result = self.optimizer.optimize(demo, budgeted)
+            except BudgetExceededError as error:
+                waited = config.time_budget_s - remaining
+                if waited < 0.5:
+                    raise
+                raise BudgetExceededError(
+                    f"{error} (of the time budget of {config.time_budget_s:g} s, {waited:.1f} s went by "
+                    "waiting for other optimizations to finish)"
+                ) from error
         stored = StoredResult(
             result_id=secrets.token_hex(6),
             recording_id=recording_id,
@@ -354,35 +409,37 @@ class Studio:
             created=datetime.now(UTC).isoformat(timespec="milliseconds"),
             seconds=time.perf_counter() - start,
             export=export or ExportConfig(),
+            origin=origin,
         )
         with self._lock:
             if self._generation.get(recording_id, 0) != generation:
                 raise NotFoundError(f"recording {recording_id!r} was deleted while it was being optimized")
-            history = self._history.setdefault(recording_id, [])
-            history.append(stored)
-            del history[:-HISTORY_LENGTH]
+            self._results.add(stored, origin)
         self._notify("optimized", recording_id)
         return stored
 
     def history(self, recording_id: str) -> list[StoredResult]:
-        """The optimizations of a recording kept in memory, oldest first."""
+        """The latest optimizations of a recording (HISTORY_LENGTH at most, both origins), oldest first."""
         self.store.check_id(recording_id)
-        with self._lock:
-            return list(self._history.get(recording_id, ()))
+        return self._results.history(recording_id)
 
     def result(self, recording_id: str, result_id: str | None = None) -> StoredResult:
         """One optimization of a recording: the given id, or the latest (the last to finish)."""
-        history = self.history(recording_id)
+        self.store.check_id(recording_id)
         if result_id is not None:
-            for stored in history:
-                if stored.result_id == result_id:
-                    return stored
+            stored = self._results.get(recording_id, result_id)
+            if stored is not None:
+                return stored
             self.store.entry(recording_id)  # 404 for the recording first
-            raise NotFoundError(f"recording {recording_id!r} has no optimization {str(result_id)[:40]!r}")
-        if not history:
+            raise NotFoundError(
+                f"recording {recording_id!r} has no optimization {str(result_id)[:40]!r} (a result is kept at "
+                "least 10 minutes after it was made, and while it is among the recording's latest 20)"
+            )
+        stored = self._results.latest(recording_id)
+        if stored is None:
             self.store.entry(recording_id)  # 404 if the recording does not exist
-            raise NotFoundError(f"recording {recording_id!r} has not been optimized yet: POST .../optimize first")
-        return history[-1]
+            raise NotFoundError(f"recording {recording_id!r} has not been optimized yet: optimize it first")
+        return stored
 
     def latest(self, recording_id: str) -> OptimizationResult:
         """The latest optimization's trajectory."""
@@ -415,25 +472,94 @@ class Studio:
         values = {"rate_hz": base.rate_hz, "joints": base.joints} | overrides
         return ExportConfig(base.time_law, base.speed, base.placement, values["rate_hz"], values["joints"])
 
-    def _cached(self, stored: StoredResult, key: tuple, build):
-        key = (stored.recording_id, stored.result_id, *key)
-        with self._lock:
-            cached = self._exports.get(key)
-        if cached is not None:
-            return cached
-        value = build()
-        with self._lock:
-            if len(self._exports) > 3 * EXPORTS_KEPT:
-                self._exports.clear()
-            if stored in self._history.get(stored.recording_id, ()):  # not deleted meanwhile
-                self._exports[key] = value
-        return value
+    @staticmethod
+    def _timing_key(config: ExportConfig) -> tuple:
+        """What a timed path depends on: placement, time law (and speed, for constant-speed), joints."""
+        speed = config.speed if config.time_law.value == "constant-speed" else None
+        return (config.placement, config.time_law, speed, config.joints)
+
+    def timed(self, stored: StoredResult, config: ExportConfig) -> TimedPath:
+        """The robot's part of a result under a time law: computed once (inside the optimizations'
+        admission limit), then sampled at any rate.
+
+        Raises:
+            InvalidParameterError: the export is too large for its parameters (before any IK).
+            BusyError, BudgetExceededError: as :meth:`optimize`, when it must be computed.
+        """
+        key = (stored.recording_id, stored.result_id, *self._timing_key(config))
+        hit = self._timed.peek(key)
+        if hit is not None:
+            return hit
+        check_export_size(stored.result, config)  # from the parameters alone, before the IK
+        kept = lambda: self._results.contains(stored)  # noqa: E731 (a result deleted meanwhile keeps nothing)
+        path_key = (stored.recording_id, stored.result_id, config.placement, config.joints)
+
+        def build() -> TimedPath:
+            with self._admission(EXPORT_WAIT_S, "the export"):
+                path = self._paths.get(
+                    path_key, lambda: joint_path(stored.result, config.placement, config.joints), kept
+                )
+                return timed_path(stored.result, config, path=path)
+
+        return self._timed.get(key, build, kept)
+
+    def export(
+        self,
+        recording_id: str,
+        result_id: str | None,
+        kind: str,
+        rate_hz: float | None = None,
+        export: ExportConfig | None = None,
+    ) -> Export:
+        """One export of a result, found by one lookup: its report part, and the file (whole, or in blocks
+        for a large CSV).
+
+        Args:
+            kind: ``csv``, ``mcap`` or ``report`` (the report alone).
+            export: the time law, speed and placement (default: the result's, at the current placement).
+        """
+        return self.export_of(self.result(recording_id, result_id), kind, rate_hz, export)
+
+    def export_of(
+        self, stored: StoredResult, kind: str, rate_hz: float | None = None, export: ExportConfig | None = None
+    ) -> Export:
+        """:meth:`export` of a result already looked up (a request looks its result up once)."""
+        recording_id = stored.recording_id
+        config = self._export_config(stored, export, rate_hz=rate_hz)
+        check_export_size(stored.result, config)
+        timed = self.timed(stored, config)
+        report = timed.report(config.rate_hz)
+        if kind == "report":
+            return Export(stored, config, stored.report() | report, None, None)
+        key = (recording_id, stored.result_id, *self._timing_key(config), config.rate_hz, kind)
+        body = self._files.peek(key)
+        if body is not None:
+            return Export(stored, config, report, body, None)
+        if kind == "csv":
+            width = len(next(timed.blocks(config.rate_hz, rows=1))[0])
+            estimate = report["n_trajectory_samples"] * width * _CSV_ROW_BYTES
+            chunks = trajectory_csv_chunks(block[0] for block in timed.blocks(config.rate_hz))
+            if estimate > EXPORT_KEPT_BYTES:  # written while it is sent, a block of rows at a time
+                return Export(stored, config, report, None, chunks)
+            body = b"".join(chunks)
+        elif kind == "mcap":
+            from app.io.mcap import trajectory_mcap
+
+            trajectory = timed.trajectory(config.rate_hz)
+            metadata = {"recording_id": recording_id, "result_id": stored.result_id} | report
+            body = trajectory_mcap(
+                trajectory.columns, trajectory.joint_velocities, trajectory.joint_accelerations, metadata
+            )
+        else:
+            raise ValueError(f"unknown export kind {kind!r}")
+        self._files.put(key, body, lambda: self._results.contains(stored))
+        return Export(stored, config, report, body, None)
 
     def trajectory(
         self, recording_id: str, result_id: str | None = None, export: ExportConfig | None = None
     ) -> RobotTrajectory:
         """The robot-ready trajectory of an optimization (default the latest): placement, time law,
-        joints and limit ratios (app.robot.robot_trajectory).
+        joints and limit ratios (app.robot.robot_trajectory), sampled at the export's rate.
 
         Args:
             export: how to export; default: the time law and speed of the optimization, at the
@@ -441,12 +567,12 @@ class Studio:
         """
         stored = self.result(recording_id, result_id)
         config = self._export_config(stored, export)
-        return self._cached(stored, (config, "trajectory"), lambda: robot_trajectory(stored.result, config))
+        return self.timed(stored, config).trajectory(config.rate_hz)
 
     def report(self, recording_id: str, result_id: str | None = None, export: ExportConfig | None = None) -> dict:
         """The optimization report with the export's keys (time_law, duration_s, limit_ratios, ...)."""
-        stored = self.result(recording_id, result_id)
-        return stored.report() | self.trajectory(recording_id, stored.result_id, export).report()
+        rate = export.rate_hz if export is not None else None
+        return self.export(recording_id, result_id, "report", rate, export).report
 
     def trajectory_csv(
         self,
@@ -457,13 +583,11 @@ class Studio:
         export: ExportConfig | None = None,
     ) -> str:
         """The trajectory CSV of an optimization (default the latest), at the timing's samples or a rate."""
-        stored = self.result(recording_id, result_id)
-        config = self._export_config(stored, export, rate_hz=rate_hz, joints=joints)
-        return self._cached(
-            stored,
-            (config, "csv"),
-            lambda: trajectory_csv(self.trajectory(recording_id, stored.result_id, config).columns),
-        )
+        if not joints:
+            stored = self.result(recording_id, result_id)
+            export = self._export_config(stored, export, joints=False)
+        made = self.export(recording_id, result_id, "csv", rate_hz, export)
+        return (made.body if made.body is not None else b"".join(made.chunks)).decode("ascii")
 
     def trajectory_mcap(
         self,
@@ -473,37 +597,79 @@ class Studio:
         export: ExportConfig | None = None,
     ) -> bytes:
         """The trajectory as ROS 2 MCAP (JointTrajectory and Path) of an optimization (default the latest)."""
-        from app.io.mcap import trajectory_mcap
+        return self.export(recording_id, result_id, "mcap", rate_hz, export).body
 
-        stored = self.result(recording_id, result_id)
-        config = self._export_config(stored, export, rate_hz=rate_hz)
 
-        def build() -> bytes:
-            trajectory = self.trajectory(recording_id, stored.result_id, config)
-            metadata = {"recording_id": recording_id, "result_id": stored.result_id} | trajectory.report()
-            return trajectory_mcap(
-                trajectory.columns, trajectory.joint_velocities, trajectory.joint_accelerations, metadata
-            )
+@dataclass(frozen=True)
+class Export:
+    """One export of a result (:meth:`Studio.export`).
 
-        return self._cached(stored, (config, "mcap"), build)
+    Attributes:
+        stored: the result it comes from.
+        config: the export's time law, speed, placement, rate and joints.
+        report: the export's part of the report at this rate (the whole report for ``report``).
+        body: the file's bytes, or None when it is written in blocks.
+        chunks: the file's bytes a block of rows at a time (a large CSV), else None.
+    """
+
+    stored: StoredResult
+    config: ExportConfig
+    report: dict
+    body: bytes | None
+    chunks: Iterator[bytes] | None
 
 
 _PARSE_IN_PROCESS_CHARS = 4 * 2**20  # larger texts are parsed in a child process
 _PARSER: ProcessPoolExecutor | None = None
 _PARSER_LOCK = threading.Lock()
+_ORPHAN_POLL_S = 0.2  # how often the parser's child looks whether the studio is still there
+
+
+def _watch_parent(parent: int) -> None:
+    """In the parser's child: exit as soon as the studio that started it is gone (killed, even by SIGKILL).
+
+    A thread polls the parent's pid: when the parent dies, the child is re-parented and os.getppid()
+    changes. (PR_SET_PDEATHSIG would fire when the *thread* that spawned the child ends, and the
+    studio spawns it from a worker thread that may end while the studio runs.) Once the child is
+    gone, multiprocessing's resource tracker sees its pipe close and ends too.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(_ORPHAN_POLL_S)
+        os._exit(0)
+
+    if os.getppid() != parent:
+        os._exit(0)
+    threading.Thread(target=watch, name="studio-parent-watch", daemon=True).start()
 
 
 def _parse(parse, text: str):
     """parse(text), in a child process for large texts.
 
     Parsing millions of rows is Python work that holds the GIL; in a thread of this process it
-    would starve the server's event loop (the page and /api/health would stall for seconds).
+    would starve the server's event loop (the page and /api/health would stall for seconds). The
+    child ends with the studio (:func:`_watch_parent`).
     """
     global _PARSER
     if len(text) < _PARSE_IN_PROCESS_CHARS:
         return parse(text)
-    with _PARSER_LOCK:
-        if _PARSER is None:
-            _PARSER = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
-        pool = _PARSER
-    return pool.submit(parse, text).result()
+    for attempt in range(2):
+        with _PARSER_LOCK:
+            if _PARSER is None:
+                _PARSER = ProcessPoolExecutor(
+                    max_workers=1,
+                    mp_context=multiprocessing.get_context("spawn"),
+                    initializer=_watch_parent,
+                    initargs=(os.getpid(),),
+                )
+            pool = _PARSER
+        try:
+            return pool.submit(parse, text).result()
+        except BrokenProcessPool:  # the child was killed (out of memory, say): a new one, once
+            with _PARSER_LOCK:
+                if _PARSER is pool:
+                    _PARSER = None
+            if attempt:
+                raise StorageError("the file could not be parsed: its parser process ended; try again") from None
+    raise AssertionError("unreachable")

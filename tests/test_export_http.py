@@ -33,17 +33,18 @@ def _csv(text: str) -> dict[str, np.ndarray]:
 
 
 def test_time_optimal_export_over_http_is_within_limits_and_matches_its_mcap(client):
-    """optimize with time_law: the report's ratios <= 1; the CSV at 1 kHz is within the joint limits
+    """optimize with time_law, then its report: ratios <= 1; the CSV at 1 kHz is within the joint limits
     by finite differences; the MCAP holds the same joint samples."""
     rid = _upload(client, "tilted_welding_synthetic")
-    response = client.post(f"/api/recordings/{rid}/optimize", json={"time_law": "time-optimal"})
-    assert response.status_code == 200, response.text
+    optimized = client.post(f"/api/recordings/{rid}/optimize", json={"time_law": "time-optimal"})
+    assert optimized.status_code == 200, optimized.text
+    result_id = optimized.headers["X-Result-Id"]
+    assert result_id == optimized.json()["result_id"] and optimized.json()["export"]["time_law"] == "time-optimal"
+    response = client.get(f"/api/recordings/{rid}/report.json", params={"result": result_id})
     report = response.json()
     assert report["time_law"] == "time-optimal" and set(report["limit_ratios"]) == set(LIMIT_KEYS)
     assert all(v <= 1 for v in report["limit_ratios"].values())
     assert "X-Limits-Exceeded" not in response.headers and "X-First-Unreachable" not in response.headers
-    result_id = response.headers["X-Result-Id"]
-    assert result_id == report["result_id"]
     csv_response = client.get(f"/api/recordings/{rid}/trajectory.csv", params={"rate": 1000, "result": result_id})
     assert csv_response.status_code == 200 and csv_response.headers["X-Time-Law"] == "time-optimal"
     c = _csv(csv_response.text)
@@ -65,7 +66,8 @@ def test_time_optimal_export_over_http_is_within_limits_and_matches_its_mcap(cli
 def test_exceeded_limits_are_flagged_in_a_header(client):
     """The tilted welding demonstration's own timing exceeds a joint acceleration limit: the header says so."""
     rid = _upload(client, "tilted_welding_synthetic")
-    response = client.post(f"/api/recordings/{rid}/optimize", json={})
+    client.post(f"/api/recordings/{rid}/optimize", json={})
+    response = client.get(f"/api/recordings/{rid}/report.json")
     report = response.json()
     assert report["time_law"] == "demonstration" and report["limit_ratios"]["acceleration"] > 1
     assert "acceleration" in response.headers["X-Limits-Exceeded"]
@@ -78,7 +80,8 @@ def test_placement_is_saved_with_the_recording_and_applied_to_the_export(client,
     rid = _upload(client, "obstacle_course_synthetic")
     put = client.put(f"/api/recordings/{rid}/placement", json={"place": [0.05, -0.02, 0.01, 90]})
     assert put.status_code == 200 and put.json() == {"translation": [0.05, -0.02, 0.01], "yaw_deg": 90.0}
-    assert client.post(f"/api/recordings/{rid}/optimize", json={}).json()["placement"]["yaw_deg"] == 90.0
+    client.post(f"/api/recordings/{rid}/optimize", json={})
+    assert client.get(f"/api/recordings/{rid}/report.json").json()["placement"]["yaw_deg"] == 90.0
     placed = _csv(client.get(f"/api/recordings/{rid}/trajectory.csv").text)
     demo = np.loadtxt(RECORDINGS / "obstacle_course_synthetic.csv", delimiter=",", skiprows=1)
     # yaw 90 degrees: (x, y) -> (-y, x); the spline stays within ~2.5 cm of the samples
@@ -87,15 +90,16 @@ def test_placement_is_saved_with_the_recording_and_applied_to_the_export(client,
     again = TestClient(create_app(Studio.open(tmp_path / "recordings"), viser_url="http://127.0.0.1:8080"))
     assert again.get(f"/api/recordings/{rid}/placement").json()["yaw_deg"] == 90.0
     # the optimize request's place replaces it
-    moved = client.post(f"/api/recordings/{rid}/optimize", json={"place": "0,0,0"}).json()
+    client.post(f"/api/recordings/{rid}/optimize", json={"place": "0,0,0"})
+    moved = client.get(f"/api/recordings/{rid}/report.json").json()
     assert moved["placement"] == {"translation": [0.0, 0.0, 0.0], "yaw_deg": 0.0}
 
 
 def test_out_of_reach_export_has_no_joints_and_names_the_first_sample(client):
     """Placed 2 m away: optimize and download still work, without q1..q7, and the headers name sample 0."""
     rid = _upload(client, "obstacle_course_synthetic")
-    response = client.post(f"/api/recordings/{rid}/optimize", json={"place": [2.0, 0.0, 0.0]})
-    assert response.status_code == 200
+    assert client.post(f"/api/recordings/{rid}/optimize", json={"place": [2.0, 0.0, 0.0]}).status_code == 200
+    response = client.get(f"/api/recordings/{rid}/report.json")
     assert response.headers["X-First-Unreachable"].startswith("index=0;")
     assert response.json()["first_unreachable"]["index"] == 0
     download = client.get(f"/api/recordings/{rid}/trajectory.csv")

@@ -9,15 +9,17 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
 from app.api.schema import HTTP_DEFAULT_BUDGET_S, OptimizeRequest
-from app.api.trajectories import ExportQuery, export_config, export_headers
+from app.api.trajectories import ExportQuery, export_headers, make_export
 from app.api.uploads import read_upload
 from app.robot import ExportConfig, Placement
+from app.robot.trajectory import check_export_size
 from app.selection import result_file_name
 from app.splines import OptimizationConfig
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/api/recordings", tags=["recordings"])
+
 
 def _studio(request: Request):
     return request.app.state.studio
@@ -58,14 +60,21 @@ async def delete_recording(request: Request, recording_id: str) -> dict:
     return {"deleted": recording_id}
 
 
+def _optimize(studio, recording_id: str, config, export: ExportConfig, place):
+    stored = studio.optimize(recording_id, config, export, place)
+    # The export asked with it must fit (from its parameters, no IK): refused now rather than at download.
+    check_export_size(stored.result, export.with_placement(studio.placement(recording_id)))
+    return stored
+
+
 @router.post("/{recording_id}/optimize")
 async def optimize(
     request: Request, response: Response, recording_id: str, body: OptimizeRequest | None = None
 ) -> dict:
-    """Optimize on the bounded pool; the report carries the result's identity (``result_id``) and the
-    export's time law, duration and limit ratios. ``place`` places (and saves) the recording first.
-    Headers: ``X-Limits-Exceeded`` when a limit ratio is above 1, ``X-First-Unreachable`` when a sample
-    is out of the Panda's reach."""
+    """Optimize on the bounded pool; answers as soon as the splines are solved, with the result's identity
+    (``result_id``) and the export asked (``export``: time law, speed). The export's figures (duration,
+    limit ratios, reach) come with ``report.json`` and the downloads, computed once per result and time
+    law. ``place`` places (and saves) the recording first."""
     studio = _studio(request)
     values = body.config_values() if body is not None else {}
     if values.get("time_budget_s") is None:
@@ -73,10 +82,9 @@ async def optimize(
     config = OptimizationConfig.from_mapping(values)
     export = ExportConfig.from_mapping({k: v for k, v in values.items() if k != "place"})
     place = Placement.from_value(values["place"]) if values.get("place") is not None else None
-    stored = await run_in_threadpool(studio.optimize, recording_id, config, export, place)
-    report = await run_in_threadpool(studio.report, recording_id, stored.result_id)
-    response.headers.update(export_headers(report) | {"X-Result-Id": stored.result_id})
-    return report
+    stored = await run_in_threadpool(_optimize, studio, recording_id, config, export, place)
+    response.headers.update({"X-Result-Id": stored.result_id, "X-Time-Law": stored.export.time_law.value})
+    return stored.report()
 
 
 @router.get("/{recording_id}/history")
@@ -91,10 +99,7 @@ async def report(request: Request, recording_id: str, query: Annotated[ExportQue
     """The report of an optimization (``?result=ID``, or the latest: the last one to finish), its export's part
     for the optimization's time law or the one asked (``time_law``, ``speed``): the page reads the limit
     ratios from it before a download."""
-    studio = _studio(request)
-    stored = await run_in_threadpool(studio.result, recording_id, query.result)
-    export = await export_config(studio, stored, query)
-    body = await run_in_threadpool(studio.report, recording_id, stored.result_id, export)
-    name = result_file_name(stored, "report.json", None, export or stored.export)
-    headers = export_headers(body) | {"Content-Disposition": f'inline; filename="{name}"'}
-    return JSONResponse(body, headers=headers)
+    made = await run_in_threadpool(make_export, _studio(request), recording_id, query, "report")
+    name = result_file_name(made.stored, "report.json", None, made.config)
+    headers = export_headers(made.report) | {"Content-Disposition": f'inline; filename="{name}"'}
+    return JSONResponse(made.report, headers=headers)

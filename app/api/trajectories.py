@@ -12,7 +12,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Body, Query, Request
 from fastapi.concurrency import run_in_threadpool
-from fastapi.responses import Response
+from fastapi.responses import Response, StreamingResponse
 from pydantic import BaseModel, Field
 
 from app.api.schema import PLACE_DESCRIPTION, checked_number
@@ -21,7 +21,7 @@ from app.robot import TIME_LAWS, ExportConfig, Placement
 from app.selection import result_file_name
 from app.splines import RATE
 
-__all__ = ["ExportQuery", "export_config", "export_headers", "router"]
+__all__ = ["ExportQuery", "export_config", "export_headers", "make_export", "router"]
 
 router = APIRouter(prefix="/api/recordings", tags=["exports"])
 
@@ -63,29 +63,44 @@ def _studio(request: Request):
     return request.app.state.studio
 
 
-async def export_config(studio, stored, query: ExportQuery) -> ExportConfig | None:
-    """The export config of a query's time law and speed over the stored result's (None: the result's own)."""
+def export_config(query: ExportQuery) -> ExportConfig | None:
+    """The time law and speed a query asks (None: the result's own, at the recording's placement).
+
+    The result's own values fill what the query leaves out (:meth:`Studio.export` does it, with the one
+    lookup of the request)."""
     if query.time_law is None and query.speed is None:
         return None
+    return {"time_law": query.time_law, "speed": query.speed}
+
+
+def resolve_export(studio, stored, asked: dict | None) -> ExportConfig | None:
+    """The ExportConfig of a query's time law and speed over the stored result's, at the current placement."""
+    if asked is None:
+        return None
     base = stored.export
-    placement = await run_in_threadpool(studio.placement, stored.recording_id)
-    return ExportConfig(query.time_law or base.time_law, query.speed or base.speed, placement)
+    placement = studio.placement(stored.recording_id)
+    return ExportConfig(asked["time_law"] or base.time_law, asked["speed"] or base.speed, placement)
+
+
+def make_export(studio, recording_id: str, query: ExportQuery, kind: str):
+    """One export, one lookup of its result (in a worker thread): Studio.export with the query's overrides."""
+    stored = studio.result(recording_id, query.result)
+    export = resolve_export(studio, stored, export_config(query))
+    return studio.export_of(stored, kind, query.rate, export)
 
 
 async def _download(request: Request, recording_id: str, query: ExportQuery, suffix: str) -> Response:
     """One export (``suffix`` csv or mcap) of the stored result, with the query's overrides of its export config."""
     studio = _studio(request)
-    stored = await run_in_threadpool(studio.result, recording_id, query.result)
-    export = await export_config(studio, stored, query)
-    write = studio.trajectory_csv if suffix == "csv" else studio.trajectory_mcap
-    body = await run_in_threadpool(write, recording_id, rate_hz=query.rate, result_id=stored.result_id, export=export)
-    trajectory = await run_in_threadpool(studio.trajectory, stored.recording_id, stored.result_id, export)
-    name = result_file_name(stored, f"trajectory.{suffix}", query.rate, export or stored.export)
-    headers = export_headers(trajectory.report()) | {
+    made = await run_in_threadpool(make_export, studio, recording_id, query, suffix)
+    name = result_file_name(made.stored, f"trajectory.{suffix}", query.rate, made.config)
+    headers = export_headers(made.report) | {
         "Content-Disposition": f'attachment; filename="{name}"',
-        "X-Result-Id": stored.result_id,
+        "X-Result-Id": made.stored.result_id,
     }
-    return Response(body, media_type=_MEDIA_TYPES[suffix], headers=headers)
+    if made.body is None:  # a large CSV, written while it is sent (never held whole in memory)
+        return StreamingResponse(made.chunks, media_type=_MEDIA_TYPES[suffix], headers=headers)
+    return Response(made.body, media_type=_MEDIA_TYPES[suffix], headers=headers)
 
 
 @router.get("/{recording_id}/trajectory.csv")

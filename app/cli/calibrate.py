@@ -39,7 +39,10 @@ def run(args: argparse.Namespace) -> None:
     if check_source(args) == "stream":
         result = calibrate_from_stream(args)
     else:
+        from app.io.semg import check_calibration_length
+
         recording = read_semg_file(args.semg, args.semg_rate)
+        check_calibration_length(recording)
         result = calibrate(recording.signal, recording.rate_hz, args.mains)
     write_json(args.out, result.calibration.to_dict())
     for warning in result.warnings:

@@ -14,8 +14,12 @@ __all__ = ["read_semg_file", "with_semg_stiffness"]
 def read_semg_file(path: str, semg_rate: float | None):
     """The sEMG recording of a file; warns when --semg-rate is given for a file whose t column gives the rate."""
     from app.io import read_semg
+    from app.io.semg import MissingRateError
 
-    recording = read_semg(path, semg_rate)
+    try:
+        recording = read_semg(path, semg_rate)
+    except MissingRateError as error:
+        raise MissingRateError(f"{path}: {error} with --semg-rate HZ") from None
     if semg_rate is not None and recording.timed:
         warn_no_effect(
             f"--semg-rate {semg_rate:g}",

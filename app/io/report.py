@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Iterable, Iterator
 
 import numpy as np
 
@@ -13,12 +14,38 @@ from app.io.table import csv_text, read_text
 from app.splines.bspline import BSpline
 from app.splines.sampling import sample_trajectory
 
-__all__ = ["read_report_spline", "read_report_splines", "report_trajectory", "trajectory_csv"]
+__all__ = [
+    "read_report_spline",
+    "read_report_splines",
+    "report_trajectory",
+    "trajectory_csv",
+    "trajectory_csv_chunks",
+]
 
 
 def trajectory_csv(columns: dict[str, np.ndarray]) -> str:
     """The trajectory CSV text (docs/formats.md) of sampled trajectory columns."""
     return csv_text(columns)
+
+
+def trajectory_csv_chunks(blocks: Iterable[dict[str, np.ndarray]]) -> Iterator[bytes]:
+    """The same CSV as :func:`trajectory_csv`, as bytes, one block of rows at a time (the header first).
+
+    Args:
+        blocks: consecutive blocks of the trajectory's columns (the same names in each).
+
+    The memory it takes is one block's, however many rows the file has.
+    """
+    names = None
+    for columns in blocks:
+        text = csv_text(columns)
+        if names is None:
+            names = list(columns)
+            yield text.encode("ascii")
+        else:
+            yield text.split("\n", 1)[1].encode("ascii")
+    if names is None:
+        raise ValueError("a trajectory CSV needs at least one block of rows")
 
 
 def read_report_splines(path: str | os.PathLike) -> tuple[BSpline, tuple[BSpline, np.ndarray] | None]:

@@ -12,7 +12,38 @@ from app.io.table import check_times, csv_text, numeric_table, read_text
 from app.semg import Calibration, SemgRecording
 from app.semg.filters import MAX_SEMG_RATE_HZ
 
-__all__ = ["parse_calibration_json", "parse_semg_csv", "read_calibration", "read_semg", "semg_csv"]
+__all__ = [
+    "MIN_CALIBRATION_S",
+    "MissingRateError",
+    "check_calibration_length",
+    "parse_calibration_json",
+    "parse_semg_csv",
+    "read_calibration",
+    "read_semg",
+    "semg_csv",
+]
+
+MIN_CALIBRATION_S = 2.0
+"""[s], the shortest sEMG recording an MVC calibration is made from: a contraction lasts 1-3 s, and
+the 200 ms RMS window must settle before it (the protocol's three contractions take about 20 s)."""
+
+
+class MissingRateError(SignalError):
+    """An sEMG file without a t column was given no rate (each face names its own way to give one)."""
+
+
+def check_calibration_length(recording: SemgRecording) -> None:
+    """Refuse an sEMG recording too short to hold a contraction, before the calibration looks at its signal
+    (which would call a few samples "saturated" or "flat")."""
+    n = recording.signal.shape[0]
+    span = n / recording.rate_hz
+    if span < MIN_CALIBRATION_S:
+        raise SignalError(
+            f"the sEMG recording has {n} samples ({span:.3g} s at {recording.rate_hz:g} Hz); an MVC calibration "
+            f"needs at least {MIN_CALIBRATION_S:g} s with the hand stiffened fully for 1-3 s, three times "
+            "(about 20 s in all)"
+        )
+
 
 _TIME_NAMES = ("t", "time", "timestamp", "time_s")
 
@@ -61,10 +92,7 @@ def parse_semg_csv(text: str, rate_hz: float | None = None) -> SemgRecording:
             )
     else:
         if rate_hz is None:
-            raise SignalError(
-                "the sEMG file has no t column; give its sampling rate "
-                "(--semg-rate HZ on the command line, the rate field over HTTP)"
-            )
+            raise MissingRateError("the sEMG file has no t column; give its sampling rate [Hz]")
         rate = float(rate_hz)
         if not np.isfinite(rate) or not 0 < rate <= MAX_SEMG_RATE_HZ:
             raise InvalidParameterError(

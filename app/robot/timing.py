@@ -93,8 +93,11 @@ class TimeLaw:
         name: the time law.
         t_start: the first time [s] (the demonstration's t_0 for ``demonstration``, else 0).
         duration: [s].
-        table: None for a linear law; else a C2 cubic spline u(t) through samples of the law.
+        table: None for a linear law; else a C2 cubic spline u(tau) through samples of the law, over
+            tau in [0, duration / scale].
         stretch: the factor the law was stretched by to meet the limits (1 when not needed).
+        scale: the table's time scale: u(t) = table((t - t_start) / scale) (a stretched law keeps its
+            table, so stretching costs nothing and is exact).
     """
 
     name: TimeLawName
@@ -102,6 +105,7 @@ class TimeLaw:
     duration: float
     table: scipy.interpolate.CubicSpline | None = None
     stretch: float = 1.0
+    scale: float = 1.0
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """u, du/dt [1/s] and d2u/dt2 [1/s^2] at times t, each of shape (k,)."""
@@ -109,9 +113,10 @@ class TimeLaw:
         if self.table is None:
             u = np.clip((t - self.t_start) / self.duration, 0.0, 1.0)
             return u, np.full_like(u, 1.0 / self.duration), np.zeros_like(u)
-        tau = np.clip(t - self.t_start, 0.0, self.duration)
+        c = self.scale
+        tau = np.clip(t - self.t_start, 0.0, self.duration) / c
         u = np.clip(self.table(tau), 0.0, 1.0)
-        return u, self.table(tau, 1), self.table(tau, 2)
+        return u, self.table(tau, 1) / c, self.table(tau, 2) / (c * c)
 
     def times(self, rate_hz: float) -> np.ndarray:
         """Sample times t_start, t_start + 1/rate, ... up to the end (app.splines.sample_times)."""
@@ -120,18 +125,14 @@ class TimeLaw:
         return sample_times(self.t_start, self.duration, rate_hz)
 
     def stretched(self, factor: float) -> TimeLaw:
-        """The same path timing slowed down by factor (>= 1): u_c(t) = u(t / factor)."""
+        """The same path timing slowed down by factor (>= 1): u_c(t) = u(t / factor).
+
+        A tabulated law keeps its table under a new time scale (no new spline: the clamped cubic
+        spline through the stretched samples is exactly the stretched spline)."""
         if factor <= 1.0:
             return self
-        if self.table is None:
-            return TimeLaw(self.name, self.t_start, self.duration * factor, None, self.stretch * factor)
-        knots = self.table.x * factor
         return TimeLaw(
-            self.name,
-            self.t_start,
-            self.duration * factor,
-            scipy.interpolate.CubicSpline(knots, self.table(self.table.x), bc_type=((1, 0.0), (1, 0.0))),
-            self.stretch * factor,
+            self.name, self.t_start, self.duration * factor, self.table, self.stretch * factor, self.scale * factor
         )
 
 

@@ -6,15 +6,24 @@ One function, :func:`robot_trajectory`, composes every export (CSV, MCAP, the re
 1. the optimized Cartesian path s(u), u in [0, 1], and its orientation when taught (else the tool
    keeps the ready pose's orientation, pointing down);
 2. placement in the robot's base frame (rotation about z, translation);
-3. the joint path q(u): minimum-norm IK (app.robot.ik) on a grid of u (the demonstration's
-   samples; at least 2,001 and at most 20,001 points), interpolated by a C2 cubic spline in u;
+3. the joint path q(u): minimum-norm IK (app.robot.ik) on a uniform grid of u with 16 points per
+   knot span of the optimized splines (at least 2,001 and at most 20,001 points: the joint path
+   follows the splines' resolution, not the demonstration's sampling; between grid points a C2
+   cubic spline in u, whose tool pose stays within 2 um of the path on the samples);
 4. the time law u(t) (app.robot.timing), stretched when a limit would be exceeded;
-5. samples at the export rate, with derivatives by the chain rule
-   (v = s' u_dot, a = s'' u_dot^2 + s' u_ddot, the same for q);
-6. limit ratios by finite differences at 1 kHz (or the export rate, if higher) of the timing.
+5. limit ratios by finite differences at 1 kHz of the timing;
+6. samples at the export rate, with derivatives by the chain rule
+   (v = s' u_dot, a = s'' u_dot^2 + s' u_ddot, the same for q).
+
+Steps 1-5 depend on the result, the placement and the time law only: :func:`timed_path` computes
+them once (a :class:`TimedPath`), and :meth:`TimedPath.trajectory` / :meth:`TimedPath.blocks`
+sample it at any rate (a re-timed law is stretched to a whole number of sample periods, which only
+divides its derivative ratios by c, c^2, c^3: nothing is recomputed per rate). :meth:`TimedPath.blocks`
+yields the samples a block of rows at a time, so an export's memory does not grow with its rows.
 
 When a pose of the path is out of the Panda's reach (after placement), the Cartesian trajectory
-is still exported, without joints; ``first_unreachable`` names the first sample out of reach.
+is still exported, without joints; ``first_unreachable`` names the first sample out of reach
+(the grid point where the IK stopped, refined between its neighbours).
 
 Every size is checked before the work that allocates it (:func:`_check_sizes`, before the IK):
 the export's rows (duration x rate, MAX_EXPORT_ROWS) and a re-timed law's duration
@@ -47,19 +56,30 @@ from app.robot.timing import (
     stretch_factor,
     time_optimal_law,
 )
-from app.splines.sampling import MAX_EXPORT_ROWS, MAX_RATE_HZ
+from app.splines.sampling import MAX_EXPORT_ROWS, MAX_RATE_HZ, sample_count
 
 __all__ = [
     "RobotTrajectory",
+    "TimedPath",
     "Unreachable",
+    "check_export_size",
+    "joint_path",
+    "path_bytes",
     "robot_trajectory",
     "shared_model",
+    "timed_path",
 ]
 
 CHECK_RATE_HZ = 1000.0  # the rate of the limit check (the Panda's control rate)
 _MIN_PATH_POINTS = 2001
 _MAX_PATH_POINTS = 20001  # IK grid of at most this many poses (about 0.7 s); between them, a C2 spline
+_POINTS_PER_SPAN = 16  # IK grid points per knot span of the optimized splines (interpolation error ~1 um)
+_REFINE_POINTS = 33  # IK points between the last grid point reached and the first one out of reach
 _MAX_CHECK_ROWS = 2_000_000  # a longer trajectory is checked at a lower rate
+BLOCK_ROWS = 20_000  # rows sampled (and written) at a time by TimedPath.blocks
+RETIMED_SHARE = 0.99
+"""A law re-timed for the limits keeps its finite-difference ratios at 1 kHz below this share of each
+limit: the whole-period stretch of an export rate changes the differences by a fraction of a percent."""
 _MODELS = threading.local()  # one Panda model per thread: exports never queue behind each other
 
 
@@ -136,17 +156,7 @@ class RobotTrajectory:
 
     def report(self) -> dict:
         """The export's part of the optimization report: time_law, duration_s, limit_ratios, ..."""
-        return {
-            "time_law": self.time_law.name.value,
-            "duration_s": float(self.time_law.duration),
-            "time_stretch": float(self.time_law.stretch),
-            "limit_ratios": self.ratios.as_dict(),
-            "limits_exceeded": self.ratios.exceeded,
-            "limiting": self.ratios.limiting(),
-            "placement": self.placement.to_dict(),
-            "first_unreachable": None if self.first_unreachable is None else self.first_unreachable.as_dict(),
-            "n_trajectory_samples": int(len(self.columns["t"])),
-        }
+        return _report(self.time_law, self.ratios, self.placement, self.first_unreachable, len(self.columns["t"]))
 
 
 class _Path:
@@ -156,13 +166,10 @@ class _Path:
         self.position = result.position.spline
         self.orientation = None if result.orientation is None else result.orientation
         self.placement = placement
-        demo = result.demonstration
-        u = demo.u
-        if len(u) < _MIN_PATH_POINTS:
-            u = np.union1d(u, np.linspace(0.0, 1.0, _MIN_PATH_POINTS))
-        elif len(u) > _MAX_PATH_POINTS:  # a long, densely sampled demonstration: every k-th sample
-            u = u[np.unique(np.linspace(0, len(u) - 1, _MAX_PATH_POINTS).round().astype(int))]
-        self.u = u
+        splines = [self.position] + ([self.orientation.result.spline] if self.orientation is not None else [])
+        spans = max(spline.n_control_points - spline.degree for spline in splines)
+        count = int(np.clip(_POINTS_PER_SPAN * spans + 1, _MIN_PATH_POINTS, _MAX_PATH_POINTS))
+        self.u = np.linspace(0.0, 1.0, count)
         self.home_rotation = None  # the ready pose's tool orientation, kept when none was taught (follow)
         self.q_spline = None
         self.unreachable_u: float | None = None
@@ -176,8 +183,14 @@ class _Path:
         self.ik = ik
         if ik.complete:
             self.q_spline = scipy.interpolate.CubicSpline(self.u, ik.q, axis=0)
-        else:
-            self.unreachable_u = float(self.u[ik.first_unreachable])
+            return
+        k = ik.first_unreachable
+        self.unreachable_u = float(self.u[k])
+        if k > 0:  # the first pose out of reach lies between the last grid point reached and this one
+            between = np.linspace(self.u[k - 1], self.u[k], _REFINE_POINTS)[1:]
+            finer = follow_path(model, self.points(between), self.rotations(between), ik.q[k - 1])
+            if finer.first_unreachable is not None:
+                self.unreachable_u = float(between[finer.first_unreachable])
 
     def points(self, u: np.ndarray, derivative: int = 0) -> np.ndarray:
         values = self.position.evaluate(u, derivative)
@@ -278,6 +291,19 @@ def _check_sizes(path: _Path, options: ExportConfig, demo) -> None:
         )
 
 
+def check_export_size(result, options: ExportConfig) -> None:
+    """Refuse an export too large for its parameters (rows, a re-timed law's duration) before any IK.
+
+    Args:
+        result: an app.splines OptimizationResult.
+        options: the export (its rate included).
+
+    Raises:
+        InvalidParameterError: as :func:`_check_sizes`.
+    """
+    _check_sizes(_Path(result, options.placement), options, result.demonstration)
+
+
 def _down(value: float, digits: int = 3) -> float:
     """value rounded down to digits significant digits (a bound that still fits when shown)."""
     scale = 10.0 ** (np.floor(np.log10(value)) - digits + 1)
@@ -301,8 +327,194 @@ def _check(path: _Path, law: TimeLaw, rate_hz: float) -> LimitRatios:
     return limit_ratios(t, path.points(u), q, rotations)
 
 
+def _slowed(ratios: LimitRatios, factor: float) -> LimitRatios:
+    """The ratios of the same timing stretched by factor >= 1: derivatives of order k divided by factor^k."""
+    if factor == 1.0:
+        return ratios
+    order = {"velocity": 1, "acceleration": 2, "jerk": 3}
+    values = {
+        key: value if key == "position" else value / factor ** order[key.replace("cartesian_", "")]
+        for key, value in ratios.values.items()
+    }
+    per_joint = ratios.per_joint / (factor ** np.arange(4.0))[:, None]
+    return LimitRatios(values, per_joint)
+
+
+@dataclass(frozen=True)
+class TimedPath:
+    """The robot's part of one optimization under one placement and time law, computed once.
+
+    The IK on the path's grid, the time law (stretched to meet the limits) and its limit ratios at
+    1 kHz; sampled at any rate by :meth:`trajectory` and :meth:`blocks` without recomputing them.
+
+    Attributes:
+        options: the export it was computed for (``rate_hz`` is not used: every rate samples it).
+        law: the time law before a rate's whole-period stretch.
+        ratios: its limit ratios (finite differences at 1 kHz).
+    """
+
+    path: _Path
+    law: TimeLaw
+    ratios: LimitRatios
+    options: ExportConfig
+    demo: object  # the Demonstration
+
+    @property
+    def placement(self) -> Placement:
+        return self.options.placement
+
+    @property
+    def has_joints(self) -> bool:
+        return self.path.q_spline is not None
+
+    @property
+    def nbytes(self) -> int:
+        """About the memory it holds of its own [bytes]: the law's table (the joint path is shared)."""
+        return 4096 + (0 if self.law.table is None else int(self.law.table.x.nbytes * 5))
+
+    def _at(self, rate_hz: float | None) -> tuple[TimeLaw, LimitRatios]:
+        """The law and its ratios at a rate (None: the demonstration's own samples, or its mean rate)."""
+        law = self.law
+        if law.name is TimeLawName.DEMONSTRATION:
+            return law, self.ratios
+        rate = rate_hz or (self.demo.n_samples - 1) / self.demo.duration
+        # A whole number of sample periods: the last sample is the end, at rest, one period after
+        # the one before it (stretching by less than a period only lowers the ratios).
+        factor = np.ceil(law.duration * rate - 1e-9) / (rate * law.duration)
+        return law.stretched(factor), _slowed(self.ratios, max(float(factor), 1.0))
+
+    def _rate(self, rate_hz: float | None) -> float | None:
+        if rate_hz is None and self.law.name is TimeLawName.DEMONSTRATION:
+            return None
+        return rate_hz or (self.demo.n_samples - 1) / self.demo.duration
+
+    def rows(self, rate_hz: float | None = None) -> int:
+        """The samples of the export at a rate (refused beyond MAX_EXPORT_ROWS, before any allocation)."""
+        rate = self._rate(rate_hz)
+        if rate is None:
+            return len(self.demo.t)
+        law, _ = self._at(rate_hz)
+        return sample_count(law.duration, rate)
+
+    def _times(self, law: TimeLaw, rate: float | None, start: int, stop: int) -> np.ndarray:
+        if rate is None:
+            return self.demo.t[start:stop]
+        return law.t_start + np.arange(start, stop) / rate
+
+    def _unreachable(self, law: TimeLaw, rate: float | None, rows: int) -> Unreachable | None:
+        """The first exported sample at or after the first pose out of reach (a bisection, no samples kept)."""
+        if self.path.unreachable_u is None:
+            return None
+        target = self.path.unreachable_u - 1e-12
+        low, high = 0, rows - 1  # the answer is the first index whose u >= target (the last one if none)
+        while low < high:
+            middle = (low + high) // 2
+            if law.evaluate(self._times(law, rate, middle, middle + 1))[0][0] >= target:
+                high = middle
+            else:
+                low = middle + 1
+        t = self._times(law, rate, low, low + 1)
+        u = law.evaluate(t)[0]
+        position = self.path.points(u)[0]
+        return Unreachable(low, float(t[0]), (float(position[0]), float(position[1]), float(position[2])))
+
+    def report(self, rate_hz: float | None = None) -> dict:
+        """The export's part of the report at a rate (what RobotTrajectory.report gives), without sampling it."""
+        rate = self._rate(rate_hz)
+        law, ratios = self._at(rate_hz)
+        rows = self.rows(rate_hz)
+        return _report(law, ratios, self.placement, self._unreachable(law, rate, rows), rows)
+
+    def blocks(self, rate_hz: float | None = None, rows: int | None = None):
+        """The samples at a rate, ``rows`` (BLOCK_ROWS) at a time: (columns, dq, ddq) per block, as
+        RobotTrajectory holds them."""
+        rows = rows or BLOCK_ROWS
+        rate = self._rate(rate_hz)
+        law, _ = self._at(rate_hz)
+        total = self.rows(rate_hz)
+        for start in range(0, total, rows):
+            yield _sample(self.path, law, self._times(law, rate, start, min(start + rows, total)))
+
+    def trajectory(self, rate_hz: float | None = None) -> RobotTrajectory:
+        """The whole sampled trajectory at a rate (None: the demonstration's samples under its own law)."""
+        rate = self._rate(rate_hz)
+        law, ratios = self._at(rate_hz)
+        rows = self.rows(rate_hz)
+        columns, dq, ddq = _sample(self.path, law, self._times(law, rate, 0, rows))
+        unreachable = self._unreachable(law, rate, rows)
+        joint_path = None if self.path.ik is None else self.path.ik.q
+        return RobotTrajectory(columns, dq, ddq, law, ratios, self.placement, unreachable, joint_path)
+
+
+def _report(law: TimeLaw, ratios: LimitRatios, placement: Placement, unreachable, rows: int) -> dict:
+    return {
+        "time_law": law.name.value,
+        "duration_s": float(law.duration),
+        "time_stretch": float(law.stretch),
+        "limit_ratios": ratios.as_dict(),
+        "limits_exceeded": ratios.exceeded,
+        "limiting": ratios.limiting(),
+        "placement": placement.to_dict(),
+        "first_unreachable": None if unreachable is None else unreachable.as_dict(),
+        "n_trajectory_samples": int(rows),
+    }
+
+
+def joint_path(result, placement: Placement, joints: bool = True, model: PandaModel | None = None) -> _Path:
+    """The placed path with its joint path (the IK on the path's grid), shared by every time law.
+
+    Args:
+        joints: compute the joint path (False: the Cartesian path only, no IK).
+    """
+    path = _Path(result, placement)
+    if joints:
+        path.follow(model or shared_model())
+    return path
+
+
+def path_bytes(path: _Path) -> int:
+    """About the memory a joint path holds [bytes] (its grid, IK configurations and their spline)."""
+    return int(path.u.nbytes * 8 + (0 if path.ik is None else path.ik.q.nbytes * 5)) + 4096
+
+
+def timed_path(
+    result, options: ExportConfig | None = None, model: PandaModel | None = None, path: _Path | None = None
+) -> TimedPath:
+    """The robot's part of an export: placement, IK, time law and limit ratios (rate-independent).
+
+    Args:
+        result: an app.splines OptimizationResult (its splines and demonstration are used).
+        options: the time law, speed, placement and whether to compute joints; its rate is only
+            used to refuse an export too large before the IK (``_check_sizes``).
+        model: the Panda; default: this thread's model (shared_model).
+        path: the result's :func:`joint_path` at the same placement and joints, if it is known already
+            (the IK is then not run again).
+    """
+    options = options or ExportConfig()
+    demo = result.demonstration
+    if path is None:
+        path = _Path(result, options.placement)
+        _check_sizes(path, options, demo)  # before the model, the IK, the time law and the samples
+        if options.joints:
+            path.follow(model or shared_model())
+    else:
+        _check_sizes(path, options, demo)
+    law = _time_law(path, options, demo)
+    ratios = _check(path, law, CHECK_RATE_HZ)
+    retimed = law.name in (TimeLawName.TIME_OPTIMAL, TimeLawName.CONSTANT_SPEED) or not ratios.within_limits
+    if law.name is not TimeLawName.DEMONSTRATION and retimed:
+        for _ in range(6):  # FD ratios scale almost exactly with the stretch: one or two rounds
+            factor = stretch_factor({k: v / RETIMED_SHARE for k, v in ratios.values.items()})
+            if factor <= 1.0:
+                break
+            law = law.stretched(factor * 1.0005)
+            ratios = _check(path, law, CHECK_RATE_HZ)
+    rate_free = ExportConfig(options.time_law, options.speed, options.placement, None, options.joints)
+    return TimedPath(path, law, ratios, rate_free, demo)
+
+
 def robot_trajectory(result, options: ExportConfig | None = None, model: PandaModel | None = None) -> RobotTrajectory:
-    """The export of an optimization result under a time law and a placement.
+    """The export of an optimization result under a time law and a placement, at its rate.
 
     Args:
         result: an app.splines OptimizationResult (its splines and demonstration are used).
@@ -313,43 +525,7 @@ def robot_trajectory(result, options: ExportConfig | None = None, model: PandaMo
         The sampled trajectory with its limit ratios; without joints when out of reach.
     """
     options = options or ExportConfig()
-    demo = result.demonstration
-    path = _Path(result, options.placement)
-    _check_sizes(path, options, demo)  # before the model, the IK, the time law and the samples
-    if options.joints:
-        path.follow(model or shared_model())
-    law = _time_law(path, options, demo)
-    check_rate = max(CHECK_RATE_HZ, options.rate_hz or 0.0)
-    ratios = _check(path, law, check_rate)
-    if law.name is not TimeLawName.DEMONSTRATION:
-        for _ in range(6):  # FD ratios scale almost exactly with the stretch: one or two rounds
-            factor = stretch_factor(ratios.values)
-            if factor <= 1.0:
-                break
-            law = law.stretched(factor * 1.0005)
-            ratios = _check(path, law, check_rate)
-    if options.rate_hz is None and law.name is TimeLawName.DEMONSTRATION:
-        times = demo.t
-    else:
-        rate = _export_rate(options, demo)
-        if law.name is not TimeLawName.DEMONSTRATION:
-            # A whole number of sample periods: the last sample is the end, at rest, one period after
-            # the one before it (stretching by less than a period only lowers the ratios).
-            periods = np.ceil(law.duration * rate - 1e-9)
-            law = law.stretched(periods / (rate * law.duration))
-            ratios = _check(path, law, check_rate)
-        times = law.times(rate)
-    columns, dq, ddq = _sample(path, law, times)
-    unreachable = None
-    if path.unreachable_u is not None:
-        u, _, _ = law.evaluate(times)
-        index = int(np.searchsorted(u, path.unreachable_u - 1e-12))
-        index = min(index, len(times) - 1)
-        position = (float(columns["x"][index]), float(columns["y"][index]), float(columns["z"][index]))
-        unreachable = Unreachable(index, float(times[index]), position)
-    return RobotTrajectory(
-        columns, dq, ddq, law, ratios, options.placement, unreachable, None if path.ik is None else path.ik.q
-    )
+    return timed_path(result, options, model).trajectory(options.rate_hz)
 
 
 def _sample(path: _Path, law: TimeLaw, times: np.ndarray):

@@ -9,7 +9,7 @@ from app.parameters import ParameterSpec
 from app.splines.bspline import BSpline
 from app.splines.orientation import angular_velocity, quaternions_from_rotation_vectors
 
-__all__ = ["MAX_RATE_HZ", "RATE", "sample_times", "sample_trajectory"]
+__all__ = ["MAX_EXPORT_ROWS", "MAX_RATE_HZ", "RATE", "sample_count", "sample_times", "sample_trajectory"]
 
 MAX_RATE_HZ = 2000.0  # the largest export rate
 RATE = ParameterSpec(
@@ -18,6 +18,29 @@ RATE = ParameterSpec(
 )  # fmt: skip
 """The export rate as a declared parameter: ``--rate`` on the command line, ``rate`` over HTTP."""
 MAX_EXPORT_ROWS = 5_000_000  # rows = duration x rate; larger exports are refused before allocation
+
+
+def sample_count(duration: float, rate_hz: float) -> int:
+    """How many samples t0, t0 + 1/rate, ... up to t0 + duration there are, checked before anything is allocated.
+
+    Args:
+        duration: the span to cover [s], >= 0.
+        rate_hz: the rate [Hz], in (0, MAX_RATE_HZ].
+
+    Returns:
+        floor(duration * rate) + 1 (inclusive to 1e-9 of a step).
+
+    Raises:
+        InvalidParameterError: the rate is out of range, or the export would exceed MAX_EXPORT_ROWS.
+    """
+    RATE.check(rate_hz)
+    rows = np.floor(duration * rate_hz + 1e-9) + 1
+    if not rows <= MAX_EXPORT_ROWS:
+        raise InvalidParameterError(
+            f"{duration:g} s at {rate_hz:g} Hz is {rows:.0f} rows, more than the {MAX_EXPORT_ROWS} an export may have; "
+            f"choose a rate <= {MAX_EXPORT_ROWS / max(duration, 1e-9):.3g} Hz"
+        )
+    return int(rows)
 
 
 def sample_times(t0: float, duration: float, rate_hz: float) -> np.ndarray:
@@ -29,19 +52,12 @@ def sample_times(t0: float, duration: float, rate_hz: float) -> np.ndarray:
         rate_hz: the rate [Hz], in (0, MAX_RATE_HZ].
 
     Returns:
-        Shape (floor(duration * rate) + 1,), in [s].
+        Shape (sample_count(duration, rate_hz),), in [s].
 
     Raises:
         InvalidParameterError: the rate is out of range, or the export would exceed MAX_EXPORT_ROWS.
     """
-    RATE.check(rate_hz)
-    count = int(np.floor(duration * rate_hz + 1e-9)) + 1
-    if count > MAX_EXPORT_ROWS:
-        raise InvalidParameterError(
-            f"{duration:g} s at {rate_hz:g} Hz is {count} rows, more than the {MAX_EXPORT_ROWS} an export may have; "
-            f"choose a rate <= {MAX_EXPORT_ROWS / max(duration, 1e-9):.3g} Hz"
-        )
-    return t0 + np.arange(count) / rate_hz
+    return t0 + np.arange(sample_count(duration, rate_hz)) / rate_hz
 
 
 def sample_trajectory(
