@@ -6,14 +6,17 @@ that discovery (which listens for a moment) runs in FastAPI's thread pool, never
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import APIRouter, HTTPException, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 
+from app.api.schema import checked_number, request_model
 from app.errors import InvalidParameterError
 from app.lsl import CaptureProtocol, StreamNotFoundError, StreamSelector, parse_channels
+from app.parameters import ParameterSpec
+from app.semg.calibration import MAX_CHANNELS
 
 __all__ = ["router"]
 
@@ -25,31 +28,45 @@ def _selector(value) -> StreamSelector:
         return StreamSelector.parse(value)
     if isinstance(value, dict):
         return StreamSelector.from_mapping(value)
-    raise InvalidParameterError(f"selector must be {_SELECTOR_HELP}, got {value!r}")
+    raise InvalidParameterError(f"selector must be {_SELECTOR_HELP}, got a {type(value).__name__}")
+
+
+_CHANNELS_HELP = f"channels must be a list of channel numbers from 1 to {MAX_CHANNELS}, or text like '1-8'"
 
 
 def _channels(value) -> tuple[int, ...] | None:
+    """The channel picks of a request, refused by count before anything is expanded (messages never echo it)."""
     if value is None or isinstance(value, str):
         return parse_channels(value)
-    if isinstance(value, list) and all(isinstance(c, int) and not isinstance(c, bool) for c in value):
-        return parse_channels(",".join(str(c) for c in value)) if value else None
-    raise InvalidParameterError(f"channels must be a list of channel numbers from 1 or text like '1-8', got {value!r}")
+    if not isinstance(value, list):
+        raise InvalidParameterError(f"{_CHANNELS_HELP}, got a {type(value).__name__}")
+    if len(value) > MAX_CHANNELS:
+        raise InvalidParameterError(f"{_CHANNELS_HELP}: the list has {len(value)} entries")
+    if not all(isinstance(c, int) and not isinstance(c, bool) for c in value):
+        bad = next(c for c in value if not isinstance(c, int) or isinstance(c, bool))
+        raise InvalidParameterError(f"{_CHANNELS_HELP}, got an entry {str(bad)[:20]!r}")
+    return parse_channels(",".join(str(c) for c in value)) if value else None
 
 
 class StreamRequest(BaseModel):
     """Body of ``POST /api/stream``."""
 
-    selector: str | dict[str, str] = Field("type=EMG", description=_SELECTOR_HELP)
-    channels: list[int] | str | None = Field(None, description="channel numbers from 1, e.g. [1, 2, 3] or '1-8'")
+    selector: Annotated[str, Field(max_length=600)] | dict[str, Annotated[str, Field(max_length=200)]] = Field(
+        "type=EMG", description=_SELECTOR_HELP
+    )
+    channels: Any = Field(
+        None,
+        description=f"channel numbers from 1 to {MAX_CHANNELS}, e.g. [1, 2, 3] or '1-8' (at most {MAX_CHANNELS})",
+        json_schema_extra={"anyOf": [{"type": "array", "items": {"type": "integer"}}, {"type": "string"}]},
+    )
 
 
-class CaptureRequest(BaseModel):
-    """Body of ``POST /api/stream/calibration`` (the guided MVC capture's timing)."""
+CaptureRequest = request_model("CaptureRequest", CaptureProtocol)
+"""Body of ``POST /api/stream/calibration`` (the guided MVC capture's timing): every field optional,
+checked by CaptureProtocol's declared ranges (NaN and text get the field's own message)."""
 
-    contractions: int = Field(3, ge=1, le=10)
-    lead_in_s: float = Field(4.0, gt=0, le=60)
-    contract_s: float = Field(3.0, ge=0.5, le=30)
-    relax_s: float = Field(4.0, gt=0, le=60)
+WAIT = ParameterSpec(name="wait_s", default=1.0, help="how long to listen for streams", unit="s", low=0.0,
+                     low_open=True, high=5.0)  # fmt: skip
 
 
 router = APIRouter(tags=["live sEMG (LSL)"])
@@ -58,15 +75,18 @@ router = APIRouter(tags=["live sEMG (LSL)"])
 @router.get("/api/streams")
 async def list_streams(
     request: Request,
-    type: Annotated[str, Query(description="stream type to list; * lists every type")] = "EMG",
-    name: Annotated[str | None, Query()] = None,
-    source_id: Annotated[str | None, Query()] = None,
-    wait_s: Annotated[float, Query(gt=0, le=5, description="how long to listen for streams [s]")] = 1.0,
+    type: Annotated[str, Query(max_length=200, description="stream type to list; * lists every type")] = "EMG",
+    name: Annotated[str | None, Query(max_length=200)] = None,
+    source_id: Annotated[str | None, Query(max_length=200)] = None,
+    wait_s: Annotated[checked_number(WAIT, "default 1 s"), Query()] = None,
 ) -> list[dict]:
-    """The LSL streams on the discovery scope (this machine unless the studio was started otherwise)."""
+    """The LSL streams on the discovery scope (this machine unless the studio was started otherwise).
+
+    At most a few discoveries run at once (each listens for ``wait_s``); more are answered 503 with Retry-After."""
     fields = {"type": None if type in ("*", "") else type, "name": name, "source_id": source_id}
     selector = StreamSelector(**fields) if any(fields.values()) else None
-    found = await run_in_threadpool(request.app.state.studio.live.streams, selector, wait_s)
+    wait = WAIT.default if wait_s is None else wait_s
+    found = await run_in_threadpool(request.app.state.studio.live.streams, selector, wait)
     return [d.to_dict() for d in found]
 
 
@@ -102,8 +122,8 @@ async def start_calibration(request: Request, body: CaptureRequest | None = None
 
     When it is done its calibration is the studio's current calibration (``GET /api/calibration``).
     """
-    b = body or CaptureRequest()
-    protocol = CaptureProtocol(b.contractions, b.lead_in_s, b.contract_s, b.relax_s)
+    values = {k: v for k, v in (body.config_values() if body is not None else {}).items() if v is not None}
+    protocol = CaptureProtocol(**values)
     return request.app.state.studio.live.start_capture(protocol)
 
 

@@ -13,12 +13,11 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numpy as np
-
 from app.errors import InvalidParameterError
 from app.lsl.errors import StreamError
 from app.lsl.inlet import LiveSemg
 from app.lsl.ring import SemgSegment
+from app.parameters import check_bounds, parameter
 from app.semg import CalibrationResult, calibrate
 
 __all__ = ["CapturePrompt", "CaptureProtocol", "MvcCapture"]
@@ -37,23 +36,20 @@ class CaptureProtocol:
         stall_s: the capture fails when no data arrives for this long [s].
     """
 
-    contractions: int = 3
-    lead_in_s: float = 4.0
-    contract_s: float = 3.0
-    relax_s: float = 4.0
+    contractions: int = parameter(3, "maximum contractions of the guided capture", low=1, high=10)
+    lead_in_s: float = parameter(4.0, "rest before the first contraction", unit="s", low=0.0, low_open=True, high=60.0)
+    contract_s: float = parameter(3.0, "each contraction", unit="s", low=0.5, high=30.0)
+    relax_s: float = parameter(4.0, "rest after each contraction", unit="s", low=0.0, low_open=True, high=60.0)
     countdown_s: float = 3.0
     stall_s: float = 2.0
 
     def __post_init__(self) -> None:
-        if int(self.contractions) != self.contractions or self.contractions < 1:
-            raise InvalidParameterError(f"contractions must be an integer >= 1, got {self.contractions}")
-        if self.contract_s < 0.5:
-            raise InvalidParameterError(
-                f"contract_s must be >= 0.5 s (shorter bursts are not contractions), got {self.contract_s}"
-            )
-        for name in ("lead_in_s", "relax_s", "countdown_s", "stall_s"):
-            if not np.isfinite(getattr(self, name)) or getattr(self, name) <= 0:
-                raise InvalidParameterError(f"{name} must be > 0 s, got {getattr(self, name)}")
+        check_bounds(self)  # NaN, inf, text and out-of-range values, each with the field's range
+        object.__setattr__(self, "contractions", int(self.contractions))
+        for name in ("countdown_s", "stall_s"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
+                raise InvalidParameterError(f"{name} must be a finite number > 0 s, got {str(value)[:40]}")
 
     @property
     def total_s(self) -> float:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -10,7 +11,7 @@ from app.errors import InvalidParameterError
 from app.semg.calibration import MAX_CHANNELS
 from app.semg.filters import MAINS_HZ
 
-__all__ = ["MIN_RATE_HZ", "LiveConfig", "parse_channels"]
+__all__ = ["MAX_CHANNEL_TEXT", "MIN_RATE_HZ", "LiveConfig", "parse_channels"]
 
 MIN_RATE_HZ = 500.0  # the lowest sEMG rate a live stream may have (LiveConfig.min_rate_hz)
 
@@ -49,10 +50,17 @@ class LiveConfig:
 
     def __post_init__(self) -> None:
         if self.channels is not None:
-            channels = tuple(int(c) for c in self.channels)
-            if not channels or min(channels) < 1 or len(set(channels)) != len(channels):
+            channels = tuple(self.channels)
+            whole = all(isinstance(c, int | np.integer) and not isinstance(c, bool) for c in channels)
+            if not whole or not channels or len(channels) > MAX_CHANNELS:
                 raise InvalidParameterError(
-                    f"channels must be distinct channel numbers >= 1 (1 = the first channel), got {list(self.channels)}"
+                    f"channels must be 1 to {MAX_CHANNELS} distinct whole channel numbers >= 1 (1 = the first channel)"
+                )
+            channels = tuple(int(c) for c in channels)
+            if min(channels) < 1 or max(channels) > MAX_CHANNELS or len(set(channels)) != len(channels):
+                raise InvalidParameterError(
+                    f"channels must be distinct channel numbers in 1..{MAX_CHANNELS} (1 = the first channel), got "
+                    f"{len(channels)} of them from {min(channels)} to {max(channels)}"
                 )
             object.__setattr__(self, "channels", channels)
         if self.mains_hz not in MAINS_HZ:
@@ -66,23 +74,49 @@ class LiveConfig:
             raise InvalidParameterError(f"gap_factor must be > 1 sample period, got {self.gap_factor}")
 
 
+MAX_CHANNEL_TEXT = 1000  # characters of a channel list (1024 channels fit as ranges; longer text is refused unread)
+_RANGE = re.compile(r"\s*([0-9]{1,12})\s*(?:-\s*([0-9]{1,12})\s*)?")  # ASCII digits only: no "1_0", no other scripts
+
+
 def parse_channels(text: str | None) -> tuple[int, ...] | None:
-    """Channel numbers from text such as ``1-4,7`` (1 = the first channel); None for ``''`` or ``all``."""
+    """Channel numbers from text such as ``1-4,7`` (1 = the first channel); None for ``''`` or ``all``.
+
+    The list is refused by its length and its count of channels before anything is expanded, and
+    messages quote at most a few characters of it.
+    """
     if text is None or str(text).strip().lower() in ("", "all"):
         return None
-    channels: list[int] = []
-    for part in str(text).split(","):
-        first, sep, last = part.strip().partition("-")
-        try:
-            low, high = int(first), int(last) if sep else int(first)
-        except ValueError:
+    text = str(text)
+    if len(text) > MAX_CHANNEL_TEXT:
+        raise InvalidParameterError(
+            f"the channel list has {len(text)} characters, more than the {MAX_CHANNEL_TEXT} one may have; write "
+            f"ranges of channel numbers 1..{MAX_CHANNELS}, e.g. 1-8"
+        )
+    ranges: list[tuple[int, int]] = []
+    count = 0
+    for part in text.split(","):
+        match = _RANGE.fullmatch(part)
+        if match is None:
             raise InvalidParameterError(
-                f"cannot read the channels {str(text)[:60]!r}; write channel numbers from 1, e.g. 1-4,7 (or all)"
-            ) from None
+                f"cannot read the channels {text[:40]!r}; write channel numbers from 1, e.g. 1-4,7 (or all)"
+            )
+        low = int(match.group(1))
+        high = int(match.group(2)) if match.group(2) is not None else low
         if not 1 <= low <= high <= MAX_CHANNELS:
             raise InvalidParameterError(
-                f"channel range {part.strip()[:40]!r} is not within 1..{MAX_CHANNELS}: "
+                f"channel range {part.strip()[:20]!r} is not within 1..{MAX_CHANNELS}: "
                 "channel numbers >= 1, low to high"
             )
-        channels += list(range(low, high + 1))
-    return LiveConfig(channels=tuple(channels)).channels  # checks they are distinct and >= 1
+        count += high - low + 1
+        if count > MAX_CHANNELS:  # before the ranges are expanded
+            raise InvalidParameterError(
+                f"the channel list names more than {MAX_CHANNELS} channels; an armband has at most {MAX_CHANNELS}"
+            )
+        ranges.append((low, high))
+    channels = [c for low, high in ranges for c in range(low, high + 1)]
+    seen: set[int] = set()
+    for channel in channels:
+        if channel in seen:
+            raise InvalidParameterError(f"channel {channel} is given twice in the channel list; give each channel once")
+        seen.add(channel)
+    return tuple(channels)

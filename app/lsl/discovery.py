@@ -45,11 +45,11 @@ class StreamSelector:
             key, value = key.strip(), value.strip()
             if not sep or key not in _KEYS or not value:
                 raise InvalidParameterError(
-                    f"cannot read the stream selector {text!r}; write type=EMG, name=NAME or source_id=ID "
+                    f"cannot read the stream selector {str(text)[:60]!r}; write type=EMG, name=NAME or source_id=ID "
                     "(several joined by commas)"
                 )
             if key in fields:
-                raise InvalidParameterError(f"the stream selector {text!r} gives {key} twice")
+                raise InvalidParameterError(f"the stream selector {str(text)[:60]!r} gives {key} twice")
             fields[key] = value
         return cls(**fields)
 
@@ -61,7 +61,8 @@ class StreamSelector:
         unknown = sorted(set(data) - set(_KEYS))
         if unknown:
             raise InvalidParameterError(
-                f"unknown selector key(s) {', '.join(unknown)}; valid keys are {', '.join(_KEYS)}"
+                f"unknown selector key(s) {', '.join(str(k)[:20] for k in unknown[:5])}; "
+                f"valid keys are {', '.join(_KEYS)}"
             )
         return cls(**{k: str(v) for k, v in data.items() if v not in (None, "")})
 

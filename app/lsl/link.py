@@ -11,7 +11,7 @@ import dataclasses
 import threading
 from collections.abc import Callable, Sequence
 
-from app.errors import InvalidParameterError
+from app.errors import BusyError, InvalidParameterError
 from app.lsl.capture import CaptureProtocol, MvcCapture
 from app.lsl.config import LiveConfig
 from app.lsl.discovery import StreamDescription, StreamSelector, discover
@@ -23,7 +23,9 @@ from app.lsl.ring import SemgSegment
 from app.lsl.scope import lsl
 from app.semg import Calibration, CalibrationResult
 
-__all__ = ["LiveLink"]
+__all__ = ["MAX_DISCOVERIES", "LiveLink"]
+
+MAX_DISCOVERIES = 2  # stream discoveries listening at once (each holds a worker thread while it listens)
 
 
 class LiveLink:
@@ -55,11 +57,26 @@ class LiveLink:
         self._capture_thread: threading.Thread | None = None
         self._capture_state = {"state": "idle"}
         self._calibration_note = ""  # why the connected stream has no calibration, if it should have one
+        self._discoveries = threading.BoundedSemaphore(MAX_DISCOVERIES)
+        self._connecting = threading.Lock()
 
     # ------------------------------------------------------------------ streams
     def streams(self, selector: StreamSelector | None = None, wait_s: float = 1.0) -> list[StreamDescription]:
-        """The streams on the discovery scope, optionally only those a selector matches."""
-        return discover(selector, wait_s)
+        """The streams on the discovery scope, optionally only those a selector matches.
+
+        At most MAX_DISCOVERIES run at once (each holds a worker thread for ``wait_s``).
+
+        Raises:
+            BusyError: MAX_DISCOVERIES discoveries run already (try again after ``retry_after_s``).
+        """
+        if not self._discoveries.acquire(blocking=False):
+            raise BusyError(
+                f"{MAX_DISCOVERIES} stream discoveries are already listening; try again in a moment", max(wait_s, 1.0)
+            )
+        try:
+            return discover(selector, wait_s)
+        finally:
+            self._discoveries.release()
 
     @property
     def live(self) -> LiveSemg | None:
@@ -88,26 +105,28 @@ class LiveLink:
             config = dataclasses.replace(config, channels=tuple(channels))
         if calibration is None and self.current_calibration is not None:
             calibration = self.current_calibration()
-        with self._lock:
-            created = self.publish and self._outlet is None
-            if created:
-                self._outlet = StiffnessOutlet()
-            outlet = self._outlet if self.publish else None
-        # The outlet listens from the first chunk on; the connection raises before the old one is dropped,
-        # and a first connection that fails publishes nothing.
-        try:
-            live = LiveSemg(selector, calibration, config, (outlet,) if outlet is not None else ())
-        except Exception:
-            if created:
-                with self._lock:
-                    self._outlet = None
-            raise
-        self._calibration_note = ""
-        with self._lock:
-            if self._live is not None and outlet is not None:
-                self._live.remove_listener(outlet)  # the old stream stops feeding it at once
-            self._close_locked()
-            self._live = live
+        with self._connecting:  # one connection at a time, so there is never more than one outlet
+            with self._lock:
+                created = self.publish and self._outlet is None
+                if created:
+                    self._outlet = StiffnessOutlet()
+                outlet = self._outlet if self.publish else None
+            # The outlet listens from the first chunk on; the connection raises before the old one is
+            # dropped, and a first connection that fails publishes nothing: its outlet is withdrawn at once.
+            try:
+                live = LiveSemg(selector, calibration, config, (outlet,) if outlet is not None else ())
+            except BaseException:
+                if created:
+                    with self._lock:
+                        self._outlet = None
+                    outlet.close()
+                raise
+            self._calibration_note = ""
+            with self._lock:
+                if self._live is not None and outlet is not None:
+                    self._live.remove_listener(outlet)  # the old stream stops feeding it at once
+                self._close_locked()
+                self._live = live
         return self.status()
 
     def disconnect(self) -> bool:
@@ -128,7 +147,9 @@ class LiveLink:
         """Disconnect and stop publishing (at shutdown)."""
         with self._lock:
             self._close_locked()
-            self._outlet = None
+            outlet, self._outlet = self._outlet, None
+        if outlet is not None:
+            outlet.close()
 
     def status(self) -> dict:
         """``{"connected": False}``, or the stream's :class:`LiveStatus` as a dict with ``connected``."""

@@ -26,6 +26,7 @@ __all__ = [
     "STREAM_RATE",
     "StiffnessOutlet",
     "check_stream_rate",
+    "destroy_outlet",
     "semg_outlet",
     "stream_file",
 ]
@@ -95,6 +96,18 @@ class StiffnessOutlet:
     def __call__(self, t: np.ndarray, sigma: np.ndarray | None, envelope_sum: np.ndarray) -> None:
         self.feed(t, sigma)
 
+    @property
+    def closed(self) -> bool:
+        return self._outlet is None
+
+    def close(self) -> None:
+        """Withdraw the stream now (its sockets close; receivers see it vanish), not when the garbage
+        collector finds the object; feeding it afterwards publishes nothing."""
+        with self._lock:
+            outlet, self._outlet = self._outlet, None
+        if outlet is not None:
+            destroy_outlet(outlet)
+
     def feed(self, t: np.ndarray, sigma: np.ndarray | None) -> int:
         """Publish the grid points up to the newest sample of a chunk; returns how many were pushed.
 
@@ -106,6 +119,8 @@ class StiffnessOutlet:
             return 0
         step = 1.0 / STIFFNESS_RATE_HZ
         with self._lock:
+            if self._outlet is None:  # closed
+                return 0
             if self._next is None or t[0] > self._next + step:  # first chunk, or after a gap
                 self._next = float(np.ceil(t[0] / step) * step)
                 self._held = None
@@ -121,6 +136,20 @@ class StiffnessOutlet:
             self._next = float(grid[-1] + step)
             self._held = float(sigma[-1])
             return int(keep.sum())
+
+
+def destroy_outlet(outlet) -> None:
+    """Destroy a ``pylsl.StreamOutlet`` at once (pylsl only does it when the object is collected); its
+    handle is cleared, so the collector's later call is a no-op (liblsl deletes a null outlet harmlessly)."""
+    import ctypes
+
+    lsl()
+    from pylsl.lib import lib
+
+    handle = getattr(outlet, "obj", None)
+    if handle:
+        outlet.obj = ctypes.c_void_p(None)
+        lib.lsl_destroy_outlet(handle)
 
 
 def semg_outlet(name: str, channels: int, rate_hz: float, source_id: str | None = None, labels=None):

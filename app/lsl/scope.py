@@ -10,6 +10,7 @@ the working directory, ``~/lsl_api/lsl_api.cfg`` and ``/etc/lsl_api/lsl_api.cfg`
 So every module of this package reaches pylsl through :func:`lsl`, which fixes the scope first:
 it writes a small configuration file, points ``LSLAPICFG`` at it (child processes inherit it) and
 hands the same text to ``set_config_content`` (which wins over any file a user left lying around).
+Under the machine scope every socket liblsl opens listens on loopback only (:mod:`app.lsl.loopback`).
 """
 
 from __future__ import annotations
@@ -36,14 +37,15 @@ def config_text(scope: str) -> str:
     """The liblsl configuration (INI text) of a named scope.
 
     Args:
-        scope: one of :data:`SCOPES`. ``machine`` also disables IPv6, so that nothing is sent
-            beyond the loopback interface.
+        scope: one of :data:`SCOPES`. ``machine`` also disables IPv6 and binds the discovery
+            responder to 127.0.0.1, so that nothing is sent beyond the loopback interface (and
+            :mod:`app.lsl.loopback` binds the outlets' data and time sockets there too).
     """
     if scope not in SCOPES:
         raise StreamScopeError(f"unknown LSL scope {scope!r}; valid scopes are {', '.join(SCOPES)} or a .cfg file")
     text = f"[multicast]\nResolveScope = {scope}\n"
     if scope == "machine":
-        text += "[ports]\nIPv6 = disable\n"
+        text += "ListenAddress = 127.0.0.1\n[ports]\nIPv6 = disable\n"
     # liblsl's own log (INFO lines at start, an ERR line when an outlet closes) would interleave with
     # our messages, which already say when a stream is stale, lost or back.
     return text + "[log]\nlevel = -3\n"
@@ -104,6 +106,12 @@ def set_scope(scope: str = DEFAULT_SCOPE) -> Path:
         import pylsl  # loads liblsl; its configuration is read later, at first use
 
         pylsl.set_config_content(text)
+        if scope == "machine":  # liblsl binds its data and time sockets to every interface: loopback instead
+            from pylsl.lib import libpath
+
+            from app.lsl.loopback import bind_loopback
+
+            bind_loopback(libpath)
         _applied = scope
         return path
 
