@@ -3,8 +3,11 @@
 Each recording is ``<id>.csv`` (the demonstration), optionally ``<id>_semg.csv`` (its raw sEMG) and
 ``<id>.meta.json`` (name, creation time, and the figures the listing shows, written at save time so
 that listing never parses a demonstration). Files are written to a temporary name and renamed in
-one step, the metadata last, so a crash mid-save leaves every earlier recording intact and never a
-half-written file under a listed name. Ids are checked against a strict pattern, so no id can
+one step, the demonstration last (a recording is listed once its demonstration exists), so a kill
+at any point leaves either no recording or the whole one with its name, every earlier recording
+intact, and never a half-written file under a listed name; a delete removes the demonstration
+first. What an interrupted save left (a metadata or sEMG file without its demonstration) is removed
+when the folder is next opened. Ids are checked against a strict pattern, so no id can
 reach outside the folder. Demonstrations and sEMG are biometric data: they are written readable by
 their owner only unless the store is told otherwise.
 
@@ -20,6 +23,7 @@ import logging
 import re
 import secrets
 import threading
+import time
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -36,7 +40,8 @@ log = logging.getLogger(__name__)
 
 _ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]{0,79}$")
 _AUXILIARY = ("_semg", "_semg_truth", "_truth")
-_SUFFIXES = (".meta.json", "_semg.csv", ".csv")  # every file of one recording; the demonstration last
+_SUFFIXES = (".csv", ".meta.json", "_semg.csv")  # every file of one recording; the demonstration first
+_ORPHAN_AGE_S = 60.0  # a metadata or sEMG file without its demonstration, this old, is a save a kill interrupted
 
 
 class NotFoundError(TeachingError, KeyError):
@@ -87,6 +92,25 @@ def _storage_error(error: OSError, what: str) -> StorageError:
     return StorageError(f"cannot {what}: {reason} ({error.filename or ''})", full=full)
 
 
+def _remove_orphans(folder: Path) -> int:
+    """Delete the metadata and sEMG files of saves a kill interrupted before their demonstration was written
+    (none is listed: a recording is its demonstration file); returns how many."""
+    removed = 0
+    now = time.time()
+    for suffix in (".meta.json", "_semg.csv"):
+        for path in folder.glob(f"*{suffix}"):
+            recording_id = path.name[: -len(suffix)]
+            if not _ID.match(recording_id) or (folder / f"{recording_id}.csv").exists():
+                continue
+            try:
+                if now - path.stat().st_mtime > _ORPHAN_AGE_S:
+                    path.unlink()
+                    removed += 1
+            except OSError:
+                continue
+    return removed
+
+
 def _mtime(path: Path, recording_id: str) -> int:
     try:
         return path.stat().st_mtime_ns
@@ -110,6 +134,7 @@ class RecordingStore:
         try:
             self.root.mkdir(parents=True, exist_ok=True)
             remove_stale_parts(self.root)  # leftovers of a save interrupted by a crash
+            _remove_orphans(self.root)
         except OSError as error:
             log.warning("recordings folder %s is not writable (%s); saving will fail", self.root, error.strerror)
         self._lock = threading.RLock()
@@ -294,11 +319,11 @@ class RecordingStore:
                 "has_orientation": demo.quaternion is not None,
                 "stiffness_source": demo.stiffness_source,
             }
-            try:
+            try:  # the demonstration last: a recording is listed once its demonstration exists, whole
                 if semg_csv is not None:
                     atomic_write_text(self._path(recording_id, "_semg.csv"), semg_csv, self.mode)
-                atomic_write_text(self._path(recording_id), demonstration_csv, self.mode)
                 atomic_write_text(self._path(recording_id, ".meta.json"), json.dumps(meta) + "\n", self.mode)
+                atomic_write_text(self._path(recording_id), demonstration_csv, self.mode)
             except OSError as error:
                 for suffix in _SUFFIXES:
                     self._path(recording_id, suffix).unlink(missing_ok=True)
@@ -323,7 +348,7 @@ class RecordingStore:
             raise ReadOnlyError(f"recording {recording_id!r} is a bundled sample; samples cannot be deleted")
         with self._lock:
             try:
-                for suffix in _SUFFIXES:  # the demonstration last: until then it is still listed whole
+                for suffix in _SUFFIXES:  # the demonstration first: from then on it is not listed at all
                     self._path(recording_id, suffix).unlink(missing_ok=True)
             except OSError as error:
                 raise _storage_error(error, "delete the recording") from error

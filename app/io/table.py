@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from app.errors import DemonstrationError
+from app.parameters import parse_number
 
 __all__ = [
     "MAX_FIELD_CHARS",
@@ -37,9 +38,9 @@ _BLOCK = 20_000  # rows converted to numbers at a time
 
 
 def is_number(text: str) -> bool:
-    """Whether text parses as a float."""
+    """Whether text is a number as the tables write them (strictly: "1_0" and other scripts' digits are not)."""
     try:
-        float(text)
+        parse_number(text)
     except ValueError:
         return False
     return True
@@ -71,12 +72,30 @@ def numeric_table(text: str, what: str, header_optional: bool = False) -> tuple[
                 break
     reader = csv.reader(io.StringIO(text), delimiter=delimiter)
     try:
-        return _rows(reader, what, header_optional)
+        header, body = _rows(reader, what, header_optional)
     except csv.Error as error:
         raise DemonstrationError(
             f"the {what} file is not a CSV table (line {reader.line_num}: {error}); "
             f"cells are numbers of at most {MAX_FIELD_CHARS} characters"
         ) from None
+    # numpy, like float(), reads "1_0" as 10 and digits of other scripts: no number of a table has them.
+    newline = text.find("\n")
+    data = text if header is None else (text[newline + 1 :] if newline >= 0 else "")
+    if "_" in data or not data.isascii():
+        _refuse_loose_number(data, delimiter, what, header, 1 if header is None else 2)
+    return header, body
+
+
+def _refuse_loose_number(data: str, delimiter: str, what: str, header: list[str] | None, first: int) -> None:
+    """Raise naming the first cell holding '_' or a character beyond ASCII."""
+    for number, row in enumerate(csv.reader(io.StringIO(data), delimiter=delimiter), start=first):
+        for k, cell in enumerate(row):
+            if "_" in cell or not cell.isascii():
+                name = header[k] if header is not None and k < len(header) else f"column {k + 1}"
+                raise DemonstrationError(
+                    f"row {number}, column {name!r} of the {what} file is {cell.strip()[:40]!r}, not a number "
+                    "(numbers are written with the digits 0-9, a sign, '.' and an exponent, without '_')"
+                )
 
 
 def _rows(reader, what: str, header_optional: bool) -> tuple[list[str] | None, np.ndarray]:
@@ -91,6 +110,15 @@ def _rows(reader, what: str, header_optional: bool) -> tuple[list[str] | None, n
         header, first_number = None, 1
     elif not header or all(not h for h in header):
         raise DemonstrationError(f"the {what} file has an empty header row")
+    if header is not None:
+        seen: dict[str, int] = {}
+        for k, name in enumerate(header):
+            if name and name in seen:
+                raise DemonstrationError(
+                    f"the {what} file's header names column {name[:40]!r} twice (columns {seen[name] + 1} and "
+                    f"{k + 1}); every column has its own name"
+                )
+            seen[name] = k
     width = len(header) if header is not None else len(first)
     names = header if header is not None else [f"column {k + 1}" for k in range(width)]
     count = len(pending)

@@ -12,8 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import InvalidParameterError
+from app.parameters import parse_number
 
-__all__ = ["Placement"]
+__all__ = ["MAX_TRANSLATION_M", "MAX_YAW_DEG", "Placement"]
+
+MAX_TRANSLATION_M = 10.0  # [m] from the base: farther is no place for a demonstration of a Panda
+MAX_YAW_DEG = 360.0  # [deg]: a larger angle is the same turn written another way (or a typing mistake)
 
 
 @dataclass(frozen=True)
@@ -30,8 +34,8 @@ class Placement:
 
     def __post_init__(self) -> None:
         try:
-            values = tuple(float(v) for v in self.translation)
-            yaw = float(self.yaw_deg)
+            values = tuple(parse_number(v) for v in self.translation)
+            yaw = parse_number(self.yaw_deg)
         except (TypeError, ValueError):
             raise InvalidParameterError(
                 f"a placement is 3 coordinates [m] and a yaw [deg], got {self.translation!r}, {self.yaw_deg!r}"
@@ -41,8 +45,14 @@ class Placement:
                 "a placement is 3 finite coordinates [m] and a finite yaw [deg], "
                 f"got {self.translation}, {self.yaw_deg}"
             )
-        if max(abs(v) for v in values) > 10.0:
-            raise InvalidParameterError(f"a placement translation must be within 10 m of the base, got {values}")
+        if max(abs(v) for v in values) > MAX_TRANSLATION_M:
+            raise InvalidParameterError(
+                f"a placement translation must be within {MAX_TRANSLATION_M:g} m of the base, got {values}"
+            )
+        if abs(yaw) > MAX_YAW_DEG:
+            raise InvalidParameterError(
+                f"a placement's yaw must be in [-{MAX_YAW_DEG:g}, {MAX_YAW_DEG:g}] deg, got {yaw:g}"
+            )
         object.__setattr__(self, "translation", values)
         object.__setattr__(self, "yaw_deg", yaw)
 
@@ -53,15 +63,14 @@ class Placement:
             return cls()
         parts = [p.strip() for p in str(text).split(",")]
         try:
-            values = [float(p) for p in parts]
+            values = [parse_number(p) for p in parts]
         except ValueError:
             raise InvalidParameterError(
-                f"the placement (--place, or place over HTTP) must be X,Y,Z[,YAW_DEG] numbers, got {text!r}"
+                f"the placement must be X,Y,Z[,YAW_DEG] numbers [m, m, m, deg], got {str(text)[:60]!r}"
             ) from None
         if len(values) not in (3, 4):
             raise InvalidParameterError(
-                f"the placement (--place, or place over HTTP) must be X,Y,Z[,YAW_DEG] (3 or 4 numbers), "
-                f"got {len(values)}: {text!r}"
+                f"the placement must be X,Y,Z[,YAW_DEG] (3 or 4 numbers), got {len(values)}: {str(text)[:60]!r}"
             )
         return cls(tuple(values[:3]), values[3] if len(values) == 4 else 0.0)
 
@@ -84,9 +93,11 @@ class Placement:
                 raise InvalidParameterError(f"a placement's translation is [x, y, z] [m], got {translation!r}")
             return cls(tuple(translation), value.get("yaw_deg", 0.0))
         try:
-            values = [float(v) for v in value]
+            values = [parse_number(v) for v in value]
         except (TypeError, ValueError):
-            raise InvalidParameterError(f"a placement is [x, y, z] or [x, y, z, yaw_deg], got {value!r}") from None
+            raise InvalidParameterError(
+                f"a placement is [x, y, z] or [x, y, z, yaw_deg], got {str(value)[:60]}"
+            ) from None
         if len(values) not in (3, 4):
             raise InvalidParameterError(f"a placement is [x, y, z] or [x, y, z, yaw_deg], got {len(values)} numbers")
         return cls(tuple(values[:3]), values[3] if len(values) == 4 else 0.0)
