@@ -229,10 +229,10 @@ class ByteCache:
                 return hit
             try:
                 value = build()
+                self.put(key, value, keep)
             finally:
                 with self._lock:
                     self._building.pop(key, None)
-            self.put(key, value, keep)
         return value
 
     def put(self, key: Hashable, value: Any, keep: Callable[[], bool] = lambda: True) -> None:

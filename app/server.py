@@ -81,8 +81,24 @@ def _check_ports(args: argparse.Namespace) -> str | None:
     return None
 
 
+def _warn_unused(argv: list[str], args: argparse.Namespace) -> None:
+    """Warn of the options that change nothing here: the scene's port without a scene, the samples' folder
+    without the samples."""
+    from app.cli.options import warn_no_effect
+
+    def given(flag: str) -> bool:
+        return any(a == flag or a.startswith(flag + "=") for a in argv)
+
+    if args.no_gui and given("--viser-port"):
+        warn_no_effect(f"--viser-port {args.viser_port}", "--no-gui starts no 3D scene", "leave out --no-gui")
+    if args.no_samples and given("--samples"):
+        warn_no_effect(f"--samples {args.samples}", "--no-samples lists no samples", "leave out --no-samples")
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parse_args(argv)
+    _warn_unused(argv, args)
     if args.host not in ("127.0.0.1", "localhost", "::1"):
         print(
             f"warning: binding to {args.host}: anyone who can reach this address can use the studio "
