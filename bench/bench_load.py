@@ -2,8 +2,11 @@
 
 Starts ``server.py --no-gui`` on loopback (nothing leaves the machine) and prints, in the same
 process and run:
-1. optimize + download round trips with 1 and with N concurrent clients (p50 / p95 of the successful
-   ones; refusals 503 "busy" and failures counted apart, never mixed into the latencies);
+1. optimize + CSV download round trips with 1 and with N concurrent clients (p50 / p95 of the
+   successful ones, the optimize and the CSV apart, next to the figures before issue 25: optimize
+   1.7 s + CSV 1.4 s for one client, goal <= 300 ms; N clients: goal 0 failures and >= 5 round
+   trips/s). A 503 "busy" answer is counted apart, never as a failure or in the latencies: the
+   client waits its Retry-After and asks again (its result stays downloadable for 10 minutes);
 2. the latency of /api/health alone (the baseline), while a 2,000,000-row upload is parsed, and while
    45 optimizations are queued at once (goal: <= 100 ms), as ratios to the baseline.
 Every request loop is bounded in count and time.
@@ -36,8 +39,8 @@ def _upload(base: str, data: bytes, timeout: float = 30) -> str:
         return json.loads(response.read())["id"]
 
 
-def _optimize(base: str, recording: str, payload: dict, timeout: float = 120) -> tuple[str, str | None]:
-    """('ok', result_id) | ('busy', None) | ('failed', None)."""
+def _optimize(base: str, recording: str, payload: dict, timeout: float = 120) -> tuple[str, str | None, float]:
+    """('ok', result_id, 0) | ('busy', None, retry_after_s) | ('failed', None, 0)."""
     request = urllib.request.Request(
         f"{base}/api/recordings/{recording}/optimize",
         json.dumps(payload).encode(),
@@ -45,11 +48,29 @@ def _optimize(base: str, recording: str, payload: dict, timeout: float = 120) ->
     )
     try:
         with urllib.request.urlopen(request, timeout=timeout) as response:
-            return "ok", json.loads(response.read())["result_id"]
+            return "ok", json.loads(response.read())["result_id"], 0.0
     except urllib.error.HTTPError as error:
-        return ("busy" if error.code == 503 else "failed"), None
+        if error.code == 503:
+            return "busy", None, float(error.headers.get("Retry-After") or 1)
+        return "failed", None, 0.0
     except OSError:
-        return "failed", None
+        return "failed", None, 0.0
+
+
+def _download(url: str, stop: float, timeout: float = 120) -> tuple[str, int]:
+    """('ok', busy answers waited for) | ('failed', ...): a 503 is waited for (Retry-After) and asked again."""
+    busy = 0
+    while True:
+        try:
+            urllib.request.urlopen(url, timeout=timeout).read()
+            return "ok", busy
+        except urllib.error.HTTPError as error:
+            if error.code != 503 or time.time() > stop + 60:
+                return "failed", busy
+            busy += 1
+            time.sleep(min(float(error.headers.get("Retry-After") or 1), 2.0))
+        except OSError:
+            return "failed", busy
 
 
 def _round_trips(base: str, recording: str, clients: int, seconds: float) -> dict:
@@ -57,30 +78,33 @@ def _round_trips(base: str, recording: str, clients: int, seconds: float) -> dic
 
     def client(seed: int) -> dict:
         rng = np.random.default_rng(seed)
-        out = {"latencies": [], "busy": 0, "failed": 0}
+        out = {"optimize": [], "csv": [], "busy": 0, "failed": 0}
         for _ in range(10_000):
             if time.time() >= stop:
                 break
             payload = {"rho_min": float(rng.uniform(0.004, 0.008)), "constraint": str(rng.choice(["box", "ball"]))}
             start = time.perf_counter()
-            outcome, result_id = _optimize(base, recording, payload)
+            outcome, result_id, retry = _optimize(base, recording, payload)
             if outcome != "ok":
                 out[outcome] += 1
-                time.sleep(0.05 if outcome == "busy" else 0.0)
+                time.sleep(min(retry, 0.5) if outcome == "busy" else 0.0)
                 continue
-            try:
-                url = f"{base}/api/recordings/{recording}/trajectory.csv?rate=20&result={result_id}"
-                urllib.request.urlopen(url, timeout=120).read()
-            except OSError:
+            solved = time.perf_counter()
+            url = f"{base}/api/recordings/{recording}/trajectory.csv?rate=20&result={result_id}"
+            outcome, busy = _download(url, stop)
+            out["busy"] += busy
+            if outcome != "ok":
                 out["failed"] += 1
                 continue
-            out["latencies"].append(time.perf_counter() - start)
+            out["optimize"].append(solved - start)
+            out["csv"].append(time.perf_counter() - solved)
         return out
 
     with concurrent.futures.ThreadPoolExecutor(clients) as pool:
         results = list(pool.map(client, range(clients)))
     return {
-        "latencies": [x for r in results for x in r["latencies"]],
+        "optimize": [x for r in results for x in r["optimize"]],
+        "csv": [x for r in results for x in r["csv"]],
         "busy": sum(r["busy"] for r in results),
         "failed": sum(r["failed"] for r in results),
     }
@@ -113,24 +137,38 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clients", type=int, default=20)
     parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--round-trips-only", action="store_true", help="skip the /api/health part")
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="studio-load-"))
     server = StudioProcess(folder, args=("--no-samples",))
     base = server.base
     try:
         recording = _upload(base, (ROOT / "recordings" / "obstacle_course_synthetic.csv").read_bytes())
-        print(f"optimize + download of a 60 s, 6,000-sample demonstration on {base}")
+        print(f"optimize + CSV (rate=20) of a 60 s, 6,000-sample demonstration on {base}")
         for clients, seconds in ((1, min(10.0, args.seconds)), (args.clients, args.seconds)):
             result = _round_trips(base, recording, clients, seconds)
-            lat = np.array(result["latencies"]) * 1e3
-            figures = (
-                f"p50 {np.percentile(lat, 50):.0f} ms, p95 {np.percentile(lat, 95):.0f} ms" if lat.size else "none"
+            optimize, csv = (np.array(result[k]) * 1e3 for k in ("optimize", "csv"))
+            total = optimize + csv
+            if total.size:
+                figures = (
+                    f"round trip p50 {np.percentile(total, 50):.0f} ms (optimize {np.percentile(optimize, 50):.0f} "
+                    f"+ CSV {np.percentile(csv, 50):.0f}), p95 {np.percentile(total, 95):.0f} ms"
+                )
+            else:
+                figures = "no round trip"
+            goal = (
+                "before issue 25: optimize 1.7 s + CSV 1.4 s; goal <= 300 ms"
+                if clients == 1
+                else "goal: 0 failures, >= 5 round trips/s"
             )
             print(
-                f"  {clients:>3} client(s), {seconds:.0f} s: {lat.size} successful round trips ({figures}, "
-                f"{lat.size / seconds:.1f}/s), {result['busy']} refused busy (503), {result['failed']} failed"
+                f"  {clients:>3} client(s), {seconds:.0f} s: {total.size} round trips, {figures}, "
+                f"{total.size / seconds:.1f}/s; {result['busy']} answered busy (503, waited and asked again), "
+                f"{result['failed']} failed   [{goal}]"
             )
 
+        if args.round_trips_only:
+            return
         idle = _health_latencies(base, None, 100)
         baseline = float(np.percentile(idle, 95))
         _print_health("idle (baseline)", idle, baseline)
@@ -157,7 +195,7 @@ def main() -> None:
         def burst() -> None:
             with concurrent.futures.ThreadPoolExecutor(45) as pool:
                 payloads = [{"rho_min": 0.004 + 1e-5 * k, "constraint": "cylinder"} for k in range(45)]
-                outcomes.extend(o for o, _ in pool.map(lambda p: _optimize(base, recording, p), payloads))
+                outcomes.extend(o for o, _, _ in pool.map(lambda p: _optimize(base, recording, p), payloads))
             finished.set()
 
         threading.Thread(target=burst).start()
