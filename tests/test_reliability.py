@@ -105,13 +105,19 @@ def test_concurrent_clients_optimize_and_download_without_errors(tmp_path):
                     busy.append(1)
                     time.sleep(0.05)
                     continue
-                with urllib.request.urlopen(
-                    f"{base}/api/recordings/{entry['id']}/trajectory.csv?rate=20&result={result_id}", timeout=60
-                ) as r:
-                    assert r.headers["X-Result-Id"] == result_id  # each caller gets its own result
-                    text = r.read().decode()
-                    statuses.append(r.status)
-                    assert text.startswith("t,x,y,z") and text.count("\n") == 1202  # header + 60 s at 20 Hz
+                url = f"{base}/api/recordings/{entry['id']}/trajectory.csv?rate=20&result={result_id}"
+                for _ in range(200):  # an export waits in the optimizations' pool: a full pool answers 503
+                    try:
+                        with urllib.request.urlopen(url, timeout=60) as r:
+                            assert r.headers["X-Result-Id"] == result_id  # each caller gets its own result
+                            text = r.read().decode()
+                            statuses.append(r.status)
+                            assert text.startswith("t,x,y,z") and text.count("\n") == 1202  # header + 60 s at 20 Hz
+                        break
+                    except urllib.error.HTTPError as error:  # the result stays: asked again after Retry-After
+                        assert error.code == 503 and error.headers["Retry-After"], error.read()
+                        busy.append(1)
+                        time.sleep(0.05)
             return statuses
 
         with concurrent.futures.ThreadPoolExecutor(8) as pool:
