@@ -190,7 +190,9 @@ class Results:
             f"{self.demo_id}: optimizing (rho {c.rho_min * 1e3:g}-{c.rho_max * 1e3:g} mm, lambda "
             f"{panels.number_text(c.lam)}, {c.constraint.value})"
         )
-        self.gui.optimizer.submit("optimize", lambda: self.studio.optimize(job.recording_id, job.config, origin="scene"), tag=job)
+        self.gui.optimizer.submit(
+            "optimize", lambda: self.studio.optimize(job.recording_id, job.config, origin="scene"), tag=job
+        )
 
     def optimized(self, outcome: Outcome) -> None:
         job: Job = outcome.tag
