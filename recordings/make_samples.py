@@ -10,6 +10,9 @@
   (band-limited noise, 50 Hz hum, baseline wander, motion artefacts), on the same clock.
 - *_semg_truth.csv: the stiffness profile (t, sigma) that generated the sEMG.
 - mvc_calibration_synthetic_semg.csv (+ _truth.json): a calibration with three maximum contractions.
+
+`python bench/sample_figures.py` prints how much the tolerance tube shapes the optimized splines of
+the demonstrations at the default settings (see README.md here).
 """
 
 import json

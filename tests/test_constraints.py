@@ -118,10 +118,13 @@ def test_cylinder_along_factor_scales_the_axial_part():
 
 
 def test_smooth_axis_follows_the_path_on_the_tremor_laden_sample():
-    """On the shipped obstacle course (tremor of 1-3 mm at 8-12 Hz) the smooth cylinder axis is within
-    10 degrees of the intended path's tangent at 97 % of the samples where the hand moves (95th
-    percentile below 10 degrees); the paper's raw-step axis is not (more than 45 degrees off at over a
-    third of all samples). The intended path is regenerated from the seed that made the sample."""
+    """On the shipped obstacle course (tremor of 1-3 mm at 8-12 Hz, a path weaving through gates) the
+    smooth cylinder axis is within 10 degrees of the intended path's tangent at 80 % of the samples
+    where the hand moves (95th percentile below 18 degrees: it rounds the weave's tightest turns); the
+    paper's raw-step axis is within 10 degrees at under half as many and more than 45 degrees off at
+    over 15 % of all samples. The intended path is regenerated from the seed that made the sample.
+    (The figures were checked independently: the plan's analytic tangent and scipy's least-squares
+    spline at the stage-1 N give 88 % moving, 83 % within 10 degrees, 16 degrees, 18 %.)"""
     from app.io import read_demonstration
     from app.synthetic import obstacle_course
 
@@ -141,8 +144,9 @@ def test_smooth_axis_follows_the_path_on_the_tremor_laden_sample():
     def degrees(axis):
         return np.degrees(np.arccos(np.clip(np.abs(np.sum(axis * tangent, axis=1)), 0.0, 1.0)))
 
-    assert moving.mean() > 0.9
+    assert moving.mean() > 0.85
     smooth_angle = degrees(smooth)[moving]
-    assert np.mean(smooth_angle <= 10.0) >= 0.97 and np.percentile(smooth_angle, 95) <= 10.0
+    assert np.mean(smooth_angle <= 10.0) >= 0.8 and np.percentile(smooth_angle, 95) <= 18.0
     raw = degrees(cylinder_frames(demo.position)[0])
-    assert np.mean(raw > 45.0) > 0.33
+    assert np.mean(raw[moving] <= 10.0) < 0.5 * np.mean(smooth_angle <= 10.0)
+    assert np.mean(raw > 45.0) > 0.15

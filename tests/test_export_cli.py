@@ -57,9 +57,11 @@ def test_out_of_reach_placement_warns_and_exports_cartesian_only(tmp_path):
     out = tmp_path / "t.csv"
     proc = _optimize("--place", "0.2,0,0", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
-    assert "sample 607" in proc.stderr and "out of the Panda's reach" in proc.stderr
+    # Sample 3607 (the fourth lane of gates, moved to x = 0.76 m): scipy's bounded least squares from 60
+    # starts cannot reach it with the tool down, and reaches the earlier samples nearest the reach's edge.
+    assert "sample 3607" in proc.stderr and "out of the Panda's reach" in proc.stderr
     c = _csv(out)
-    assert "q1" not in c and c["x"][0] == pytest.approx(0.6, abs=0.01)
+    assert "q1" not in c and c["x"][0] == pytest.approx(0.39 + 0.2, abs=0.01)  # the first sample, moved
 
 
 @pytest.mark.parametrize(

@@ -99,7 +99,9 @@ def test_velocity_column_is_the_time_derivative_of_position(course_demo):
     """vx..az are d/dt of x..vz along the demonstration's timing (central differences)."""
     result = optimize_demonstration(course_demo)
     t = np.linspace(1.0, 19.0, 40)
-    h = 1e-5
+    # A time on a knot sees the jerk jump there: the central difference of v is then off by
+    # h |jerk jump| / 4 (6.9e-6 m/s^2 at t = 19 s for h = 1e-5 on this course), so h is small.
+    h = 1e-6
     plus, minus, mid = result.sample(t + h), result.sample(t - h), result.sample(t)
     for pos, vel in (("x", "vx"), ("vy", "ay")):
         np.testing.assert_allclose(mid[vel], (plus[pos] - minus[pos]) / (2 * h), rtol=1e-4, atol=1e-6)

@@ -186,7 +186,13 @@ def test_time_optimal_uses_a_limit_and_is_the_fastest(model, results):
             ratios = trajectory.ratios.values
             assert max(ratios["velocity"], ratios["acceleration"]) >= 0.9
     assert durations["time-optimal"] == min(durations.values())
-    assert durations["time-optimal"] < 0.2 * result.demonstration.duration  # the pauses are gone
+    # The fastest uniform re-timing of the demonstration (its own timing compressed until a limit is
+    # reached: velocity ratios scale by c, acceleration by c^2, jerk by c^3) is feasible, so the
+    # optimum is below it; dropping the pauses and slowing only where the path asks for it, well below.
+    plain = robot_trajectory(result, ExportConfig(), model).ratios.values
+    orders = (("velocity", "acceleration", "jerk"), ("cartesian_velocity", "cartesian_acceleration", "cartesian_jerk"))
+    c = max(max(plain[v], np.sqrt(plain[a]), np.cbrt(plain[j])) for v, a, j in orders)
+    assert durations["time-optimal"] < 0.8 * c * result.demonstration.duration
 
 
 def test_scaled_law_keeps_a_timing_within_limits_and_stretches_one_outside(model, results):

@@ -273,10 +273,10 @@ def _clarabel_margin(u, q, rho, n_control_points, kind, frames, along=1.0, ball=
 
 @pytest.fixture(scope="module")
 def flipping_course():
-    """500 samples of the obstacle course (corners, pauses, jerks) whose feasibility flips between N."""
-    from app.synthetic import obstacle_course
+    """500 samples of the compact corner course (corners, pauses, jerks) whose feasibility flips between N."""
+    from app.synthetic import corner_course
 
-    d = obstacle_course(n_samples=500, duration=10.0, seed=3)
+    d = corner_course(n_samples=500, duration=10.0, seed=3)  # the obstacle course's layout before the winding path
     u = (d.t - d.t[0]) / (d.t[-1] - d.t[0])
     return u, d.position, tolerance_from_stiffness(d.stiffness, 0.004, 0.02)
 
