@@ -138,13 +138,20 @@ def main() -> None:
     parser.add_argument("--clients", type=int, default=20)
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--round-trips-only", action="store_true", help="skip the /api/health part")
+    parser.add_argument(
+        "--demo",
+        default=str(ROOT / "recordings" / "obstacle_course_synthetic.csv"),
+        help="the demonstration optimized and downloaded (default: the bundled obstacle course)",
+    )
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="studio-load-"))
     server = StudioProcess(folder, args=("--no-samples",))
     base = server.base
     try:
-        recording = _upload(base, (ROOT / "recordings" / "obstacle_course_synthetic.csv").read_bytes())
-        print(f"optimize + CSV (rate=20) of a 60 s, 6,000-sample demonstration on {base}")
+        demo = Path(args.demo)
+        recording = _upload(base, demo.read_bytes())
+        rows = demo.read_text().count("\n") - 1
+        print(f"optimize + CSV (rate=20) of {demo.name} ({rows} samples) on {base}")
         for clients, seconds in ((1, min(10.0, args.seconds)), (args.clients, args.seconds)):
             result = _round_trips(base, recording, clients, seconds)
             optimize, csv = (np.array(result[k]) * 1e3 for k in ("optimize", "csv"))
