@@ -56,6 +56,8 @@ TIMED_BYTES = 256 * 2**20  # joint paths (the IK per result) and timed paths (pe
 EXPORTS_BYTES = 256 * 2**20  # export files (CSV, MCAP) kept in memory
 EXPORT_KEPT_BYTES = 16 * 2**20  # a larger export is written on the fly, a block of rows at a time, never kept
 EXPORT_WAIT_S = 30.0  # an export waits at most this long for a free slot (the optimizations' slots)
+LARGE_EXPORT_ROWS = 200_000  # an MCAP of more rows (or a CSV written while it is sent) is a large export
+LARGE_EXPORTS = 2  # large exports made at once; more are answered BusyError (503)
 _CSV_ROW_BYTES = 20  # bytes per value of a trajectory CSV row (%.17g and a comma), for the size estimate
 
 
@@ -141,6 +143,7 @@ class Studio:
         self._placements: dict[str, Placement] = {}  # placements of read-only samples (not saved)
         self._generation: dict[str, int] = {}  # bumped on delete: late results of a deleted recording are dropped
         self._slots = threading.BoundedSemaphore(max_running)
+        self._large_exports = threading.BoundedSemaphore(LARGE_EXPORTS)
         self._admitted = threading.BoundedSemaphore(max_running + max_waiting)
         # the one live sEMG stream (LSL), which starts with the current calibration
         self.live = LiveLink(on_calibration=self.set_calibration_result, current_calibration=lambda: self.calibration)
@@ -535,25 +538,56 @@ class Studio:
         body = self._files.peek(key)
         if body is not None:
             return Export(stored, config, report, body, None)
+        rows = report["n_trajectory_samples"]
         if kind == "csv":
             width = len(next(timed.blocks(config.rate_hz, rows=1))[0])
-            estimate = report["n_trajectory_samples"] * width * _CSV_ROW_BYTES
             chunks = trajectory_csv_chunks(block[0] for block in timed.blocks(config.rate_hz))
-            if estimate > EXPORT_KEPT_BYTES:  # written while it is sent, a block of rows at a time
-                return Export(stored, config, report, None, chunks)
+            if rows * width * _CSV_ROW_BYTES > EXPORT_KEPT_BYTES:  # written while it is sent, a block at a time
+                return Export(stored, config, report, None, self._large_stream(chunks))
             body = b"".join(chunks)
         elif kind == "mcap":
             from app.io.mcap import trajectory_mcap
 
-            trajectory = timed.trajectory(config.rate_hz)
-            metadata = {"recording_id": recording_id, "result_id": stored.result_id} | report
-            body = trajectory_mcap(
-                trajectory.columns, trajectory.joint_velocities, trajectory.joint_accelerations, metadata
-            )
+            with self._large(rows > LARGE_EXPORT_ROWS):
+                trajectory = timed.trajectory(config.rate_hz)
+                metadata = {"recording_id": recording_id, "result_id": stored.result_id} | report
+                body = trajectory_mcap(
+                    trajectory.columns, trajectory.joint_velocities, trajectory.joint_accelerations, metadata
+                )
         else:
             raise ValueError(f"unknown export kind {kind!r}")
         self._files.put(key, body, lambda: self._results.contains(stored))
         return Export(stored, config, report, body, None)
+
+    @contextlib.contextmanager
+    def _large(self, large: bool = True):
+        """One of LARGE_EXPORTS places for an export of many rows (their memory and minutes of CPU add up).
+
+        Raises:
+            BusyError: LARGE_EXPORTS large exports are being made already.
+        """
+        if not large:
+            yield
+            return
+        if not self._large_exports.acquire(blocking=False):
+            raise BusyError(f"{LARGE_EXPORTS} large exports are being written already; try again in a moment", 5.0)
+        try:
+            yield
+        finally:
+            self._large_exports.release()
+
+    def _large_stream(self, chunks: Iterator[bytes]) -> Iterator[bytes]:
+        """The chunks of a large export, holding one of the large exports' places until they are all sent."""
+        if not self._large_exports.acquire(blocking=False):
+            raise BusyError(f"{LARGE_EXPORTS} large exports are being written already; try again in a moment", 5.0)
+
+        def stream() -> Iterator[bytes]:
+            try:
+                yield from chunks
+            finally:
+                self._large_exports.release()
+
+        return stream()
 
     def trajectory(
         self, recording_id: str, result_id: str | None = None, export: ExportConfig | None = None

@@ -122,7 +122,7 @@ def test_the_semg_rate_option_shows_and_checks_its_range(capsys):
 
 def test_a_large_csv_export_is_written_a_block_at_a_time(client, studio, recording, monkeypatch):
     """An export larger than what is kept whole goes out in blocks of rows: no sampling of more rows at once,
-    and the file equals the one written whole."""
+    and the file equals the one written whole; at most LARGE_EXPORTS of them are written at once."""
     monkeypatch.setattr(studio_module, "EXPORT_KEPT_BYTES", 10_000)
     monkeypatch.setattr(trajectory_module, "BLOCK_ROWS", 500)
     sizes = []
@@ -139,6 +139,13 @@ def test_a_large_csv_export_is_written_a_block_at_a_time(client, studio, recordi
     from app.io import trajectory_csv
 
     assert response.text == trajectory_csv(whole.trajectory(250.0).columns)
+    taken = [studio._large_exports.acquire(blocking=False) for _ in range(studio_module.LARGE_EXPORTS)]
+    try:  # as many large exports as may be written at once are being written: the next one waits its turn
+        busy = client.get(f"/api/recordings/{recording}/trajectory.csv", params={"result": result, "rate": 200})
+        assert all(taken) and busy.status_code == 503 and "Retry-After" in busy.headers
+    finally:
+        for _ in taken:
+            studio._large_exports.release()
 
 
 @pytest.mark.parametrize("rows", [0, 1, 2, 3, 4, 7, 10])
