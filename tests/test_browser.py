@@ -268,7 +268,10 @@ def test_downloaded_csv_parses_and_stays_inside_the_tolerances(page, studio):
     demo = np.loadtxt(ROOT / "recordings" / f"{SAMPLE}.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(body[:, 0], demo[:, 0])
     deviation = np.linalg.norm(body[:, 1:4] - demo[:, 1:4], axis=1)
-    assert np.all(deviation <= scene["rho_max"] * (1 + 1e-6))
+    # The cylinder bounds the deviation across the path by rho and along it by cylinder_along (1) x rho:
+    # its Euclidean length by sqrt(2) rho; the ball and the box (per axis: sqrt(3)) as their shapes say.
+    factor = {"cylinder": np.sqrt(2.0), "ball": 1.0, "box": np.sqrt(3.0)}[scene["constraint"]]
+    assert np.all(deviation <= factor * scene["rho_max"] * (1 + 1e-6))
 
 
 def test_a_late_answer_never_undoes_the_newer_selection(page, studio):
