@@ -148,6 +148,21 @@ def test_a_large_csv_export_is_written_a_block_at_a_time(client, studio, recordi
             studio._large_exports.release()
 
 
+def test_the_limit_check_is_computed_a_block_at_a_time_with_the_same_ratios(studio, recording, monkeypatch):
+    """The 1 kHz check of a long law held 2,000,000 samples of every quantity at once (0.7 GB): by blocks of
+    97 samples it gives exactly the ratios of one block, and never holds more samples."""
+    stored = studio.optimize(recording, OptimizationConfig(constraint="ball"))
+    timed = studio.timed(stored, studio._export_config(stored, None))
+    whole = trajectory_module._check(timed.path, timed.law, 1000.0)
+    sizes = []
+    real = trajectory_module.limit_ratios
+    monkeypatch.setattr(trajectory_module, "limit_ratios", lambda t, *a: sizes.append(len(t)) or real(t, *a))
+    monkeypatch.setattr(trajectory_module, "CHECK_BLOCK", 97)
+    blocks = trajectory_module._check(timed.path, timed.law, 1000.0)
+    assert blocks.values == whole.values and np.array_equal(blocks.per_joint, whole.per_joint)
+    assert max(sizes) == 100 and sum(sizes) > 20_000
+
+
 @pytest.mark.parametrize("rows", [0, 1, 2, 3, 4, 7, 10])
 def test_the_mcap_messages_are_mcap_ros2s_own_bytes(rows):
     """The numpy CDR encoder (a few hundred bytes a row, at the speed of a copy; mcap-ros2-support's took

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
 from collections.abc import Iterable, Iterator
@@ -38,12 +39,13 @@ def trajectory_csv_chunks(blocks: Iterable[dict[str, np.ndarray]]) -> Iterator[b
     """
     names = None
     for columns in blocks:
-        text = csv_text(columns)
+        buffer = io.BytesIO()  # bytes all along (a StringIO holds 4 bytes a character)
         if names is None:
             names = list(columns)
-            yield text.encode("ascii")
-        else:
-            yield text.split("\n", 1)[1].encode("ascii")
+            buffer.write((",".join(names) + "\n").encode("ascii"))
+        matrix = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
+        np.savetxt(buffer, matrix, delimiter=",", fmt="%.17g")  # the format of csv_text
+        yield buffer.getvalue()
     if names is None:
         raise ValueError("a trajectory CSV needs at least one block of rows")
 

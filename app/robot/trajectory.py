@@ -76,7 +76,8 @@ _MAX_PATH_POINTS = 20001  # IK grid of at most this many poses (about 0.7 s); be
 _POINTS_PER_SPAN = 16  # IK grid points per knot span of the optimized splines (interpolation error ~1 um)
 _REFINE_POINTS = 33  # IK points between the last grid point reached and the first one out of reach
 _MAX_CHECK_ROWS = 2_000_000  # a longer trajectory is checked at a lower rate
-BLOCK_ROWS = 20_000  # rows sampled (and written) at a time by TimedPath.blocks
+CHECK_BLOCK = 100_000  # samples of the limit check computed at a time
+BLOCK_ROWS = 10_000  # rows sampled (and written) at a time by TimedPath.blocks
 RETIMED_SHARE = 0.99
 """A law re-timed for the limits keeps its finite-difference ratios at 1 kHz below this share of each
 limit: the whole-period stretch of an export rate changes the differences by a fraction of a percent."""
@@ -317,14 +318,30 @@ def _up(value: float, digits: int = 3) -> float:
 
 
 def _check(path: _Path, law: TimeLaw, rate_hz: float) -> LimitRatios:
+    """The limit ratios of a timing by finite differences at rate_hz (lower for a very long law), computed a
+    block of CHECK_BLOCK samples at a time (blocks overlap by the 3 samples a jerk needs), so its memory
+    does not grow with the law's duration."""
     rate_hz = min(rate_hz, _MAX_CHECK_ROWS / max(law.duration, 1e-9))
-    t = law.t_start + np.arange(int(np.floor(law.duration * rate_hz + 1e-9)) + 1) / rate_hz
-    if law.t_start + law.duration - t[-1] > 1e-9:
-        t = np.append(t, law.t_start + law.duration)
-    u, _, _ = law.evaluate(t)
-    q = path.q_spline(u) if path.q_spline is not None else None
-    rotations = path.rotations(u) if path.orientation is not None else None
-    return limit_ratios(t, path.points(u), q, rotations)
+    count = int(np.floor(law.duration * rate_hz + 1e-9)) + 1
+    end = law.t_start + law.duration
+    extra = end - (law.t_start + (count - 1) / rate_hz) > 1e-9  # the end itself, one short step after
+    total = count + int(extra)
+    values, per_joint = None, None
+    for start in range(0, max(total - 3, 1), CHECK_BLOCK):
+        stop = min(start + CHECK_BLOCK + 3, total)
+        t = law.t_start + np.arange(start, min(stop, count)) / rate_hz
+        if extra and stop == total:
+            t = np.append(t, end)
+        u, _, _ = law.evaluate(t)
+        q = path.q_spline(u) if path.q_spline is not None else None
+        rotations = path.rotations(u) if path.orientation is not None else None
+        block = limit_ratios(t, path.points(u), q, rotations)
+        if values is None:
+            values, per_joint = dict(block.values), block.per_joint.copy()
+        else:
+            values = {k: max(v, block.values[k]) if not np.isnan(v) else v for k, v in values.items()}
+            per_joint = np.fmax(per_joint, block.per_joint) if not np.isnan(per_joint).all() else per_joint
+    return LimitRatios(values, per_joint)
 
 
 def _slowed(ratios: LimitRatios, factor: float) -> LimitRatios:
