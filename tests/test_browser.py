@@ -323,11 +323,12 @@ def test_teach_take_is_100_hz_and_the_page_list_refreshes(page, studio):
     _until(lambda: _scene(studio)["recording_take"]["samples"] >= 120, 60, "1.2 s of take")  # however slow the ticks
     _press(page, "Stop")
     _until(lambda: not _scene(studio)["recording_take"]["active"], 20, "the take to stop")
-    _press(page, "Save")  # under the default name, "my demonstration"
+    _press(page, "Save")  # the name field is empty (a hint, not a value): saved as "demonstration"
     page.wait_for_function(
-        "document.getElementById('recordings').textContent.includes('my demonstration')", timeout=30_000
+        "[...document.querySelectorAll('#recordings li')].some((li) => li.dataset.id.startsWith('demonstration-'))",
+        timeout=30_000,
     )
-    saved = next(folder.glob("my-demonstration*.csv"))
+    saved = next(folder.glob("demonstration-*.csv"))
     t = np.loadtxt(saved, delimiter=",", skiprows=1, usecols=0)
     assert len(t) >= 100
     np.testing.assert_allclose(np.diff(t), 0.01, rtol=0, atol=1e-6)
