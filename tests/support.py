@@ -189,3 +189,27 @@ def require_chromium() -> None:
 
     if not Path(CHROMIUM).exists():
         pytest.fail(f"Chromium not found at {CHROMIUM}: apt-get install -y chromium (.ci/run does this)")
+
+
+PAGE_PORT, SCENE_PORT = 8000, 8080  # the ports an in-process app is told it serves (no socket is opened)
+OWN = f"http://127.0.0.1:{PAGE_PORT}"
+
+
+def plain_demo(n: int = 200, span_s: float = 20.0) -> str:
+    """A small, reachable t,x,y,z,stiffness demonstration CSV (a slow wave in front of the Panda)."""
+    import numpy as np
+
+    t = np.linspace(0, span_s, n)
+    rows = "".join(f"{a:.6f},{0.4 + 0.1 * np.sin(a / 3):.6f},{0.05 * np.cos(a / 4):.6f},0.3,0.5\n" for a in t)
+    return "t,x,y,z,stiffness\n" + rows
+
+
+def own_client(studio):
+    """A TestClient of the studio's app answering as the studio's own page (OWN), with its origin policy."""
+    from fastapi.testclient import TestClient
+
+    from app.api import create_app
+    from app.security import OriginPolicy
+
+    policy = OriginPolicy.for_server("127.0.0.1", (PAGE_PORT, SCENE_PORT))
+    return TestClient(create_app(studio, policy=policy), base_url=OWN)

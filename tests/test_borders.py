@@ -12,7 +12,7 @@ import urllib.request
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
-from support import RECORDINGS, StudioProcess, multipart, wait_for
+from support import RECORDINGS, StudioProcess, multipart, plain_demo, wait_for
 
 import app.recordings as recordings_module
 from app.api import create_app
@@ -26,12 +26,6 @@ SAMPLE = RECORDINGS / "obstacle_course_synthetic.csv"
 CALIBRATION = RECORDINGS / "mvc_calibration_synthetic_semg.csv"
 PORT = 8000
 OWN = f"http://127.0.0.1:{PORT}"
-
-
-def _plain_demo(n: int = 200, span_s: float = 20.0) -> str:
-    t = np.linspace(0, span_s, n)
-    rows = "".join(f"{a:.6f},{0.4 + 0.1 * np.sin(a / 3):.6f},{0.05 * np.cos(a / 4):.6f},0.3,0.5\n" for a in t)
-    return "t,x,y,z,stiffness\n" + rows
 
 
 @pytest.fixture
@@ -55,7 +49,7 @@ def client(studio):
 
 
 def _upload(client, text: str | None = None, **headers):
-    files = {"file": ("demo.csv", text or _plain_demo(), "text/csv")}
+    files = {"file": ("demo.csv", text or plain_demo(), "text/csv")}
     return client.post("/api/recordings", files=files, headers=headers)
 
 
@@ -138,7 +132,7 @@ def test_only_listed_recordings_can_be_deleted_and_exactly_their_files(client, s
     assert {p.name: p.read_bytes() for p in samples.iterdir()} == sample_files
     semg = "t,ch1\n" + "".join(f"{k / 1000},{np.sin(k)}\n" for k in range(25000))
     keep = _upload(client).json()
-    files = {"file": ("d.csv", _plain_demo(), "text/csv"), "semg": ("s.csv", semg, "text/csv")}
+    files = {"file": ("d.csv", plain_demo(), "text/csv"), "semg": ("s.csv", semg, "text/csv")}
     doomed = client.post("/api/recordings", files=files).json()
     assert client.post(f"/api/recordings/{doomed['id']}/optimize", json={"constraint": "ball"}).status_code == 200
     root = studio.store.root
@@ -157,7 +151,7 @@ def test_only_listed_recordings_can_be_deleted_and_exactly_their_files(client, s
 
 def test_an_optimization_finishing_after_the_delete_does_not_bring_results_back(studio, monkeypatch):
     """The delete wins: the late result is dropped and the caller is told the recording is gone."""
-    entry = studio.add_recording(_plain_demo())
+    entry = studio.add_recording(plain_demo())
     started, release = _hold_optimizations(studio, monkeypatch)
     outcome = {}
 
@@ -198,7 +192,7 @@ def test_an_uploaded_calibration_survives_a_restart_and_recordings_are_private(c
 def test_shared_files_flag_makes_recordings_readable_by_others(folders):
     """Without the private default, the umask decides (group/other readable under the usual 022)."""
     studio = Studio.open(*folders, private=False)
-    entry = studio.add_recording(_plain_demo())
+    entry = studio.add_recording(plain_demo())
     mode = stat.S_IMODE((folders[0] / f"{entry.id}.csv").stat().st_mode)
     assert mode & 0o044
 
@@ -230,7 +224,7 @@ def test_each_optimization_has_an_identity_and_its_own_exports(client):
 def test_a_full_pool_answers_503_with_retry_after(folders, monkeypatch):
     """With every slot and place in the queue taken, the next optimization is refused at once."""
     studio = Studio(recordings_module.RecordingStore(*folders), max_running=1, max_waiting=0)
-    entry = studio.add_recording(_plain_demo())
+    entry = studio.add_recording(plain_demo())
     started, release = _hold_optimizations(studio, monkeypatch)
     worker = threading.Thread(target=studio.optimize, args=(entry.id, OptimizationConfig(constraint="ball")))
     worker.start()
@@ -310,9 +304,9 @@ def test_a_damaged_file_in_the_folder_is_skipped_and_the_rest_listed(client, stu
     good = _upload(client).json()
     root = studio.store.root
     (root / "broken.csv").write_bytes(b"\xff\xfe\x00garbage")
-    (root / "strange.csv").write_text(_plain_demo())
+    (root / "strange.csv").write_text(plain_demo())
     (root / "strange.meta.json").write_text("{not json")
-    (root / "listy.csv").write_text(_plain_demo())
+    (root / "listy.csv").write_text(plain_demo())
     (root / "listy.meta.json").write_text("[1, 2]")
     with caplog.at_level(logging.WARNING):
         response = client.get("/api/recordings")
@@ -326,7 +320,7 @@ def test_listing_reads_metadata_and_parses_no_demonstration(folders, monkeypatch
     """After a restart, listing recordings saved by the studio parses none of them."""
     studio = Studio.open(*folders)
     for k in range(3):
-        studio.add_recording(_plain_demo(), f"take {k}")
+        studio.add_recording(plain_demo(), f"take {k}")
     restarted = recordings_module.RecordingStore(folders[0])
     calls = []
     monkeypatch.setattr(recordings_module, "parse_demonstration_csv", lambda text: calls.append(1))
@@ -368,7 +362,7 @@ def test_a_huge_csv_field_is_a_clear_422(client):
 
 def test_cr_only_line_endings_are_read(client):
     """Old Mac line endings (CR only) parse to the same demonstration as LF."""
-    text = _plain_demo(50)
+    text = plain_demo(50)
     lf = _upload(client, text).json()
     cr = _upload(client, text.replace("\n", "\r")).json()
     assert cr["n_samples"] == lf["n_samples"] == 50 and cr["duration_s"] == lf["duration_s"]

@@ -11,7 +11,7 @@ import urllib.request
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
-from support import free_port
+from support import free_port, own_client
 
 import app.robot.trajectory as trajectory_module
 from app.api import create_app
@@ -63,8 +63,7 @@ def studio(tmp_path):
 
 @pytest.fixture
 def client(studio):
-    policy = OriginPolicy.for_server("127.0.0.1", (PORT, SCENE_PORT))
-    return TestClient(create_app(studio, policy=policy), base_url=OWN)
+    return own_client(studio)
 
 
 @pytest.fixture

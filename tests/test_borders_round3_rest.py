@@ -13,7 +13,7 @@ import types
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
-from support import RECORDINGS, StudioProcess, multipart, wait_for
+from support import RECORDINGS, StudioProcess, multipart, own_client, plain_demo, wait_for
 from test_borders_round3 import _memory_budget
 
 import app.robot.trajectory as trajectory_module
@@ -24,18 +24,11 @@ from app.errors import BusyError, InvalidParameterError
 from app.io import parse_demonstration_csv
 from app.lsl import LiveConfig, StreamSelector
 from app.results import HISTORY_LENGTH, ResultStore, result_bytes
-from app.security import OriginPolicy
 from app.splines import OptimizationConfig
 from app.studio import Studio
 
 PORT, SCENE_PORT = 8000, 8080
 OWN = f"http://127.0.0.1:{PORT}"
-
-
-def _plain_demo(n: int = 200, span_s: float = 20.0) -> str:
-    t = np.linspace(0, span_s, n)
-    rows = "".join(f"{a:.6f},{0.4 + 0.1 * np.sin(a / 3):.6f},{0.05 * np.cos(a / 4):.6f},0.3,0.5\n" for a in t)
-    return "t,x,y,z,stiffness\n" + rows
 
 
 @pytest.fixture
@@ -45,13 +38,12 @@ def studio(tmp_path):
 
 @pytest.fixture
 def client(studio):
-    policy = OriginPolicy.for_server("127.0.0.1", (PORT, SCENE_PORT))
-    return TestClient(create_app(studio, policy=policy), base_url=OWN)
+    return own_client(studio)
 
 
 @pytest.fixture
 def recording(client) -> str:
-    return client.post("/api/recordings", files={"file": ("demo.csv", _plain_demo(), "text/csv")}).json()["id"]
+    return client.post("/api/recordings", files={"file": ("demo.csv", plain_demo(), "text/csv")}).json()["id"]
 
 
 @pytest.fixture
@@ -208,7 +200,7 @@ def test_the_mcap_messages_are_mcap_ros2s_own_bytes(rows):
 def test_every_export_cache_is_bounded_in_bytes(studio, monkeypatch):
     """CSV files at many rates: what is kept stays within the byte bound, the oldest go first."""
     monkeypatch.setattr(studio._files, "max_bytes", 600_000)
-    entry = studio.add_recording(_plain_demo())
+    entry = studio.add_recording(plain_demo())
     stored = studio.optimize(entry.id, OptimizationConfig(constraint="ball"))
     sizes = [len(studio.trajectory_csv(entry.id, rate, result_id=stored.result_id)) for rate in range(20, 140, 10)]
     assert sum(sizes) > 2 * 600_000 and studio._files.size_bytes <= 600_000
@@ -643,7 +635,7 @@ def test_a_kill_during_a_save_leaves_no_recording_or_its_name(tmp_path, monkeypa
     store = RecordingStore(tmp_path)
     semg = _noise(1)
     with contextlib.suppress(_Killed):
-        store.add(_plain_demo(), "my welding take", semg, parse_demonstration_csv(_plain_demo()))
+        store.add(plain_demo(), "my welding take", semg, parse_demonstration_csv(plain_demo()))
     monkeypatch.setattr(recordings_module, "atomic_write_text", real)
     listed = RecordingStore(tmp_path).list()
     assert listed == [] or [entry.name for entry in listed] == ["my welding take"], listed
@@ -658,7 +650,7 @@ def test_an_interrupted_save_leaves_nothing_once_the_folder_is_opened_again(tmp_
         path = tmp_path / name
         path.write_text("{}")
         os.utime(path, (0, 0))
-    (tmp_path / "kept-abc123.csv").write_text(_plain_demo())
+    (tmp_path / "kept-abc123.csv").write_text(plain_demo())
     (tmp_path / "kept-abc123.meta.json").write_text('{"name": "kept"}')
     RecordingStore(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["kept-abc123.csv", "kept-abc123.meta.json"]
