@@ -292,8 +292,20 @@ async function refreshRecordings() {
 }
 
 let historyRequests = 0; // only the newest refresh draws: their answers may come back out of order
+let historyBusy = null; // the refresh in flight; a burst of events while it runs asks for one more, not one each
 
-async function refreshHistory() {
+function refreshHistory() {
+  if (historyBusy) { historyBusy.again = true; return historyBusy.done; }
+  const busy = { again: false };
+  historyBusy = busy;
+  busy.done = loadHistory().finally(() => {
+    historyBusy = null;
+    if (busy.again) refreshHistory();
+  });
+  return busy.done;
+}
+
+async function loadHistory() {
   const request = ++historyRequests;
   const id = state.selection.recording_id;
   const body = document.querySelector("#history tbody");

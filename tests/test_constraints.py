@@ -9,11 +9,13 @@ from hypothesis import strategies as st
 
 from app.errors import DemonstrationError, InvalidParameterError
 from app.splines import (
+    STILL_M,
     ConstraintType,
     OptimizationConfig,
     constraint_type,
     cylinder_frames,
     frames_from_tangents,
+    never_moves,
     optimize_demonstration,
     tolerance_from_stiffness,
     violation_ratios,
@@ -82,6 +84,22 @@ def test_pauses_take_the_nearest_moving_tangent():
     np.testing.assert_allclose(tangents[3], [0, 1, 0])  # step 3 is a pause, step 4 is nearest
     with pytest.raises(DemonstrationError, match="never moves"):
         cylinder_frames(np.zeros((5, 3)))
+
+
+def test_a_hand_held_still_never_moves_however_the_rounding_goes():
+    """A take of a hand held still differs by rounding only (1e-20 m, as a saved take does): no tangent.
+
+    Any step of a nanometre or more is motion; below it the tangent would be the direction of noise.
+    """
+    rng = np.random.default_rng(4)
+    still = np.tile([0.3069, -2.705e-16, 0.4869], (120, 1)) + 1e-20 * rng.normal(size=(120, 3))
+    assert never_moves(still) and never_moves(still[:1])
+    with pytest.raises(DemonstrationError, match="never moves"):
+        cylinder_frames(still)
+    moved = still.copy()
+    moved[60:, 0] += 2 * STILL_M  # one step of two nanometres: a tangent along x
+    assert not never_moves(moved)
+    np.testing.assert_allclose(cylinder_frames(moved)[0], np.tile([1.0, 0, 0], (120, 1)), atol=1e-9)
 
 
 def test_ratios_measure_each_constraint_its_own_way():

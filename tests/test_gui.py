@@ -410,3 +410,28 @@ def test_dragging_the_rho_min_slider_re_optimizes_without_enter(studio_gui):
         assert sent or not moved  # a spline that changed was sent
     finally:
         client.close()
+
+
+def test_a_take_held_still_is_optimized_once_and_drawn_without_a_tube(studio_gui):
+    """A saved take of a hand held still (its samples differ by rounding only) is optimized once, not again
+    and again: cylinder constraints then hold for any axis, the spline is the point, no tube can be drawn."""
+    from app.demonstration import Demonstration
+
+    gui, _ = studio_gui
+    rng = np.random.default_rng(7)
+    t = np.arange(150) * 0.01
+    still = np.tile([0.3069, -2.705e-16, 0.4869], (150, 1)) + 1e-20 * rng.normal(size=(150, 3))
+    submitted = gui.results.live.submitted
+    recording = gui.studio.save_demonstration(Demonstration(t, still, stiffness=np.zeros(150)), "held still")
+    try:
+        wait_for(lambda: gui.snapshot()["recording"] == recording.id, what="the saved take to be shown")
+        wait_for(lambda: not gui.snapshot()["optimizing"] and gui.results.live.submitted > submitted, what="its end")
+        ticks = gui.updates
+        wait_for(lambda: gui.updates >= ticks + 30, what="30 more ticks of the loop")
+        assert gui.results.live.submitted == submitted + 1  # one optimization, then none until a value changes
+        assert gui.snapshot()["result_id"] is not None and gui.result.position.max_violation_ratio <= 1e-6
+        assert "tube" not in gui.results.view.handles
+    finally:
+        gui.studio.delete_recording(recording.id)
+        gui.intents.request(ask.Select(SAMPLE))
+        wait_for(lambda: gui.snapshot()["recording"] == SAMPLE and gui.snapshot()["result_id"], what="the sample")

@@ -96,6 +96,17 @@ def test_a_failed_optimization_is_not_retried_until_the_values_change():
     assert live.next_job("rec", other, None) is not None
 
 
+def test_a_result_that_cannot_be_drawn_is_not_asked_for_again():
+    """A result whose drawing failed counts as failed: the loop does not optimize the same values again."""
+    live = LiveOptimization()
+    config = OptimizationConfig(rho_min=0.004)
+    job = live.next_job("rec", config, None)
+    assert live.finished(job, ok=True)  # to be drawn; drawing it then fails
+    live.draw_failed(job)
+    assert live.next_job("rec", config, None) is None and live.failed("rec", config)
+    assert live.next_job("rec", replace(config, rho_min=0.003), None) is not None
+
+
 def test_the_time_budget_alone_does_not_make_another_optimization():
     a, b = OptimizationConfig(time_budget_s=20.0), OptimizationConfig(time_budget_s=30.0)
     assert same_config(a, b) and not same_config(a, replace(a, lam=1e-4))

@@ -5,8 +5,8 @@ than some of them can finish. :class:`LiveOptimization` keeps at most one optimi
 and remembers only the newest wanted config besides it; when the one in flight ends, the newest
 is started (the values in between are skipped). Every job carries a sequence number, and a result
 is drawn only when it is newer than what is drawn (a restored History entry counts as the newest),
-so a late result never replaces a newer picture. A config whose optimization failed is not tried
-again until the wanted config changes (no retry storm).
+so a late result never replaces a newer picture. A config whose optimization failed, or whose
+result could not be drawn, is not tried again until the wanted config changes (no retry storm).
 
 Pure bookkeeping: no GUI, no threads (the loop calls it).
 """
@@ -80,6 +80,10 @@ class LiveOptimization:
             return False
         self.drawn_seq = job.seq
         return True
+
+    def draw_failed(self, job: Job) -> None:
+        """A job's result could not be drawn: it counts as failed (not asked again until the values change)."""
+        self._failed = (job.recording_id, job.config)
 
     def drew_other(self) -> None:
         """Something newer than every job started so far was drawn (a restored or followed result)."""

@@ -19,7 +19,7 @@ from app.gui.scene import (
     decimate,
     tube_mesh,
 )
-from app.splines import ConstraintType, Demonstration, OptimizationConfig, OptimizationResult
+from app.splines import ConstraintType, Demonstration, OptimizationConfig, OptimizationResult, never_moves
 
 __all__ = ["PANDA_REACH_M", "SPLINES", "TUBE_GLYPHS", "ResultView", "frame_points", "legend_html", "out_of_reach"]
 
@@ -198,7 +198,7 @@ class ResultView:
                     wireframe=True,
                 ),
             )
-        elif np.ptp(demo.position, axis=0).max() > 0:  # a take that never moves has no tangent: no cylinders
+        elif not never_moves(demo.position):  # a take that never moves has no tangent: no cylinders
             if self._orientations is None or self._orientations[0] is not demo:
                 self._orientations = (demo, cylinder_orientations(demo.position))
             cylinder = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=16)

@@ -204,7 +204,11 @@ class Results:
                 self.gui.set_status(f"{job.recording_id}: optimization failed: {outcome.error}{stale}")
             return
         if draw and job.recording_id == self.demo_id:
-            self.show_result(outcome.value)
+            try:
+                self.show_result(outcome.value)
+            except Exception:
+                self.live.draw_failed(job)  # the loop reports it; the same values are not optimized again
+                raise
 
     def _busy(self, busy: bool) -> None:
         """The progress bar and Cancel while an optimization is in flight."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from app.splines.constraints import cylinder_frames
+from app.splines.constraints import cylinder_frames, never_moves
 
 __all__ = [
     "COLOURS",
@@ -110,9 +110,9 @@ def tube_mesh(
 
     idx = decimate(len(points), limit, radius)
     p, r = points[idx], radius[idx]
-    frames = cylinder_frames(p) if len(p) > 1 else None
-    if frames is None:
+    if never_moves(p):  # a hand held still: no tangent to put rings across (no tube is drawn)
         return None
+    frames = cylinder_frames(p)
     normals, binormals = frames[1], frames[2]
     angles = np.linspace(0, 2 * np.pi, sides, endpoint=False)
     ring = np.cos(angles)[None, :, None] * normals[:, None, :] + np.sin(angles)[None, :, None] * binormals[:, None, :]

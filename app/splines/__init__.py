@@ -4,11 +4,13 @@ from app.demonstration import Demonstration
 from app.splines.bspline import BSpline, basis_functions, clamped_uniform_knots, roughness_matrix
 from app.splines.config import OptimizationConfig
 from app.splines.constraints import (
+    STILL_M,
     ConstraintType,
     SampleConstraints,
     constraint_type,
     cylinder_frames,
     frames_from_tangents,
+    never_moves,
     smooth_cylinder_frames,
     tolerance_from_stiffness,
     violation_ratios,
@@ -24,6 +26,7 @@ from app.splines.solve import ConstrainedSolution, FeasibilityDecision, decide_f
 __all__ = [
     "MAX_RATE_HZ",
     "RATE",
+    "STILL_M",
     "BSpline",
     "ConstrainedSolution",
     "ConstraintType",
@@ -43,6 +46,7 @@ __all__ = [
     "clamped_uniform_knots",
     "constraint_type",
     "cylinder_frames",
+    "never_moves",
     "decide_feasibility",
     "frames_from_tangents",
     "minimal_control_points",

@@ -18,8 +18,10 @@ __all__ = [
     "ConstraintType",
     "SampleConstraints",
     "constraint_type",
+    "STILL_M",
     "cylinder_frames",
     "frames_from_tangents",
+    "never_moves",
     "smooth_cylinder_frames",
     "tolerance_from_stiffness",
     "violation_ratios",
@@ -141,6 +143,21 @@ def check_tolerance_limits(rho_min: float, rho_max: float, unit: str = "m") -> N
         )
 
 
+_NEVER_MOVES = (
+    "the demonstration never moves, so it has no tangent for cylinder constraints; use the ball or box constraint"
+)
+STILL_M = 1e-9  # [m] samples that all lie within this of each other (per axis) never moved: no tangent
+
+
+def never_moves(points: np.ndarray) -> bool:
+    """Whether the samples all lie within :data:`STILL_M` of each other (a hand held still: no path tangent).
+
+    A held-still take differs only by rounding (1e-20 m here); a tangent from such steps is noise.
+    """
+    points = np.asarray(points, float)
+    return len(points) < 2 or float(np.ptp(points, axis=0).max()) <= STILL_M
+
+
 def cylinder_frames(points: np.ndarray) -> np.ndarray:
     """The rotations R_j = [t_j n_j b_j]^T of the cylinder constraint from raw steps, eq. (14)-(15).
 
@@ -157,6 +174,8 @@ def cylinder_frames(points: np.ndarray) -> np.ndarray:
         tangents t_j, frames[1] the normals n_j, frames[2] the binormals b_j, i.e. frames[:, j] is
         R_j and R_j @ e expresses e in (tangent, normal, binormal) coordinates.
     """
+    if never_moves(points):
+        raise DemonstrationError(_NEVER_MOVES)
     steps = np.diff(points, axis=0)
     tangents = _unit_nearest_moving(steps, max(float(np.max(np.abs(points))), 1.0) * 1e-12)
     return frames_from_tangents(np.vstack([tangents, tangents[-1:]]))
@@ -182,10 +201,7 @@ def _unit_nearest_moving(vectors: np.ndarray, floor: float) -> np.ndarray:
     lengths = np.linalg.norm(vectors, axis=1)
     moving = lengths > floor
     if not moving.any():
-        raise DemonstrationError(
-            "the demonstration never moves, so it has no tangent for cylinder constraints; "
-            "use the ball or box constraint"
-        )
+        raise DemonstrationError(_NEVER_MOVES)
     if moving.all():
         return vectors / lengths[:, None]
     idx = np.flatnonzero(moving)
