@@ -11,11 +11,21 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import MISSING, dataclass, field, fields
+from decimal import Decimal
 from typing import Any
 
 from app.errors import InvalidParameterError
 
-__all__ = ["ParameterSpec", "check_bounds", "describe", "from_mapping", "parameter", "parse_number", "specs"]
+__all__ = [
+    "ParameterSpec",
+    "check_bounds",
+    "describe",
+    "from_mapping",
+    "js_number",
+    "parameter",
+    "parse_number",
+    "specs",
+]
 
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 
@@ -34,6 +44,22 @@ def parse_number(value: Any) -> float:
             raise ValueError(f"not a number: {value[:40]!r}")
         return float(value)
     return float(value)
+
+
+def js_number(value: float) -> str:
+    """A number as JavaScript's ``String(x)`` writes it (0.01, 1000, 1e-7), so both faces word it alike."""
+    value = float(value)
+    if not math.isfinite(value):
+        return {math.inf: "Infinity", -math.inf: "-Infinity"}.get(value, "NaN")
+    if value == int(value) and abs(value) < 1e21:
+        return str(int(value))
+    text = repr(value)  # the shortest digits that read back the same, as JavaScript's
+    mantissa, _, exponent = text.partition("e")
+    if exponent and -7 < int(exponent) < 21:  # JavaScript writes these positionally
+        return format(Decimal(text), "f")
+    if exponent:
+        return f"{mantissa}e{'+' if int(exponent) > 0 else '-'}{abs(int(exponent))}"
+    return text
 
 
 @dataclass(frozen=True)
@@ -112,6 +138,34 @@ class ParameterSpec:
     def _unit(self) -> str:
         return f" {self.unit}" if self.unit else ""
 
+    def display_range(self) -> tuple[float | None, float | None]:
+        """The valid range in the display unit (to 12 digits: 1e-5 m shows as 0.01 mm)."""
+
+        def shown(bound: float | None) -> float | None:
+            return None if bound is None else float(f"{bound * self.display_scale:.12g}")
+
+        return shown(self.low), shown(self.high)
+
+    def display_refusal(self, value: float) -> str | None:
+        """Why a number typed in the display unit is refused, or None: the page's and the panel's words.
+
+        Validity is the declaration's (``low``, ``high``), never a slider's drawn range.
+        """
+        low, high = self.display_range()
+        unit = f" {self.display_unit or self.unit}".rstrip()
+        if math.isfinite(value):
+            si = value / self.display_scale
+            too_low = self.low is not None and (si < self.low or (self.low_open and si <= self.low))
+            if not too_low and (self.high is None or si <= self.high):
+                return None
+        if low is not None and high is not None:
+            valid = f"{'greater than' if self.low_open else 'between'} {js_number(low)} and {js_number(high)}"
+        elif low is not None:
+            valid = f"{'greater than' if self.low_open else 'at least'} {js_number(low)}"
+        else:
+            valid = f"at most {js_number(high)}" if high is not None else "a finite number"
+        return f"{self.key} must be {valid}{unit}, got {js_number(value)}{unit}"
+
     def range_text(self) -> str:
         """'in (0, 1] m', '>= 0', ... ."""
         if self.low is not None and self.high is not None:
@@ -146,7 +200,14 @@ class ParameterSpec:
         if self.choices is not None:
             out["choices"] = list(self.choices)
         if self.slider is not None:
-            out["display"] = {"scale": self.display_scale, "unit": self.display_unit, "slider": list(self.slider)}
+            low, high = self.display_range()
+            out["display"] = {
+                "scale": self.display_scale,
+                "unit": self.display_unit,
+                "min": low,  # the valid range in the display unit
+                "max": high,
+                "slider": list(self.slider),  # the slider's drawn range: a hint, not validity
+            }
         return out
 
 

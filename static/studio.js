@@ -48,8 +48,9 @@ function spec(key) {
 }
 
 function display(p) {
-  // How the page shows a parameter: its display unit and range (the 3D panel's slider), else SI.
-  if (p.display) return { scale: p.display.scale, unit: p.display.unit, min: p.display.slider[0], max: p.display.slider[1] };
+  // How the page shows a parameter: its display unit and valid range in it, else SI.
+  // min and max are the declaration's valid range; the slider's drawn range is only a hint.
+  if (p.display) return { scale: p.display.scale, unit: p.display.unit, min: p.display.min, max: p.display.max };
   return { scale: 1, unit: p.unit, min: p.min, max: p.max };
 }
 
@@ -128,7 +129,11 @@ function buildSlider(key, p, field) {
 function showSlider(key, si) {
   const slider = document.querySelector(`[data-slider="${key}"]`);
   if (!slider || live.dragging === key) return; // never move a slider under the user's pointer
-  slider.value = String(sliderScale(spec(key)).to(si));
+  const value = sliderScale(spec(key)).to(si);
+  // The drawn range is a hint: it widens to show a valid value beyond it (as the 3D panel's slider does).
+  if (value < +slider.min) slider.min = String(value);
+  if (value > +slider.max) slider.max = String(value);
+  slider.value = String(value);
 }
 
 async function sendLive(key) {
@@ -167,11 +172,21 @@ function fieldValue(key) {
   const text = input.value.trim();
   const number = Number(text);
   if (text === "" || !Number.isFinite(number)) throw new Error(`${key} must be a number, got "${text}"`);
-  const unit = d.unit ? ` ${d.unit}` : "";
-  if ((d.min != null && number < d.min) || (d.max != null && number > d.max) || (p.min_exclusive && number <= d.min)) {
-    throw new Error(`${key} must be between ${d.min} and ${d.max}${unit}, got ${number}${unit}`);
-  }
+  const refusal = displayRefusal(p, d, number);
+  if (refusal) throw new Error(refusal);
   return number / d.scale;
+}
+
+function displayRefusal(p, d, number) {
+  // The words of ParameterSpec.display_refusal on the server: the 3D panel refuses in the same words.
+  const unit = d.unit ? ` ${d.unit}` : "";
+  const low = d.min != null && (number < d.min || (p.min_exclusive && number <= d.min));
+  if (!low && (d.max == null || number <= d.max)) return null;
+  let valid;
+  if (d.min != null && d.max != null) valid = `${p.min_exclusive ? "greater than" : "between"} ${d.min} and ${d.max}`;
+  else if (d.min != null) valid = `${p.min_exclusive ? "greater than" : "at least"} ${d.min}`;
+  else valid = `at most ${d.max}`;
+  return `${p.key} must be ${valid}${unit}, got ${number}${unit}`;
 }
 
 function checkedParameters() {
@@ -180,10 +195,11 @@ function checkedParameters() {
   for (const key of FORM_KEYS) {
     try { values[key] = fieldValue(key); } catch (error) { state.errors[key] = error.message; }
   }
-  if (values.rho_min != null && values.rho_max != null && values.rho_max < values.rho_min) {
-    const d = display(spec("rho_max"));
-    state.errors.rho_max =
-      `rho_max (${values.rho_max * d.scale} ${d.unit}) must not be smaller than rho_min (${values.rho_min * d.scale} ${d.unit})`;
+  for (const [low, high] of [["rho_min", "rho_max"], ["rho_min_rot", "rho_max_rot"]]) {
+    if (values[low] == null || values[high] == null || values[high] >= values[low]) continue;
+    const d = display(spec(high));
+    const shown = (si) => `${+(si * d.scale).toPrecision(12)} ${d.unit}`;
+    state.errors[high] = `${high} (${shown(values[high])}) must not be smaller than ${low} (${shown(values[low])})`;
   }
   for (const key of FORM_KEYS) $(`error-${key}`).textContent = state.errors[key] || "";
   return Object.keys(state.errors).length ? null : values;
@@ -598,6 +614,22 @@ function listen() {
   events.onerror = () => document.body.classList.add("offline"); // EventSource reconnects by itself
 }
 
+function marked(text) {
+  // The guide's marks (**bold**, *italic*) as HTML, everything else as text.
+  const escaped = text.replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" })[c]);
+  return escaped.replace(/\*\*(.+?)\*\*/g, "<b>$1</b>").replace(/\*(.+?)\*/g, "<i>$1</i>");
+}
+
+function buildGuide(guide) {
+  $("guide-title").textContent = guide.title;
+  $("guide-steps").replaceChildren(...guide.steps.map(([title, text]) => {
+    const li = document.createElement("li");
+    li.innerHTML = `<b>${marked(title)}</b> ${marked(text)}`;
+    return li;
+  }));
+  $("guide-closing").innerHTML = marked(guide.closing);
+}
+
 $("help-button").addEventListener("click", () => $("guide").showModal());
 $("guide-close").addEventListener("click", () => localStorage.setItem("teaching-studio-guide-seen", "1"));
 
@@ -605,6 +637,7 @@ $("guide-close").addEventListener("click", () => localStorage.setItem("teaching-
   try {
     state.config = await api("/api/config");
     if (state.config.viser_url) $("viser").src = state.config.viser_url;
+    buildGuide(state.config.guide);
     for (const format of EXPORT_FORMATS) $("export-format").append(new Option(format.label, format.file));
     for (const law of state.config.time_laws) $("export-law").append(new Option(law, law));
     $("export-law").value = state.config.export_parameters.find((p) => p.name === "time_law")?.default || "scaled";

@@ -22,6 +22,8 @@ import pytest
 from playwright.sync_api import sync_playwright  # the test extra installs it; a missing browser suite must fail
 from support import CHROMIUM, CHROMIUM_FLAGS, StudioProcess, wait_for
 
+from app.guide import GUIDE_STEPS
+
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 SAMPLE = "obstacle_course_synthetic"
@@ -119,6 +121,9 @@ def test_first_run_guide_favicon_and_the_sample(page, studio):
     with urllib.request.urlopen(f"{studio[0].base}/static/favicon.svg", timeout=5) as response:
         assert response.status == 200 and b"<svg" in response.read()
     assert SAMPLE in page.locator("#recordings").inner_text()
+    shown = " ".join(page.locator("#guide-steps").text_content().split())
+    for title, text in GUIDE_STEPS:  # the one guide: the panel's Help shows the same text (app/guide.py)
+        assert f"{title} {text}".replace("**", "").replace("*", "") in shown
     page.wait_for_function(f"document.querySelector('#recordings li.selected')?.dataset.id === '{SAMPLE}'")
     assert _scene(studio)["recording"] == SAMPLE
 
@@ -200,16 +205,31 @@ def test_page_value_moves_the_scene(page, studio):
     assert len(new) == 1 and new[0]["rho_max"] == pytest.approx(0.030)  # Enter applied the value: optimized once
 
 
-def test_out_of_range_value_is_refused_in_its_unit_until_fixed(page):
-    """rho_min = 30 mm is refused in mm next to the field; the message goes when the value is fixed."""
+def test_a_refused_value_reads_alike_on_both_faces_and_is_never_clamped(page, studio):
+    """rho_min = 0 mm is refused in the same words by the page and the panel; the panel's box keeps the 0 when
+    it loses focus (no clamp to the slider's end); 0.4 mm, below the slider's drawn range, is valid and applies."""
     field = page.locator("[data-key=rho_min]")
-    field.fill("30")
+    field.fill("0")
     field.press("Enter")
-    error = page.locator("#error-rho_min")
-    assert "between 0.5 and 20 mm, got 30 mm" in error.inner_text()
-    field.fill("4")
-    field.press("Enter")
-    page.wait_for_function("document.getElementById('error-rho_min').textContent === ''", timeout=10_000)
+    words = "rho_min must be between 0.01 and 1000 mm, got 0 mm"
+    assert page.locator("#error-rho_min").inner_text() == words
+    before = _scene(studio)
+    box = _panel_input(page, "rho_min [mm]")
+    box.fill("0")
+    message = _frame(page).locator("p", has_text="Refused:").first
+    _until(lambda: message.count() and words in message.inner_text(), 20, "the panel's refusal")
+    box.press("Tab")  # leaves the box: a slider's box clamps into its drawn range here, unless it was widened
+    ticks = _scene(studio)["scene_updates"]
+    _until(lambda: _scene(studio)["scene_updates"] >= ticks + 20, 20, "20 more ticks")
+    assert box.input_value() == "0" and _scene(studio)["rho_min"] == before["rho_min"]
+    box.fill("0.4")
+    box.press("Tab")
+    _until(lambda: abs(_scene(studio)["rho_min"] - 0.0004) < 1e-12, 120, "the scene to optimize with 0.4 mm")
+    assert box.input_value() == "0.4"
+    page.wait_for_function("document.getElementById('error-rho_min').textContent === ''", timeout=20_000)
+    box.fill("5")
+    box.press("Tab")
+    _until(lambda: abs(_scene(studio)["rho_min"] - 0.005) < 1e-12 and _scene(studio)["result_id"], 120, "5 mm again")
 
 
 def test_failed_upload_does_not_act_on_the_previous_recording(page, studio, tmp_path):

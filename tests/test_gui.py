@@ -252,7 +252,9 @@ def test_websocket_values_are_validated_and_every_tab_keeps_working(studio_gui):
         lam = gui.result.config.lam
         slider = attacker.uuid_of("log10 lambda", "GuiSliderMessage")
         attacker.send({"type": "GuiUpdateMessage", "uuid": slider, "updates": {"value": 400.0}})
-        wait_for(lambda: "log10 lambda must be between" in gui.optimize.message.content, what="the refusal of lambda")
+        wait_for(
+            lambda: "lambda must be between 0 and 1000" in gui.optimize.message.content, what="the refusal of lambda"
+        )
         form = next(m["uuid"] for m in attacker.messages if m["type"] == "GuiFormMessage")
         attacker.send({"type": "GuiFormSubmitMessage", "uuid": form})
         attacker.send(

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from app.errors import InvalidParameterError
 from app.parameters import describe, specs
@@ -45,3 +47,51 @@ def test_the_description_served_to_the_page_matches_the_specs():
     assert described["lambda"]["default"] == OptimizationConfig().lam
     assert described["rho_max"]["display"]["unit"] == "mm"
     assert described["constraint"]["choices"] == ["box", "ball", "cylinder"]
+
+
+def _api_accepts(name: str, si_value: float) -> bool:
+    try:
+        OptimizationConfig(**{name: si_value})
+    except InvalidParameterError:
+        return False
+    return True
+
+
+@settings(max_examples=300, deadline=None)
+@given(data=st.data())
+def test_the_panel_accepts_exactly_what_the_api_accepts(data):
+    """Validity is the declaration's, not the slider's drawn range: for any value, in or out of the slider
+    and the declared range, the 3D panel applies it exactly when OptimizationConfig (the HTTP API and the
+    command line) accepts it; a value the panel refuses is refused in the page's words."""
+    from app.gui.parameters import PANEL_PARAMETERS, ParameterError, panel_config, panel_values
+
+    p = data.draw(st.sampled_from(PANEL_PARAMETERS))
+    low, high = (p.low, p.high) if p.log else p.spec.display_range()
+    value = data.draw(
+        st.one_of(
+            st.floats(allow_nan=False, allow_infinity=False, width=32),
+            st.floats(p.low - 2 * (p.high - p.low), p.high + 2 * (p.high - p.low)),
+            st.sampled_from([low, high, p.low, p.high, 0.0, -0.0]),
+        )
+    )
+    accepted = _api_accepts(p.name, p.to_config(value) if value < 400 or not p.log else math.inf)
+    try:
+        panel_config(panel_values() | {p.name: value})
+    except ParameterError as error:
+        assert not accepted, f"the panel refused {value} for {p.name}, which the API accepts: {error}"
+        assert error.field in (p.name, "rho_max", "rho_max_rot")
+        if error.field == p.name and "smaller than" not in str(error):
+            assert f"{p.spec.key} must be between" in str(error)
+        return
+    assert accepted, f"the panel applied {value} for {p.name}, which the API refuses"
+
+
+def test_the_page_and_the_panel_word_a_refusal_alike():
+    """The page formats numbers as JavaScript does; the server's words use the same digits."""
+    from app.parameters import js_number
+
+    rho_min = next(s for s in specs(OptimizationConfig) if s.name == "rho_min")
+    assert rho_min.display_range() == (0.01, 1000.0)  # 1e-5 m in mm, without the float's 0.010000000000000002
+    assert rho_min.display_refusal(0.0) == "rho_min must be between 0.01 and 1000 mm, got 0 mm"
+    assert rho_min.display_refusal(0.2) is None  # below the slider's 0.5 mm, valid by the declaration
+    assert [js_number(v) for v in (1e-5, 1e-7, 2.5, 1e21, -0.0)] == ["0.00001", "1e-7", "2.5", "1e+21", "0"]

@@ -23,6 +23,7 @@ from app.api import calibration, events, recordings, selection, streams, traject
 from app.api.guard import BodyLimit, FrameGuard, HostOriginGuard
 from app.api.uploads import MAX_UPLOAD_BYTES, UploadTooLargeError
 from app.errors import BusyError, StorageError, TeachingError
+from app.guide import guide
 from app.parameters import describe
 from app.recordings import NotFoundError, ReadOnlyError
 from app.robot import TIME_LAWS, ExportConfig
@@ -131,6 +132,7 @@ def create_app(studio: Studio, viser_url: str = "", scene_state=None, policy: Or
             "parameters": describe(OptimizationConfig),
             "export_parameters": describe(ExportConfig),
             "time_laws": list(TIME_LAWS),
+            "guide": guide(),  # the first-run guide, the same text as the 3D panel's Help
         }
 
     @app.get("/api/scene")

@@ -20,10 +20,10 @@ from app.gui import requests as ask
 from app.gui.parameters import PANEL_PARAMETERS, panel_values
 from app.gui.result_view import SPLINES, legend_html
 from app.gui.state import Intents
+from app.guide import GUIDE_TITLE, guide_markdown
 from app.splines import ConstraintType
 
 __all__ = [
-    "FIRST_RUN_GUIDE",
     "NO_RECORDING",
     "STIFFNESS_SOURCES",
     "help_panel",
@@ -45,26 +45,6 @@ NO_RECORDING = "(none)"
 STIFFNESS_SOURCES = ["slider", "sEMG replay"]  # the live-sEMG panel appends its own source
 WORKSPACE_M = 2.0  # the hand may be dragged anywhere within this distance of the base [m]
 
-FIRST_RUN_GUIDE = """\
-**1. Teach.** Open *Teach*, press **Record** and drag the hand (the arrows at the tool) along your
-path. Your arm's stiffness says how precise each part must be: the *Stiffness* slider stands in
-for an armband (or replay a recorded sEMG file). **Stop**, name the take, **Save**.
-
-**2. Say how precise.** In *Optimize*, **rho_min** is the tolerance where you were stiffest,
-**rho_max** where you were relaxed. The tube in the scene shows the tolerance along the path;
-see *Legend* for every colour.
-
-**3. Optimize.** Drag a slider: the spline follows while you drag. A typed value applies on
-**Enter** (or click **Optimize**). The green spline is the smoothest path with the fewest control
-points that stays inside the tube. *History* restores or
-overlays earlier optimizations.
-
-**4. Export.** *Execute* runs the path on the simulated Panda; *Export* downloads the trajectory
-(CSV, with joint angles) or the report. The page next to the scene does the same through the HTTP API.
-
-Reopen this guide with **Help** at the top of the panel.
-"""
-
 
 def from_user(event) -> bool:
     """Whether an update came from a browser (the loop's own assignments have no client)."""
@@ -85,8 +65,8 @@ def help_panel(gui, intents: Intents) -> SimpleNamespace:
 
 def show_first_run_guide(client) -> None:
     """Open the first-run guide in one tab (a modal with a close button)."""
-    with client.gui.add_modal("Teaching studio: first steps") as modal:
-        client.gui.add_markdown(FIRST_RUN_GUIDE)
+    with client.gui.add_modal(f"Teaching studio: {GUIDE_TITLE.lower()}") as modal:
+        client.gui.add_markdown(guide_markdown())
         close = client.gui.add_button("Got it")
 
     @close.on_click
@@ -322,6 +302,27 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
     cancel.on_click(lambda _event: intents.request(ask.Cancel()))
     apply.on_click(lambda event: form.submit())
     return handles
+
+
+def widen(handle, value: float) -> None:
+    """Widen a slider's drawn range to hold a typed value, valid or refused, so that its number box never
+    clamps it on blur (the range is a hint; validity is the declaration's, checked by the loop)."""
+    if value < handle.min:
+        handle.min = value
+    if value > handle.max:
+        handle.max = value
+
+
+def show_value(handle, value: float, parameter) -> None:
+    """The loop puts a value in a slider: its drawn range is the declared hint, widened just to hold it."""
+    value = float(value)
+    low, high = min(parameter.low, value), max(parameter.high, value)
+    if handle.min != low:
+        handle.min = low
+    if handle.max != high:
+        handle.max = high
+    if handle.value != value:
+        handle.value = value
 
 
 def number_text(value: float) -> str:

@@ -11,10 +11,18 @@ import math
 from dataclasses import dataclass, fields
 
 from app.errors import InvalidParameterError, TeachingError
-from app.parameters import ParameterSpec, specs
+from app.parameters import ParameterSpec, js_number, specs
 from app.splines import ConstraintType, OptimizationConfig
 
-__all__ = ["PANEL_PARAMETERS", "PanelParameter", "ParameterError", "config_parameters", "panel_config", "panel_values"]
+__all__ = [
+    "PANEL_BY_NAME",
+    "PANEL_PARAMETERS",
+    "PanelParameter",
+    "ParameterError",
+    "config_parameters",
+    "panel_config",
+    "panel_values",
+]
 
 _PANEL_FIELDS = ("rho_min", "rho_max", "rho_min_rot", "rho_max_rot", "lam")
 _PAIRS = (("rho_min", "rho_max"), ("rho_min_rot", "rho_max_rot"))
@@ -81,7 +89,17 @@ class PanelParameter:
         return 10.0**value if self.log else value / self.spec.display_scale
 
     def text(self, value: float) -> str:
-        return f"{value:g} {self.unit}".strip()
+        return f"{js_number(value)} {self.unit}".strip()
+
+    def refusal(self, value: float) -> str | None:
+        """Why a panel value is refused, in the page's words (lambda: of the lambda its log10 gives), or None."""
+        if not math.isfinite(value):
+            return f'{self.spec.key} must be a number, got "{js_number(value)}"'
+        if self.log:
+            lam = 10.0**value if value < 400 else math.inf
+            refusal = self.spec.display_refusal(lam)
+            return None if refusal is None else f"{refusal} (log10 lambda = {js_number(value)})"
+        return self.spec.display_refusal(value)
 
 
 def _panel_parameter(spec: ParameterSpec) -> PanelParameter:
@@ -94,16 +112,17 @@ def _panel_parameter(spec: ParameterSpec) -> PanelParameter:
 
 
 PANEL_PARAMETERS = tuple(_panel_parameter(s) for s in specs(OptimizationConfig) if s.name in _PANEL_FIELDS)
-_BY_NAME = {p.name: p for p in PANEL_PARAMETERS}
+PANEL_BY_NAME = {p.name: p for p in PANEL_PARAMETERS}
 
 
 def panel_values(config: OptimizationConfig | None = None) -> dict[str, float | str]:
-    """The panel's values for a config (default: the declared defaults), kept within the sliders."""
+    """The panel's values for a config (default: the declared defaults), in the panel's units.
+
+    A value outside a slider's drawn range is kept as it is (the range is a hint; the panel widens
+    the slider to show it), except lambda = 0, which has no log10 and shows at the slider's floor.
+    """
     config = config or OptimizationConfig()
-    values: dict[str, float | str] = {}
-    for p in PANEL_PARAMETERS:
-        value = p.to_panel(getattr(config, p.name))
-        values[p.name] = round(min(max(value, p.low), p.high), 6)
+    values: dict[str, float | str] = {p.name: round(p.to_panel(getattr(config, p.name)), 6) for p in PANEL_PARAMETERS}
     values["constraint"] = ConstraintType(config.constraint).value
     return values
 
@@ -116,7 +135,8 @@ def panel_config(values: dict, base: OptimizationConfig | None = None) -> Optimi
         base: the config whose other fields (time budget, uniform stiffness, ...) are kept.
 
     Raises:
-        ParameterError: a value is not a finite number, is outside its slider, or rho_max < rho_min.
+        ParameterError: a value is not a finite number, is outside its declared range (never merely
+            outside its slider's drawn range), or rho_max < rho_min.
     """
     checked = {}
     for p in PANEL_PARAMETERS:
@@ -125,14 +145,13 @@ def panel_config(values: dict, base: OptimizationConfig | None = None) -> Optimi
             value = float(value)
         except (TypeError, ValueError):
             raise ParameterError(p.name, f"{p.label} must be a number, got {value!r}") from None
-        if not math.isfinite(value) or not p.low - 1e-9 <= value <= p.high + 1e-9:
-            raise ParameterError(
-                p.name, f"{p.label} must be between {p.text(p.low)} and {p.text(p.high)}, got {p.text(value)}"
-            )
+        refusal = p.refusal(value)
+        if refusal is not None:
+            raise ParameterError(p.name, refusal)
         checked[p.name] = value
     for low_name, high_name in _PAIRS:
         if checked[high_name] < checked[low_name]:
-            high, low = _BY_NAME[high_name], _BY_NAME[low_name]
+            high, low = PANEL_BY_NAME[high_name], PANEL_BY_NAME[low_name]
             raise ParameterError(
                 high_name,
                 f"{high.name} ({high.text(checked[high_name])}) must not be smaller than "

@@ -15,7 +15,7 @@ import numpy as np
 from app.errors import TeachingError
 from app.gui import panels
 from app.gui.optimizing import Job, LiveOptimization, same_config
-from app.gui.parameters import ParameterError, config_parameters, panel_config, panel_values
+from app.gui.parameters import PANEL_BY_NAME, ParameterError, config_parameters, panel_config, panel_values
 from app.gui.plots import PlotSet
 from app.gui.result_view import ResultView, frame_points, out_of_reach
 from app.gui.worker import Outcome
@@ -133,8 +133,17 @@ class Results:
     # ------------------------------------------------------------ parameters and optimization
 
     def parameters(self, values: dict, apply: bool) -> None:
-        """The panel's values (a slider moved, or Enter / Optimize when ``apply``): checked, then wanted."""
-        message = self.gui.optimize.message
+        """The panel's values (a slider moved, or Enter / Optimize when ``apply``): checked, then wanted.
+
+        Validity is the declaration's, never the slider's drawn range: a value beyond the range, valid or
+        refused, widens the slider so that its number box keeps the value as typed (it would clamp it to
+        the range when it loses focus); the next value the loop shows narrows it back to the hint.
+        """
+        fields, message = self.gui.optimize.fields, self.gui.optimize.message
+        for name, handle in fields.items():
+            value = float(values[name]) if _finite(values[name]) else None
+            if value is not None:
+                panels.widen(handle, value)  # before the box loses focus: it keeps what was typed
         try:
             config = panel_config(values, self.wanted)
         except ParameterError as error:
@@ -160,12 +169,8 @@ class Results:
         """Never share a NaN with the other tabs: a non-finite field goes back to the wanted value."""
         shown = panel_values(self.wanted)
         for name, handle in self.gui.optimize.fields.items():
-            try:
-                finite = np.isfinite(float(values.get(name, 0.0)))
-            except (TypeError, ValueError):
-                finite = False
-            if not finite:
-                handle.value = float(shown[name])
+            if not _finite(values.get(name, 0.0)):
+                panels.show_value(handle, shown[name], PANEL_BY_NAME[name])
 
     def effective(self, stiffness: float | None) -> OptimizationConfig:
         """The wanted config as it runs: a demonstration without stiffness takes the slider's (uniform)."""
@@ -227,8 +232,8 @@ class Results:
             self.wanted = replace(self.result.config, time_budget_s=GUI_TIME_BUDGET_S)
             for name, value in panel_values(self.wanted).items():
                 handle = self.gui.optimize.fields.get(name)
-                if handle is not None and handle.value != float(value):
-                    handle.value = float(value)
+                if handle is not None:
+                    panels.show_value(handle, value, PANEL_BY_NAME[name])
             self.show_lambda()
         self._busy(False)
         self.gui.set_status(f"{self.demo_id}: cancelled; the spline of version {self.version} stays")
@@ -243,8 +248,7 @@ class Results:
         self.solve_ms = 1e3 * result.compute_seconds  # the optimization's own time, as the page shows it
         values = panel_values(self.wanted)  # while a slider moves, an older result never moves it back
         for name, handle in gui.optimize.fields.items():
-            if handle.value != float(values[name]):
-                handle.value = float(values[name])
+            panels.show_value(handle, values[name], PANEL_BY_NAME[name])
         self.show_lambda()
         if gui.optimize.constraint.value != str(values["constraint"]):
             gui.optimize.constraint.value = str(values["constraint"])
@@ -362,3 +366,11 @@ def _history_row(k: int, r, shown: bool) -> str:
         f"{r.result.compute_seconds * 1e3:.0f} |"
         f"{' **shown**' if shown else ''} |"
     )
+
+
+def _finite(value) -> bool:
+    """Whether a panel value is a finite number."""
+    try:
+        return bool(np.isfinite(float(value)))
+    except (TypeError, ValueError):
+        return False
