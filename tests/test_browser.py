@@ -78,7 +78,7 @@ def page(studio):
             page.click("#guide-close")
         toast = frame.locator(".mantine-Notification-closeButton")  # "software WebGL", expected here
         if toast.count():
-            toast.first.click()
+            toast.first.dispatch_event("click")  # a DOM click: the busy software renderer may delay a real one
         yield page
         browser.close()
 
@@ -381,3 +381,59 @@ def test_legend_is_in_the_panel(page):
         legend.scroll_into_view_if_needed()
         time.sleep(1)
         page.screenshot(path=str(DOCS / "studio-legend.png"))
+
+
+def test_another_site_can_neither_read_an_export_nor_frame_the_studio(page, studio):
+    """A page on another port of this machine (another site to the studio) shows an <img> of a costly export
+    and frames the studio: Chromium sends the GET without an Origin and it is answered 403 before any work,
+    and the frame stays empty (frame-ancestors 'self'), so no click on a decoy can reach the studio's buttons."""
+    import http.server
+    import threading
+
+    from support import free_port
+
+    base = studio[0].base
+    export = f"{base}/api/recordings/{SAMPLE}/trajectory.csv?result={_scene(studio)['result_id']}&rate=1000"
+    hostile = f'<html><body><img id="img" src="{export}"><iframe id="frame" src="{base}/"></iframe></body></html>'
+
+    class Hostile(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):  # noqa: N802 (the http.server API)
+            body = hostile.encode()
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", free_port()), Hostile)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    context = page.context.browser.new_context()
+    other = context.new_page()
+    answers: dict[str, int] = {}
+    other.on("response", lambda response: answers.__setitem__(response.url, response.status))
+    try:
+        # The <img>'s answer is hidden from the page (Chromium's opaque response blocking): the DevTools
+        # protocol reports the status the network stack received.
+        cdp = context.new_cdp_session(other)
+        cdp.send("Network.enable")
+        statuses: dict[str, int] = {}
+        cdp.on("Network.responseReceivedExtraInfo", lambda e: statuses.__setitem__(e["requestId"], e["statusCode"]))
+        urls: dict[str, str] = {}
+        cdp.on("Network.requestWillBeSent", lambda e: urls.__setitem__(e["requestId"], e["request"]["url"]))
+        other.goto(f"http://127.0.0.1:{server.server_address[1]}/", wait_until="load")
+        img = [rid for rid, url in urls.items() if url == export]
+        other.wait_for_function("document.getElementById('img').complete", timeout=30_000)
+        assert img and statuses.get(img[0]) == 403
+        assert other.evaluate("document.getElementById('img').naturalWidth") == 0
+        framed = [f for f in other.frames if f is not other.main_frame]
+        assert framed, "the iframe was not created"
+        for frame in framed:  # Chromium refused to render the studio in it: none of the studio's page is there
+            assert frame.evaluate("document.getElementById('recordings') === null")
+        assert not any(url.endswith("/api/config") for url in answers)  # the studio's script never ran there
+    finally:
+        context.close()
+        server.shutdown()
+        server.server_close()

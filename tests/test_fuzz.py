@@ -43,3 +43,16 @@ def test_at_least_a_thousand_requests_were_sent(request):
         pytest.skip(f"{len(fuzzed)} of the fuzz run's operations were selected (-k or a single test), not all")
     assert len(FUZZED) == len(operations), sorted(FUZZED)  # every route and method was really sent requests
     assert SENT["requests"] >= 1000, SENT
+
+
+def test_the_fuzzed_schema_carries_the_time_law_speed_and_placement():
+    """The routes fuzzed above take the export's time law and speed and the robot's placement: their values are
+    among what the fuzz run generates (a route without them in its schema would never be sent them)."""
+    spec = APP.openapi()
+    exports = [p for p in spec["paths"] if p.endswith(("trajectory.csv", "trajectory.mcap", "report.json"))]
+    assert len(exports) == 3
+    for path in exports:
+        names = {p["name"] for p in spec["paths"][path]["get"]["parameters"]}
+        assert {"time_law", "speed", "rate"} <= names, (path, names)
+    placement = spec["paths"]["/api/recordings/{recording_id}/placement"]["put"]
+    assert placement["requestBody"]["content"], "PUT .../placement has no body to fuzz"
