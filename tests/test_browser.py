@@ -13,6 +13,7 @@ import csv
 import io
 import json
 import os
+import re
 import time
 import urllib.request
 from pathlib import Path
@@ -23,6 +24,8 @@ from playwright.sync_api import sync_playwright  # the test extra installs it; a
 from support import CHROMIUM, CHROMIUM_FLAGS, StudioProcess, wait_for
 
 from app.guide import GUIDE_STEPS
+from app.parameters import specs
+from app.robot import ExportConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -437,3 +440,70 @@ def test_another_site_can_neither_read_an_export_nor_frame_the_studio(page, stud
         context.close()
         server.shutdown()
         server.server_close()
+
+
+def _checkbox(page, label: str):
+    """A panel checkbox by its exact label."""
+    exact = re.compile(f"^{re.escape(label)}$")
+    target = _frame(page).locator("label").filter(has_text=exact).first.get_attribute("for")
+    return _frame(page).locator(f"[id='{target}']")
+
+
+def test_the_face_walkthrough_every_control_does_what_it_says(page, studio):
+    """The studio's face, point by point: each drawn layer's Show toggle hides and shows it; an Optimize with the
+    shown values runs nothing; lambda reads as a number on both faces; the time law and the limit ratios are on
+    the page, and a download over a limit asks first; the panel's Download is one click; name fields hold
+    placeholders, not values."""
+    _until(lambda: _scene(studio)["recording"] == SAMPLE and _scene(studio)["result_id"], 60, "the sample's result")
+    # 2. Every Show toggle of a layer drawn on the sample hides it and shows it again.
+    _open_folder(page, "Show")
+    for label in ("demonstration", "tube", "approximating (lambda = 0)", "smoothing (unconstrained)",
+                  "constrained (optimized)"):  # fmt: skip
+        before = _canvas_pixels(page)
+        box = _checkbox(page, label)
+        box.click()
+
+        def changed(before=before) -> bool:
+            return int((np.abs(before - _canvas_pixels(page)).sum(axis=2) > 30).sum()) >= 40
+
+        _until(changed, 30, f"hiding the {label} to change the canvas")
+        box.click()
+        _until(lambda changed=changed: not changed(), 30, f"showing the {label} again")  # the picture as before
+    _open_folder(page, "Show")
+    # 3. The shown values again: nothing runs, no History row.
+    history = f"{studio[0].base}/api/recordings/{SAMPLE}/history"
+    rows = len(_get(history))
+    page.click("#optimize-button")
+    page.wait_for_function("document.getElementById('status').textContent.includes('already optimized')")
+    assert len(_get(history)) == rows
+    # 6. lambda as a number on both faces.
+    assert page.locator("[data-key=lambda]").input_value() == "1e-5"
+    assert _frame(page).get_by_text("lambda = 1e-5", exact=False).count() >= 1
+    # 1. The time law on the page, its limit ratios, and a question before a download over a limit.
+    law_shown = "document.querySelector('#limits p')?.textContent.startsWith('{}')"
+    page.select_option("#export-law", "demonstration")
+    page.wait_for_function(law_shown.format("demonstration"), timeout=60_000)
+    over = page.locator("#limits td.over").count() > 0
+    if over:  # the demonstration's own timing exceeds a limit: asked first, then the scaled law in one click
+        page.click("#download-button")
+        page.locator("#over-limits").wait_for(timeout=60_000)
+        with page.expect_download(timeout=120_000) as download:
+            page.click("#download-scaled")
+        assert "scaled" in download.value.suggested_filename
+    else:
+        with page.expect_download(timeout=120_000) as download:
+            page.click("#download-button")
+        assert "demonstration" in download.value.suggested_filename
+    page.select_option("#export-law", "scaled")
+    page.wait_for_function(law_shown.format("scaled"), timeout=60_000)
+    assert page.locator("#limits td.over").count() == 0  # the scaled law keeps every limit
+    # 4. One click, one download from the panel, named by the panel's time law (the declared default).
+    _open_folder(page, "Export")
+    with page.expect_download(timeout=120_000) as download:
+        _press(page, "Download")
+    law = next(s for s in specs(ExportConfig) if s.name == "time_law").default
+    assert download.value.suggested_filename.startswith(SAMPLE) and f"_{law}_" in download.value.suggested_filename
+    _open_folder(page, "Export")
+    # 7. Placeholders, not values.
+    assert page.locator("#upload-form input[name=name]").input_value() == ""
+    assert page.locator("#upload-form input[name=name]").get_attribute("placeholder")
