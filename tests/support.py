@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import http.server
 import os
 import socket
 import subprocess
@@ -26,6 +27,7 @@ __all__ = [
     "multipart",
     "push_once_started",
     "require_chromium",
+    "serve_page",
     "run_app",
     "until_found",
     "wait_for",
@@ -50,6 +52,30 @@ def free_port() -> int:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
         return sock.getsockname()[1]
+
+
+def serve_page(html: str) -> tuple[http.server.HTTPServer, str]:
+    """Serve one HTML page on a free port of 127.0.0.1 (another site to the studio), in a thread.
+
+    Returns:
+        The server (``shutdown()`` and ``server_close()`` it) and the page's URL.
+    """
+
+    class Page(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):  # noqa: N802 (the http.server API)
+            data = html.encode()
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(data)))
+            self.end_headers()
+            self.wfile.write(data)
+
+        def log_message(self, *args):
+            pass
+
+    httpd = http.server.ThreadingHTTPServer(("127.0.0.1", free_port()), Page)
+    threading.Thread(target=httpd.serve_forever, daemon=True).start()
+    return httpd, f"http://127.0.0.1:{httpd.server_address[1]}/"
 
 
 def wait_for(condition, timeout: float = 30.0, interval: float = 0.05) -> bool:

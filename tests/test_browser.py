@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from playwright.sync_api import sync_playwright  # the test extra installs it; a missing browser suite must fail
-from support import CHROMIUM, CHROMIUM_FLAGS, StudioProcess, wait_for
+from support import CHROMIUM, CHROMIUM_FLAGS, StudioProcess, serve_page, wait_for
 
 from app.guide import GUIDE_STEPS
 from app.parameters import specs
@@ -390,29 +390,11 @@ def test_another_site_can_neither_read_an_export_nor_frame_the_studio(page, stud
     """A page on another port of this machine (another site to the studio) shows an <img> of a costly export
     and frames the studio: Chromium sends the GET without an Origin and it is answered 403 before any work,
     and the frame stays empty (frame-ancestors 'self'), so no click on a decoy can reach the studio's buttons."""
-    import http.server
-    import threading
-
-    from support import free_port
-
     base = studio[0].base
     export = f"{base}/api/recordings/{SAMPLE}/trajectory.csv?result={_scene(studio)['result_id']}&rate=1000"
     hostile = f'<html><body><img id="img" src="{export}"><iframe id="frame" src="{base}/"></iframe></body></html>'
 
-    class Hostile(http.server.BaseHTTPRequestHandler):
-        def do_GET(self):  # noqa: N802 (the http.server API)
-            body = hostile.encode()
-            self.send_response(200)
-            self.send_header("Content-Type", "text/html")
-            self.send_header("Content-Length", str(len(body)))
-            self.end_headers()
-            self.wfile.write(body)
-
-        def log_message(self, *args):
-            pass
-
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", free_port()), Hostile)
-    threading.Thread(target=server.serve_forever, daemon=True).start()
+    server, url = serve_page(hostile)
     context = page.context.browser.new_context()
     other = context.new_page()
     answers: dict[str, int] = {}
@@ -426,7 +408,7 @@ def test_another_site_can_neither_read_an_export_nor_frame_the_studio(page, stud
         cdp.on("Network.responseReceivedExtraInfo", lambda e: statuses.__setitem__(e["requestId"], e["statusCode"]))
         urls: dict[str, str] = {}
         cdp.on("Network.requestWillBeSent", lambda e: urls.__setitem__(e["requestId"], e["request"]["url"]))
-        other.goto(f"http://127.0.0.1:{server.server_address[1]}/", wait_until="load")
+        other.goto(url, wait_until="load")
         img = [rid for rid, url in urls.items() if url == export]
         other.wait_for_function("document.getElementById('img').complete", timeout=30_000)
         assert img and statuses.get(img[0]) == 403

@@ -9,9 +9,7 @@ script without a browser Origin (as the studio's own scene page does from its ow
 
 from __future__ import annotations
 
-import http.server
 import json
-import threading
 import urllib.request
 
 import pytest
@@ -21,10 +19,10 @@ from support import (
     CHROMIUM_FLAGS,
     RECORDINGS,
     StudioProcess,
-    free_port,
     get_json,
     multipart,
     require_chromium,
+    serve_page,
     wait_for,
 )
 
@@ -69,25 +67,6 @@ def studio(tmp_path_factory):
     server.stop()
 
 
-def _serve_attack_page(html: str) -> tuple[http.server.HTTPServer, str]:
-    class Page(http.server.BaseHTTPRequestHandler):
-        def do_GET(self):  # noqa: N802 (the http.server API)
-            data = html.encode()
-            self.send_response(200)
-            self.send_header("Content-Type", "text/html")
-            self.send_header("Content-Length", str(len(data)))
-            self.end_headers()
-            self.wfile.write(data)
-
-        def log_message(self, *args):
-            pass
-
-    port = free_port()
-    httpd = http.server.HTTPServer(("127.0.0.1", port), Page)
-    threading.Thread(target=httpd.serve_forever, daemon=True).start()
-    return httpd, f"http://127.0.0.1:{port}/"
-
-
 def test_a_page_on_another_origin_changes_nothing(studio):
     """Upload, form post, delete, read and the scene's websocket from another origin are all refused."""
     from playwright.sync_api import sync_playwright
@@ -112,7 +91,7 @@ def test_a_page_on_another_origin_changes_nothing(studio):
     html = ATTACK.format(
         studio=server.base, scene=f"ws://127.0.0.1:{server.viser_port}", rid=mine["id"], version=viser.__version__
     )
-    httpd, url = _serve_attack_page(html)
+    httpd, url = serve_page(html)
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
