@@ -260,6 +260,9 @@ def test_out_of_reach_path_is_named_and_a_refused_download_is_shown(page, studio
     page.click("#upload-form button[type=submit]")
     _until(lambda: (_scene(studio)["recording"] or "").startswith("far-away"), 30, "the upload to be shown")
     _until(lambda: "out of reach" in _scene(studio)["status"], 60, "the scene to name the out-of-reach samples")
+    page.wait_for_function(  # and the page, in its status line (reach on both faces)
+        "document.getElementById('status').textContent.includes(\"out of the Panda's reach\")", timeout=60_000
+    )
     page.wait_for_function("!document.getElementById('download-button').disabled", timeout=90_000)
     page.fill("#export-rate", "2000")
     # The scene may still be re-optimizing the new recording (the button is off until its result is shown).
