@@ -144,7 +144,7 @@ def panel_config(values: dict, base: OptimizationConfig | None = None) -> Optimi
         try:
             value = float(value)
         except (TypeError, ValueError):
-            raise ParameterError(p.name, f"{p.label} must be a number, got {value!r}") from None
+            raise ParameterError(p.name, f'{p.spec.key} must be a number, got "{str(value)[:40]}"') from None
         refusal = p.refusal(value)
         if refusal is not None:
             raise ParameterError(p.name, refusal)
