@@ -78,7 +78,7 @@ def page(studio):
         if SCREENSHOTS and page.guide_was_open:
             page.screenshot(path=str(DOCS / "studio-guide.png"))
         if page.guide_was_open:
-            page.click("#guide-close")
+            page.locator("#guide-close").dispatch_event("click")  # a DOM click: a busy renderer delays real ones
         toast = frame.locator(".mantine-Notification-closeButton")  # "software WebGL", expected here
         if toast.count():
             toast.first.dispatch_event("click")  # a DOM click: the busy software renderer may delay a real one
