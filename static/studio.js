@@ -535,6 +535,7 @@ $("upload-form").addEventListener("submit", async (event) => {
   if (!form.get("semg")?.size) form.delete("semg");
   try {
     const entry = await api("/api/recordings", { method: "POST", body: form });
+    event.target.reset(); // uploaded: the files and the name go (a failed upload keeps them to fix)
     state.blocked = null;
     await refreshRecordings();
     await choose(entry.id);
