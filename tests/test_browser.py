@@ -328,8 +328,13 @@ def test_a_late_answer_never_undoes_the_newer_selection(page, studio):
         scene = _scene(studio)
         assert len(held) == 1 and scene["recording"] == far["id"] and scene["result_id"]
         route, answer = held[0]
+        page.evaluate(  # every status the page shows from now on (another may follow the late answer's at once)
+            "window.statuses = []; new MutationObserver(() => window.statuses.push("
+            "document.getElementById('status').textContent)).observe(document.getElementById('status'),"
+            " {childList: true, characterData: true, subtree: true})"
+        )
         route.fulfill(response=answer)
-        answered = f"document.getElementById('status').textContent === 'selected {far['name']}'"
+        answered = f"window.statuses.includes('selected {far['name']}')"
         _until(lambda: page.evaluate(answered), 20, "the late answer to reach the page")
         assert page.evaluate(shows_far), "the late answer undid the newer selection"
         summary = page.locator("#optimize-summary")
