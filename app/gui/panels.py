@@ -305,8 +305,7 @@ def optimize_panel(gui, intents: Intents) -> SimpleNamespace:
 
 
 def widen(handle, value: float) -> None:
-    """Widen a slider's drawn range to hold a typed value, valid or refused, so that its number box never
-    clamps it on blur (the range is a hint; validity is the declaration's, checked by the loop)."""
+    """Widen a slider's drawn range to hold a typed value, valid or refused: its box never clamps it on blur."""
     if value < handle.min:
         handle.min = value
     if value > handle.max:

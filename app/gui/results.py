@@ -141,9 +141,8 @@ class Results:
         """
         fields, message = self.gui.optimize.fields, self.gui.optimize.message
         for name, handle in fields.items():
-            value = float(values[name]) if _finite(values[name]) else None
-            if value is not None:
-                panels.widen(handle, value)  # before the box loses focus: it keeps what was typed
+            if _finite(values[name]):
+                panels.widen(handle, float(values[name]))  # before the box loses focus: it keeps what was typed
         try:
             config = panel_config(values, self.wanted)
         except ParameterError as error:
