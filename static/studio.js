@@ -274,6 +274,7 @@ async function choose(id) {
       method: "PUT", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ recording_id: id }),
     }));
     status(`selected ${recordingName(id)}`);
+    showReach(state.selection); // the scene may have shown its result (and named its reach) before this answer
   } catch (error) { status(error.message, true); }
 }
 
@@ -540,6 +541,7 @@ $("upload-form").addEventListener("submit", async (event) => {
     await refreshRecordings();
     await choose(entry.id);
     status(`uploaded ${entry.name}` + (entry.stiffness_source === "uniform" ? " (no stiffness column: uniform stiffness)" : ""));
+    showReach(state.selection);
   } catch (error) {
     // Never let the actions fall back silently on the recording selected before.
     state.blocked = `upload failed: ${error.message}. Select a recording to continue.`;
@@ -591,7 +593,8 @@ async function showReach(selection) {
   // The scene counts the samples beyond the Panda's reach: both faces say so at upload and after each optimization.
   let scene;
   try { scene = await api("/api/scene"); } catch (error) { return; }
-  if (scene.result_id !== selection.result_id || !(scene.out_of_reach || scene.optimized_out_of_reach)) return;
+  if (!selection.result_id || scene.result_id !== selection.result_id) return;
+  if (!(scene.out_of_reach || scene.optimized_out_of_reach)) return;
   const optimized = scene.optimized_out_of_reach ? `, ${scene.optimized_out_of_reach} optimized samples` : "";
   status(`${recordingName(selection.recording_id)}: ${scene.out_of_reach} samples out of the Panda's reach${optimized}`, true);
 }

@@ -90,6 +90,13 @@ def _scene(studio) -> dict:
     return _get(f"{studio[0].base}/api/scene")
 
 
+def _select_sample(page, studio) -> None:
+    """Show the sample, whatever a test before left selected (a test must not rely on the one before)."""
+    if _scene(studio)["recording"] != SAMPLE:
+        page.locator("#recordings li", has_text=SAMPLE).first.dispatch_event("click")
+    _until(lambda: _scene(studio)["recording"] == SAMPLE and _scene(studio)["result_id"], 60, "the sample's result")
+
+
 def _frame(page):
     return page.frame_locator("#viser")
 
@@ -280,7 +287,7 @@ def test_out_of_reach_path_is_named_and_a_refused_download_is_shown(page, studio
 
 def test_downloaded_csv_parses_and_stays_inside_the_tolerances(page, studio):
     """The page's CSV download is the shown optimization: named by its settings, inside its tolerances."""
-    _until(lambda: _scene(studio)["recording"] == SAMPLE and _scene(studio)["result_id"], 60, "the sample's result")
+    _select_sample(page, studio)
     page.wait_for_function("!document.getElementById('download-button').disabled", timeout=90_000)
     scene = _scene(studio)
     with page.expect_download(timeout=120_000) as download_info:
