@@ -500,9 +500,10 @@ async function download(choice, confirmed = false) {
     setTimeout(() => URL.revokeObjectURL(link.href), 10_000);
     const unreachable = response.headers.get("x-first-unreachable");
     const over = response.headers.get("x-limits-exceeded");
+    const collision = response.headers.get("x-collision");
     message.textContent = `downloaded ${link.download}` + (over ? `; over the Panda's limits (${over})` : "; within the Panda's limits") +
-      (unreachable ? `; out of the Panda's reach from ${unreachable}` : "");
-    message.className = over || unreachable ? "error" : "";
+      (unreachable ? `; out of the Panda's reach from ${unreachable}` : "") + (collision ? `; the Panda collides at ${collision}` : "");
+    message.className = over || unreachable || collision ? "error" : "";
   } catch (error) {
     message.textContent = `not downloaded: ${error.message}`;
     message.className = "error";

@@ -3,7 +3,8 @@
 Every export answers with ``X-Result-Id`` (the optimization it comes from), ``X-Time-Law``,
 ``X-Limits-Exceeded`` (the limit_ratios keys above 1, comma-separated; only when a limit is exceeded)
 and ``X-First-Unreachable`` (``index=K; t=T; x=X; y=Y; z=Z`` of the first sample out of the Panda's
-reach; only then, and the CSV then has no q1..q7 columns).
+reach; only then, and the CSV then has no q1..q7 columns) and ``X-Collision`` (``index=K; t=T;
+pair=A,B`` of the first sample at which the Panda collides with itself or the table; only then).
 """
 
 from __future__ import annotations
@@ -56,6 +57,8 @@ def export_headers(report: dict) -> dict[str, str]:
     if bad:
         x, y, z = bad["position"]
         headers["X-First-Unreachable"] = f"index={bad['index']}; t={bad['t']:.6g}; x={x:.6g}; y={y:.6g}; z={z:.6g}"
+    for hit in report.get("collisions") or []:
+        headers["X-Collision"] = f"index={hit['index']}; t={hit['t']:.6g}; pair={','.join(hit['pair'])}"
     return headers
 
 

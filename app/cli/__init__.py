@@ -16,7 +16,7 @@ from app.errors import TeachingError
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
-COMMANDS = ("optimize", "execute", "calibrate", "stiffness", "semg-stream", "guide", "reproduce", "serve")
+COMMANDS = ("optimize", "execute", "calibrate", "stiffness", "semg-stream", "guide", "reproduce", "robot-sim", "serve")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,53 +1,111 @@
-"""``execute``: the raw and the optimized trajectory on the simulated Panda (paper 000 Table I)."""
+"""``execute``: the raw and the optimized trajectory on the simulated Panda (paper 000 Table I), or
+through libfranka on a Franka or franka-sim (``--robot HOST``)."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
-from app.cli.options import add_place_option
+from app.cli.options import add_config_options, add_place_option
 
 __all__ = ["register"]
+
+EXECUTE_RATE_HZ = 1000.0  # the trajectories executed are sampled at the robot's control rate
 
 
 def register(sub) -> None:
     """Add the execute subcommand."""
+    from app.robot import ExportConfig
+
     exe = sub.add_parser(
         "execute",
-        help="run a demonstration and its optimized trajectory on the simulated Panda",
-        description="Inverse kinematics, then joint-space tracking in MuJoCo at 1 kHz; reports the peak "
-        "absolute tracking errors and torques per joint (paper 000 Table I).",
+        help="run a demonstration and its optimized trajectory on the simulated Panda, or on a Franka (--robot)",
+        description="Inverse kinematics, then joint-space tracking at 1 kHz: in MuJoCo (the Panda's joint "
+        "impedance controller), or with --robot HOST through libfranka (franky) on a Franka or the "
+        "franka-sim of `robot-sim`. Reports the peak absolute tracking errors and torques per joint "
+        "(paper 000 Table I); the raw demonstration runs at its own timing, the optimized trajectory "
+        "under --time-law.",
     )
     exe.add_argument("demo", metavar="DEMO.csv", help="demonstration CSV")
     exe.add_argument("--report", metavar="REPORT.json", help="optimization report whose trajectory is also executed")
     exe.add_argument("--out", required=True, metavar="R.json", help="write the execution figures here")
+    exe.add_argument(
+        "--robot", metavar="HOST", help="run through libfranka on the Franka (or franka-sim) at HOST, e.g. 127.0.0.1"
+    )
+    exe.add_argument(
+        "--allow-collisions",
+        action="store_true",
+        help="with --robot: run a trajectory even if its samples collide (refused by default)",
+    )
+    add_config_options(exe, ExportConfig)
     add_place_option(exe)
     exe.set_defaults(handler=run)
 
 
+def _raw_joints(model, demo, placement):
+    """The demonstration's joint trajectory (IK of its placed samples) at its own timing."""
+    from scipy.spatial.transform import Rotation
+
+    from app.robot.kinematics import trajectory_ik
+
+    rotations = None
+    if demo.quaternion is not None:
+        turned = placement.quaternions(demo.quaternion)
+        rotations = Rotation.from_quat(turned[:, [1, 2, 3, 0]]).as_matrix()
+    return demo.t, trajectory_ik(model, placement.points(demo.position), rotations)
+
+
+def _on_robot(host: str, t: np.ndarray, q: np.ndarray) -> dict:
+    """Resample at 1 kHz (the built-in execution's spline) and run through libfranka."""
+    import scipy.interpolate
+
+    from app.robot.franka import execute_on_robot
+
+    spline = scipy.interpolate.CubicSpline(t, q, axis=0, bc_type="not-a-knot")
+    times = np.arange(t[0], t[-1] + 0.5e-3, 1.0 / EXECUTE_RATE_HZ)
+    times[-1] = min(times[-1], t[-1])
+    return execute_on_robot(host, times, spline(times), spline(times, 1)).pav()
+
+
 def run(args: argparse.Namespace) -> None:
     """Execute and write the Table I figures."""
-    from app.io import read_demonstration, report_trajectory, write_json
-    from app.robot import PandaModel, Placement, execute_tool_trajectory
+    from app.errors import InvalidParameterError
+    from app.io import read_demonstration, read_report_result, write_json
+    from app.robot import ExportConfig, PandaModel, execute_joint_trajectory, robot_trajectory
 
-    placement = Placement.parse(args.place)
+    export = ExportConfig.from_mapping(vars(args), rate_hz=EXECUTE_RATE_HZ)
     demo = read_demonstration(args.demo)
     model = PandaModel()
-
-    def placed(positions, quaternions):
-        if quaternions is None:
-            return placement.points(positions), None
-        return placement.points(positions), placement.quaternions(quaternions)
-
-    raw, _ = execute_tool_trajectory(model, demo.t, *placed(demo.position, demo.quaternion))
-    out = {"raw": raw.pav(), "placement": placement.to_dict()}
+    trajectories = {"raw": _raw_joints(model, demo, export.placement)}
+    out: dict = {"placement": export.placement.to_dict()}
     if args.report:
-        columns = report_trajectory(args.report, demo)
-        quaternions = np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]] if "qw" in columns else None
-        positions = np.c_[columns["x"], columns["y"], columns["z"]]
-        optimized, _ = execute_tool_trajectory(model, demo.t, *placed(positions, quaternions))
-        out["optimized"] = optimized.pav()
+        trajectory = robot_trajectory(read_report_result(args.report, demo), export, model)
+        if not trajectory.has_joints:
+            raise InvalidParameterError(f"the optimized trajectory: {trajectory.first_unreachable.describe()}")
+        trajectories["optimized"] = (trajectory.columns["t"], trajectory.joint_positions)
+        out["time_law"] = trajectory.time_law.name.value
+        out["limit_ratios"] = trajectory.ratios.as_dict()
+        out["collisions"] = trajectory.report().get("collisions", [])
+        if out["collisions"] and args.robot and not args.allow_collisions:
+            first = out["collisions"][0]
+            raise InvalidParameterError(
+                f"the optimized trajectory collides at t = {first['t']:.3f} s ({first['pair'][0]} with "
+                f"{first['pair'][1]}): not sent to the robot; add --allow-collisions to run it anyway"
+            )
+    if args.robot:
+        from app.robot.franka import libfranka_version
+
+        out |= {"robot": args.robot, "libfranka_version": libfranka_version()}
+        for name, (t, q) in trajectories.items():
+            out[name] = _on_robot(args.robot, t, q)
+        out["errors"] = [f"{name}: {e}" for name in trajectories for e in out[name]["errors"]]
+    else:
+        for name, (t, q) in trajectories.items():
+            log = execute_joint_trajectory(model, t, q)
+            out[name] = log.pav() | {"duration_s": float(t[-1] - t[0])}
+    if "optimized" in out:
         out["change_percent"] = {
             key: [
                 100.0 * (b - a) / a if a > 0 else 0.0
@@ -60,3 +118,5 @@ def run(args: argparse.Namespace) -> None:
     if "optimized" in out:
         line += "; optimized: " + ", ".join(f"{v:.2e}" for v in out["optimized"]["pav_tracking_error"]) + " rad"
     print(line)
+    for error in out.get("errors", []):
+        print(f"libfranka: {error}", file=sys.stderr)

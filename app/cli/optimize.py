@@ -107,6 +107,12 @@ def run(args: argparse.Namespace) -> None:
                 "use --time-law scaled, time-optimal or constant-speed",
                 file=sys.stderr,
             )
+        for hit in trajectory.collisions:
+            print(
+                f"warning: the Panda collides at sample {hit['index']} (t = {hit['t']:.3f} s): "
+                f"{hit['pair'][0]} with {hit['pair'][1]}; move the path with --place",
+                file=sys.stderr,
+            )
         if trajectory.first_unreachable is not None:
             print(
                 f"warning: {trajectory.first_unreachable.describe()}; the trajectory has no joint columns "

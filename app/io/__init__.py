@@ -14,7 +14,14 @@ from app.io.atomic import (
 )
 from app.io.demonstration import demonstration_csv, parse_demonstration_csv, read_demonstration
 from app.io.mcap import read_trajectory_mcap, trajectory_mcap
-from app.io.report import read_report_spline, read_report_splines, report_trajectory, trajectory_csv
+from app.io.report import (
+    ReportResult,
+    read_report_result,
+    read_report_spline,
+    read_report_splines,
+    report_trajectory,
+    trajectory_csv,
+)
 from app.io.semg import parse_calibration_json, parse_semg_csv, read_calibration, read_semg, semg_csv
 from app.io.table import MAX_ROWS, MAX_TIME_S, csv_text, numeric_table, read_text
 
@@ -33,6 +40,8 @@ __all__ = [
     "read_calibration",
     "read_demonstration",
     "read_trajectory_mcap",
+    "ReportResult",
+    "read_report_result",
     "read_report_spline",
     "read_report_splines",
     "read_semg",

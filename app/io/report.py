@@ -6,6 +6,7 @@ import io
 import json
 import os
 from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -16,6 +17,8 @@ from app.splines.bspline import BSpline
 from app.splines.sampling import sample_trajectory
 
 __all__ = [
+    "ReportResult",
+    "read_report_result",
     "read_report_spline",
     "read_report_splines",
     "report_trajectory",
@@ -85,3 +88,32 @@ def report_trajectory(path: str | os.PathLike, demo: Demonstration, times: np.nd
     """Trajectory columns of a report's splines along a demonstration's timing."""
     position, orientation = read_report_splines(path)
     return sample_trajectory(demo.t[0], demo.duration, position, orientation, demo.t if times is None else times)
+
+
+@dataclass(frozen=True)
+class _Spline:
+    spline: BSpline
+
+
+@dataclass(frozen=True)
+class _Orientation:
+    result: _Spline
+    reference: np.ndarray
+
+
+@dataclass(frozen=True)
+class ReportResult:
+    """A report's optimized splines with their demonstration, in the shape of an optimization result
+    (``position.spline``, ``orientation.result.spline`` and ``.reference``, ``demonstration``), so
+    that a saved report exports and executes as the optimization that wrote it (app.robot)."""
+
+    position: _Spline
+    orientation: _Orientation | None
+    demonstration: Demonstration
+
+
+def read_report_result(path: str | os.PathLike, demo: Demonstration) -> ReportResult:
+    """The optimization result a report describes, along its demonstration's timing."""
+    position, orientation = read_report_splines(path)
+    turned = None if orientation is None else _Orientation(_Spline(orientation[0]), orientation[1])
+    return ReportResult(_Spline(position), turned, demo)

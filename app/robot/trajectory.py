@@ -25,6 +25,10 @@ When a pose of the path is out of the Panda's reach (after placement), the Carte
 is still exported, without joints; ``first_unreachable`` names the first sample out of reach
 (the grid point where the IK stopped, refined between its neighbours).
 
+The joint path is checked for collisions on its grid (app.robot.collisions: the Panda with itself
+and with the table z = 0): the report's ``collisions`` is empty, or names the first exported sample
+at or after the first colliding pose, its time and the pair in contact.
+
 Every size is checked before the work that allocates it (:func:`_check_sizes`, before the IK):
 the export's rows (duration x rate, MAX_EXPORT_ROWS) and a re-timed law's duration
 (MAX_TIMED_SECONDS; for ``constant-speed`` estimated as path length / speed). The IK grid and the
@@ -34,12 +38,13 @@ limit check's grid are bounded by construction (_MAX_PATH_POINTS, _MAX_CHECK_ROW
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.interpolate
 
 from app.errors import InvalidParameterError
+from app.robot.collisions import Collision, CollisionChecker
 from app.robot.config import ExportConfig
 from app.robot.ik import follow_path
 from app.robot.limits import PANDA_LIMITS, LimitRatios, limit_ratios
@@ -92,6 +97,14 @@ def shared_model() -> PandaModel:
     return model
 
 
+def _collision_checker(model: PandaModel) -> CollisionChecker:
+    """This thread's collision model of the Panda (built once a thread, as shared_model)."""
+    checker = getattr(_MODELS, "checker", None)
+    if checker is None:
+        checker = _MODELS.checker = CollisionChecker(model)
+    return checker
+
+
 @dataclass(frozen=True)
 class Unreachable:
     """The first exported sample whose pose the Panda cannot reach.
@@ -129,6 +142,7 @@ class RobotTrajectory:
         first_unreachable: the first sample out of reach, or None.
         joint_path: the joint path on the IK grid of u (the poses reached), shape (m, 7) [rad], or
             None without joints.
+        collisions: the report's ``collisions`` (empty, or the first colliding sample, its time and pair).
     """
 
     columns: dict[str, np.ndarray]
@@ -139,6 +153,7 @@ class RobotTrajectory:
     placement: Placement
     first_unreachable: Unreachable | None
     joint_path: np.ndarray | None = None
+    collisions: list = field(default_factory=list)
 
     @property
     def duration(self) -> float:
@@ -157,7 +172,10 @@ class RobotTrajectory:
 
     def report(self) -> dict:
         """The export's part of the optimization report: time_law, duration_s, limit_ratios, ..."""
-        return _report(self.time_law, self.ratios, self.placement, self.first_unreachable, len(self.columns["t"]))
+        rows = len(self.columns["t"])
+        return _report(self.time_law, self.ratios, self.placement, self.first_unreachable, rows) | {
+            "collisions": self.collisions
+        }
 
 
 class _Path:
@@ -174,6 +192,7 @@ class _Path:
         self.home_rotation = None  # the ready pose's tool orientation, kept when none was taught (follow)
         self.q_spline = None
         self.unreachable_u: float | None = None
+        self.collision: Collision | None = None  # the first colliding grid pose (index into u)
         self.ik = None
         self._length: np.ndarray | None = None
 
@@ -184,6 +203,7 @@ class _Path:
         self.ik = ik
         if ik.complete:
             self.q_spline = scipy.interpolate.CubicSpline(self.u, ik.q, axis=0)
+            self.collision = _collision_checker(model).first_collision(ik.q)
             return
         k = ik.first_unreachable
         self.unreachable_u = float(self.u[k])
@@ -418,12 +438,10 @@ class TimedPath:
             return self.demo.t[start:stop]
         return law.t_start + np.arange(start, stop) / rate
 
-    def _unreachable(self, law: TimeLaw, rate: float | None, rows: int) -> Unreachable | None:
-        """The first exported sample at or after the first pose out of reach (a bisection, no samples kept)."""
-        if self.path.unreachable_u is None:
-            return None
-        target = self.path.unreachable_u - 1e-12
-        low, high = 0, rows - 1  # the answer is the first index whose u >= target (the last one if none)
+    def _first_row(self, law: TimeLaw, rate: float | None, rows: int, u_target: float) -> tuple[int, float, float]:
+        """The first exported sample whose u >= u_target (the last one if none): row, t, u (a bisection)."""
+        target = u_target - 1e-12
+        low, high = 0, rows - 1
         while low < high:
             middle = (low + high) // 2
             if law.evaluate(self._times(law, rate, middle, middle + 1))[0][0] >= target:
@@ -431,16 +449,33 @@ class TimedPath:
             else:
                 low = middle + 1
         t = self._times(law, rate, low, low + 1)
-        u = law.evaluate(t)[0]
-        position = self.path.points(u)[0]
-        return Unreachable(low, float(t[0]), (float(position[0]), float(position[1]), float(position[2])))
+        return low, float(t[0]), float(law.evaluate(t)[0][0])
+
+    def _unreachable(self, law: TimeLaw, rate: float | None, rows: int) -> Unreachable | None:
+        """The first exported sample at or after the first pose out of reach (no samples kept)."""
+        if self.path.unreachable_u is None:
+            return None
+        row, t, u = self._first_row(law, rate, rows, self.path.unreachable_u)
+        position = self.path.points(np.array([u]))[0]
+        return Unreachable(row, t, (float(position[0]), float(position[1]), float(position[2])))
+
+    def _collisions(self, law: TimeLaw, rate: float | None, rows: int) -> list[dict]:
+        """The report's ``collisions``: empty, or the first exported sample at or after the first colliding pose."""
+        hit = self.path.collision
+        if hit is None:
+            return []
+        row, t, _ = self._first_row(law, rate, rows, float(self.path.u[hit.index]))
+        return [{"index": row, "t": t, "pair": list(hit.pair), "depth_m": hit.depth}]
 
     def report(self, rate_hz: float | None = None) -> dict:
         """The export's part of the report at a rate (what RobotTrajectory.report gives), without sampling it."""
         rate = self._rate(rate_hz)
         law, ratios = self._at(rate_hz)
         rows = self.rows(rate_hz)
-        return _report(law, ratios, self.placement, self._unreachable(law, rate, rows), rows)
+        unreachable = self._unreachable(law, rate, rows)
+        return _report(law, ratios, self.placement, unreachable, rows) | {
+            "collisions": self._collisions(law, rate, rows)
+        }
 
     def blocks(self, rate_hz: float | None = None, rows: int | None = None):
         """The samples at a rate, ``rows`` (BLOCK_ROWS) at a time: (columns, dq, ddq) per block, as
@@ -460,7 +495,8 @@ class TimedPath:
         columns, dq, ddq = _sample(self.path, law, self._times(law, rate, 0, rows))
         unreachable = self._unreachable(law, rate, rows)
         joint_path = None if self.path.ik is None else self.path.ik.q
-        return RobotTrajectory(columns, dq, ddq, law, ratios, self.placement, unreachable, joint_path)
+        collisions = self._collisions(law, rate, rows)
+        return RobotTrajectory(columns, dq, ddq, law, ratios, self.placement, unreachable, joint_path, collisions)
 
 
 def _report(law: TimeLaw, ratios: LimitRatios, placement: Placement, unreachable, rows: int) -> dict:
