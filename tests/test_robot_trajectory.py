@@ -203,7 +203,13 @@ def test_scaled_law_keeps_a_timing_within_limits_and_stretches_one_outside(model
         scaled = robot_trajectory(result, ExportConfig(time_law="scaled"), model)
         worst = max(v for k, v in plain.ratios.values.items() if k != "position")
         if worst <= 1:
-            assert scaled.duration == pytest.approx(result.demonstration.duration)
+            # Eased into and out of rest where the path moves at its ends: each ramp of w = 1.5 v / a_ramp
+            # (a smoothstep of the speed) covers half its length of the timing; one sample period of rounding.
+            demo = result.demonstration
+            ends = np.linalg.norm(result.position.spline.evaluate(np.array([0.0, 1.0]), 1), axis=1) / demo.duration
+            ramps = [1.5 * v / 0.5 if v > 1e-3 else 0.0 for v in ends]
+            period = demo.duration / (demo.n_samples - 1)
+            assert scaled.duration == pytest.approx(demo.duration + 0.5 * sum(ramps), abs=period)
         else:
             assert scaled.duration > result.demonstration.duration
             assert 0.98 <= max(v for k, v in scaled.ratios.values.items() if k != "position") <= 1.0

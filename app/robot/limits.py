@@ -19,7 +19,7 @@ import numpy as np
 
 from app.errors import InvalidParameterError
 
-__all__ = ["LIMIT_KEYS", "PANDA_LIMITS", "LimitRatios", "PandaLimits", "limit_ratios"]
+__all__ = ["LIMIT_KEYS", "PANDA_LIMITS", "LimitRatios", "PandaLimits", "limit_ratios", "sampled_ratios"]
 
 LIMIT_KEYS = (
     "position",
@@ -175,4 +175,49 @@ def limit_ratios(
         if angular:
             ratio = max(ratio, float(np.max(np.linalg.norm(angular[order], axis=1))) / limits.rotation[order])
         values[key] = ratio
+    return LimitRatios(values, per_joint)
+
+
+def sampled_ratios(
+    t: np.ndarray,
+    position: np.ndarray,
+    velocity: np.ndarray,
+    acceleration: np.ndarray,
+    q: np.ndarray | None = None,
+    dq: np.ndarray | None = None,
+    ddq: np.ndarray | None = None,
+    rotations: np.ndarray | None = None,
+    omega: np.ndarray | None = None,
+    limits: PandaLimits = PANDA_LIMITS,
+) -> LimitRatios:
+    """The ratios of a timed path whose exact velocities and accelerations are known at its samples.
+
+    Each ratio is the larger of the samples' finite-difference ratio (:func:`limit_ratios`, what a
+    controller receiving the samples sees at this rate) and the exact one: velocity and acceleration
+    as given, jerk as the difference of the exact accelerations (angular: omega as given, its first
+    and second differences). Finite differences of the positions average a peak over two or three
+    steps, so at another phase of the sampling they can see more than at this one; the exact
+    derivatives bound what any phase sees.
+
+    Args:
+        t, position, q, rotations: as for limit_ratios.
+        velocity, acceleration: Shape (k, 3), the tool's exact derivatives [m/s, m/s^2].
+        dq, ddq: Shape (k, 7), the joints' exact derivatives, with q.
+        omega: Shape (k, 3), the tool's exact angular velocity [rad/s], with rotations.
+    """
+    base = limit_ratios(t, position, q, rotations, limits)
+    values, per_joint = dict(base.values), base.per_joint.copy()
+    if q is not None:
+        exact = (dq, ddq, _derivatives(t, ddq, 1)[0])
+        for order, rates in enumerate(exact, start=1):
+            per_joint[order] = np.fmax(per_joint[order], np.max(np.abs(rates), axis=0) / limits.joint(order))
+        for key, row in zip(LIMIT_KEYS[:4], per_joint, strict=True):
+            values[key] = float(np.max(row))
+    linear = (velocity, acceleration, _derivatives(t, acceleration, 1)[0])
+    angular = (omega, *_derivatives(t, omega, 2)) if omega is not None else ()
+    for order, key in enumerate(LIMIT_KEYS[4:]):
+        ratio = float(np.max(np.linalg.norm(linear[order], axis=1))) / limits.translation[order]
+        if angular:
+            ratio = max(ratio, float(np.max(np.linalg.norm(angular[order], axis=1))) / limits.rotation[order])
+        values[key] = max(values[key], ratio)
     return LimitRatios(values, per_joint)

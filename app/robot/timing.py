@@ -4,7 +4,8 @@ constant-speed and minimum-time laws besides the demonstration's own timing).
 A time law is the map t -> u(t) from time [s] to the spline parameter u in [0, 1], increasing.
 - ``demonstration``: u = (t - t_0) / (t_n - t_0), the demonstration's timing (eq. 20), pauses kept.
 - ``scaled``: the demonstration's timing stretched by the smallest factor c >= 1 that brings every
-  limit ratio to <= 1; stretching time by c divides velocities by c, accelerations by c^2 and
+  limit ratio to <= 1 (eased in and out of rest when the demonstration moves at its ends);
+  stretching time by c divides velocities by c, accelerations by c^2 and
   jerks by c^3, so c = max(1, r_v, sqrt(r_a), cbrt(r_j)) over the joint and Cartesian ratios.
 - ``time-optimal``: the minimum-time timing under the joint velocity and acceleration limits and
   per-axis Cartesian velocity and acceleration bounds (limit / sqrt(3), so that the norm stays
@@ -12,10 +13,11 @@ A time law is the map t -> u(t) from time [s] to the spline parameter u in [0, 1
   joint path as a function of u. TOPP-RA's path acceleration is bang-bang; it is smoothed by two
   box filters of 20 ms in time (jerk then stays finite), and the jerk is checked: if a ratio is
   still above 1 the timing is stretched as ``scaled`` does.
-- ``constant-speed``: the tool moves along its path at a constant speed (default 0.1 m/s),
+- ``constant-speed``: the tool's linear speed along its path is constant (default 0.1 m/s),
   starting, stopping and slowing down for sharp turns at 0.5 m/s^2 (then smoothed as the
-  time-optimal law); a rotation counts as 0.1 m per rad of path length. Computed as the
-  time-optimal law with the path length as one more coordinate, bounded by the speed.
+  time-optimal law); its rotation follows within its own limits (2.5 rad/s, 25 rad/s^2).
+  Computed as the time-optimal law with the path length and the rotation angle as two
+  more coordinates, bounded by the speed and the rotation limit.
 
 Every re-timed law starts at t = 0, at rest.
 
@@ -48,6 +50,7 @@ __all__ = [
     "check_timed_duration",
     "constant_speed_law",
     "demonstration_law",
+    "scaled_law",
     "stretch_factor",
     "time_law_name",
     "time_optimal_law",
@@ -55,9 +58,9 @@ __all__ = [
 
 DEFAULT_SPEED = 0.1  # [m/s], constant-speed law
 RAMP_ACCELERATION = 0.5  # [m/s^2], change of speed of the constant-speed law (start, stop, turns)
-ROTATION_LENGTH = 0.1  # [m] of path per [rad] of tool rotation, constant-speed law
 SMOOTHING_SECONDS = 0.01  # [s], width of each box filter on TOPP-RA laws (jerk ratio ~0.5, ~5 % longer)
 TABLE_STEP = 5e-4  # [s], sampling of re-timed laws before their C2 interpolation
+AT_REST_SPEED = 1e-3  # [m/s]: a tool this slow at a demonstration's end is at rest there
 LIMIT_SHARE = 0.95  # share of each limit that TOPP-RA may use (room for the smoothing)
 MAX_TIMED_SECONDS = MAX_EXPORT_ROWS / MAX_RATE_HZ
 """[s] (2,500 s), the longest time-optimal or constant-speed law: the longest trajectory an export at
@@ -139,6 +142,41 @@ class TimeLaw:
 def demonstration_law(t0: float, duration: float) -> TimeLaw:
     """The demonstration's own timing, u = (t - t0) / duration (eq. 20)."""
     return TimeLaw(TimeLawName.DEMONSTRATION, float(t0), float(duration))
+
+
+def scaled_law(duration: float, start_speed: float, end_speed: float) -> TimeLaw:
+    """The demonstration's timing, to be stretched for the limits, starting and ending at rest.
+
+    When the demonstration's tool already moves at its first or last sample (faster than
+    AT_REST_SPEED), the law eases into and out of its timing: u_dot rises from 0 to 1/duration
+    over a ramp of w = 1.5 v / RAMP_ACCELERATION (a smoothstep of the velocity, whose peak
+    acceleration is 1.5 v / w) and falls back over the same ramp at the end; each ramp covers half
+    its length of the timing, so the law lasts duration + w. Otherwise it is the linear law.
+
+    Args:
+        duration: the demonstration's duration [s].
+        start_speed, end_speed: the tool's speed at the first and last sample [m/s].
+    """
+    if max(start_speed, end_speed) <= AT_REST_SPEED:
+        return TimeLaw(TimeLawName.SCALED, 0.0, duration)
+    ramps = [1.5 * v / RAMP_ACCELERATION if v > AT_REST_SPEED else 0.0 for v in (start_speed, end_speed)]
+    ramps = [min(w, 0.5 * duration) for w in ramps]
+    step = min(TABLE_STEP, duration / 1000.0)
+    total = duration + 0.5 * (ramps[0] + ramps[1])
+    tau = np.arange(0.0, total + step, step)
+    tau[-1] = total
+
+    def ease(x: np.ndarray) -> np.ndarray:  # smoothstep, 0 -> 1
+        x = np.clip(x, 0.0, 1.0)
+        return x * x * (3.0 - 2.0 * x)
+
+    rate = np.ones_like(tau)
+    if ramps[0] > 0:
+        rate *= ease(tau / ramps[0])
+    if ramps[1] > 0:
+        rate *= ease((total - tau) / ramps[1])
+    u = np.r_[0.0, np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(tau))]
+    return _table_law(TimeLawName.SCALED, tau, u / u[-1])
 
 
 def stretch_factor(ratios: dict[str, float]) -> float:
@@ -269,18 +307,23 @@ def constant_speed_law(
     path_length: np.ndarray,
     limits,
     speed: float = DEFAULT_SPEED,
+    rotation_angle: np.ndarray | None = None,
 ) -> TimeLaw:
-    """The tool at a constant speed along its path wherever the limits allow it.
+    """The tool at a constant linear speed along its path wherever the limits allow it.
 
-    The speed along the path length (position, plus ROTATION_LENGTH per radian of rotation) is
-    capped at ``speed`` and changes at most by RAMP_ACCELERATION, so the tool starts and stops
-    smoothly and slows down only where a joint limit requires it (a sharp turn); the rest is the
-    time-optimal law's computation (TOPP-RA with the same joint and Cartesian bounds).
+    The speed along the path length is capped at ``speed`` and changes at most by
+    RAMP_ACCELERATION, so the tool starts and stops smoothly and slows down only where another
+    limit requires it (a sharp turn, a fast rotation); the rotation angle's rate is capped at the
+    tool's rotation limits (speed and acceleration, with the same share as the other bounds). The
+    rest is the time-optimal law's computation (TOPP-RA with the same joint and
+    Cartesian bounds).
 
     Args:
         u_path, joint_path, cartesian_path: as for time_optimal_law.
-        path_length: Shape (m,), the path length from the start at u_path [m], non-decreasing.
+        path_length: Shape (m,), the tool's path length from the start at u_path [m], non-decreasing.
         speed: the cruising speed [m/s].
+        rotation_angle: Shape (m,), the tool's rotation angle from the start [rad], non-decreasing, or
+            None (no taught orientation).
     """
     if not np.isfinite(speed) or speed <= 0:
         raise InvalidParameterError(f"speed must be a number > 0 m/s, got {speed}")
@@ -288,6 +331,9 @@ def constant_speed_law(
         raise InvalidParameterError("the path has no length: a constant-speed timing needs a moving tool")
     velocity, acceleration = _bounds(limits, joint_path.shape[1])
     values = np.c_[joint_path, cartesian_path, path_length]
-    return _toppra_law(
-        TimeLawName.CONSTANT_SPEED, u_path, values, np.r_[velocity, speed], np.r_[acceleration, RAMP_ACCELERATION]
-    )
+    velocity, acceleration = np.r_[velocity, speed], np.r_[acceleration, RAMP_ACCELERATION]
+    if rotation_angle is not None and rotation_angle[-1] > 1e-9:
+        values = np.c_[values, rotation_angle]
+        velocity = np.r_[velocity, LIMIT_SHARE * limits.rotation[0]]
+        acceleration = np.r_[acceleration, LIMIT_SHARE * limits.rotation[1]]
+    return _toppra_law(TimeLawName.CONSTANT_SPEED, u_path, values, velocity, acceleration)

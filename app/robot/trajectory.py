@@ -46,18 +46,19 @@ import scipy.interpolate
 from app.errors import InvalidParameterError
 from app.robot.collisions import Collision, CollisionChecker
 from app.robot.config import ExportConfig
+from app.robot.cruise import slowdowns
 from app.robot.ik import follow_path
-from app.robot.limits import PANDA_LIMITS, LimitRatios, limit_ratios
+from app.robot.limits import PANDA_LIMITS, LimitRatios, sampled_ratios
 from app.robot.model import PANDA_HOME, PandaModel
 from app.robot.placement import Placement
 from app.robot.timing import (
     MAX_TIMED_SECONDS,
-    ROTATION_LENGTH,
     TimeLaw,
     TimeLawName,
     check_timed_duration,
     constant_speed_law,
     demonstration_law,
+    scaled_law,
     stretch_factor,
     time_optimal_law,
 )
@@ -142,7 +143,8 @@ class RobotTrajectory:
         first_unreachable: the first sample out of reach, or None.
         joint_path: the joint path on the IK grid of u (the poses reached), shape (m, 7) [rad], or
             None without joints.
-        collisions: the report's ``collisions`` (empty, or the first colliding sample, its time and pair).
+        findings: the report's ``collisions`` (empty, or the first colliding sample, its time and pair)
+            and, for a constant-speed law, its ``slowdowns`` (app.robot.cruise).
     """
 
     columns: dict[str, np.ndarray]
@@ -153,7 +155,11 @@ class RobotTrajectory:
     placement: Placement
     first_unreachable: Unreachable | None
     joint_path: np.ndarray | None = None
-    collisions: list = field(default_factory=list)
+    findings: dict = field(default_factory=dict)
+
+    @property
+    def collisions(self) -> list[dict]:
+        return self.findings.get("collisions", [])
 
     @property
     def duration(self) -> float:
@@ -173,9 +179,7 @@ class RobotTrajectory:
     def report(self) -> dict:
         """The export's part of the optimization report: time_law, duration_s, limit_ratios, ..."""
         rows = len(self.columns["t"])
-        return _report(self.time_law, self.ratios, self.placement, self.first_unreachable, rows) | {
-            "collisions": self.collisions
-        }
+        return _report(self.time_law, self.ratios, self.placement, self.first_unreachable, rows) | self.findings
 
 
 class _Path:
@@ -225,21 +229,21 @@ class _Path:
         quat = quaternions_from_rotation_vectors(self.orientation.result.spline.evaluate(u), self.orientation.reference)
         return self.placement.rotations(rotation_matrices(quat))
 
-    def length(self) -> np.ndarray:
-        """Shape (m,): path length from the start at self.u [m], a rotation counting ROTATION_LENGTH per rad
-        (Simpson's rule on each interval)."""
+    def length(self) -> tuple[np.ndarray, np.ndarray]:
+        """Shapes (m,), (m,): the tool's path length [m] and its rotation angle [rad] from the start at
+        self.u (Simpson's rule on each interval)."""
         if self._length is not None:
             return self._length
         u = self.u
         middle = 0.5 * (u[1:] + u[:-1])
 
-        def rate(v: np.ndarray) -> np.ndarray:
-            linear = np.linalg.norm(self.points(v, 1), axis=1)
-            return linear + ROTATION_LENGTH * np.linalg.norm(self.angular_rate(v), axis=1)
+        def integral(rate) -> np.ndarray:
+            ends = rate(u)
+            return np.r_[0.0, np.cumsum(np.diff(u) / 6.0 * (ends[1:] + 4.0 * rate(middle) + ends[:-1]))]
 
-        ends = rate(u)
-        steps = np.diff(u) / 6.0 * (ends[1:] + 4.0 * rate(middle) + ends[:-1])
-        self._length = np.r_[0.0, np.cumsum(steps)]
+        linear = integral(lambda v: np.linalg.norm(self.points(v, 1), axis=1))
+        angle = integral(lambda v: np.linalg.norm(self.angular_rate(v), axis=1))
+        self._length = (linear, angle)
         return self._length
 
     def angular_rate(self, u: np.ndarray) -> np.ndarray:
@@ -258,10 +262,12 @@ def _time_law(path: _Path, options: ExportConfig, demo) -> TimeLaw:
     if name is TimeLawName.DEMONSTRATION:
         return demonstration_law(demo.t[0], demo.duration)
     if name is TimeLawName.SCALED:
-        return TimeLaw(TimeLawName.SCALED, 0.0, demo.duration)
+        ends = np.linalg.norm(path.points(np.array([0.0, 1.0]), 1), axis=1) / demo.duration
+        return scaled_law(demo.duration, float(ends[0]), float(ends[1]))
     joint_path = path.q_spline(path.u) if path.q_spline is not None else np.zeros((len(path.u), 0))
     if name is TimeLawName.CONSTANT_SPEED:
-        return constant_speed_law(path.u, joint_path, path.points(path.u), path.length(), PANDA_LIMITS, options.speed)
+        linear, angle = path.length()
+        return constant_speed_law(path.u, joint_path, path.points(path.u), linear, PANDA_LIMITS, options.speed, angle)
     return time_optimal_law(path.u, joint_path, path.points(path.u), PANDA_LIMITS)
 
 
@@ -284,7 +290,7 @@ def _check_sizes(path: _Path, options: ExportConfig, demo) -> None:
     name = options.time_law
     duration, advice = demo.duration, ""
     if name is TimeLawName.CONSTANT_SPEED:
-        length = float(path.length()[-1])
+        length = float(path.length()[0][-1])
         duration = length / options.speed
         if not duration <= MAX_TIMED_SECONDS:
             check_timed_duration(
@@ -338,8 +344,9 @@ def _up(value: float, digits: int = 3) -> float:
 
 
 def _check(path: _Path, law: TimeLaw, rate_hz: float) -> LimitRatios:
-    """The limit ratios of a timing by finite differences at rate_hz (lower for a very long law), computed a
-    block of CHECK_BLOCK samples at a time (blocks overlap by the 3 samples a jerk needs), so its memory
+    """The limit ratios of a timing at rate_hz (lower for a very long law): the larger of the samples'
+    finite differences and their exact derivatives (app.robot.limits.sampled_ratios), computed a block
+    of CHECK_BLOCK samples at a time (blocks overlap by the 3 samples a jerk needs), so its memory
     does not grow with the law's duration."""
     rate_hz = min(rate_hz, _MAX_CHECK_ROWS / max(law.duration, 1e-9))
     count = int(np.floor(law.duration * rate_hz + 1e-9)) + 1
@@ -352,10 +359,14 @@ def _check(path: _Path, law: TimeLaw, rate_hz: float) -> LimitRatios:
         t = law.t_start + np.arange(start, min(stop, count)) / rate_hz
         if extra and stop == total:
             t = np.append(t, end)
-        u, _, _ = law.evaluate(t)
+        columns, dq, ddq = _sample(path, law, t)
+        u = law.evaluate(t)[0]
         q = path.q_spline(u) if path.q_spline is not None else None
-        rotations = path.rotations(u) if path.orientation is not None else None
-        block = limit_ratios(t, path.points(u), q, rotations)
+        rotations, omega = None, None
+        if path.orientation is not None:
+            rotations, omega = path.rotations(u), np.c_[columns["wx"], columns["wy"], columns["wz"]]
+        position, velocity, acceleration = (np.c_[tuple(columns[p + k] for k in "xyz")] for p in ("", "v", "a"))
+        block = sampled_ratios(t, position, velocity, acceleration, q, dq, ddq, rotations, omega)
         if values is None:
             values, per_joint = dict(block.values), block.per_joint.copy()
         else:
@@ -395,6 +406,7 @@ class TimedPath:
     ratios: LimitRatios
     options: ExportConfig
     demo: object  # the Demonstration
+    slowdowns: list | None = None  # constant-speed only: where the cruise is slower, and why (app.robot.cruise)
 
     @property
     def placement(self) -> Placement:
@@ -459,6 +471,13 @@ class TimedPath:
         position = self.path.points(np.array([u]))[0]
         return Unreachable(row, t, (float(position[0]), float(position[1]), float(position[2])))
 
+    def _findings(self, law: TimeLaw, rate: float | None, rows: int) -> dict:
+        """The report's ``collisions`` and, for a constant-speed law, its ``slowdowns``."""
+        found = {"collisions": self._collisions(law, rate, rows)}
+        if self.slowdowns is not None:
+            found["slowdowns"] = self.slowdowns
+        return found
+
     def _collisions(self, law: TimeLaw, rate: float | None, rows: int) -> list[dict]:
         """The report's ``collisions``: empty, or the first exported sample at or after the first colliding pose."""
         hit = self.path.collision
@@ -473,9 +492,7 @@ class TimedPath:
         law, ratios = self._at(rate_hz)
         rows = self.rows(rate_hz)
         unreachable = self._unreachable(law, rate, rows)
-        return _report(law, ratios, self.placement, unreachable, rows) | {
-            "collisions": self._collisions(law, rate, rows)
-        }
+        return _report(law, ratios, self.placement, unreachable, rows) | self._findings(law, rate, rows)
 
     def blocks(self, rate_hz: float | None = None, rows: int | None = None):
         """The samples at a rate, ``rows`` (BLOCK_ROWS) at a time: (columns, dq, ddq) per block, as
@@ -495,8 +512,8 @@ class TimedPath:
         columns, dq, ddq = _sample(self.path, law, self._times(law, rate, 0, rows))
         unreachable = self._unreachable(law, rate, rows)
         joint_path = None if self.path.ik is None else self.path.ik.q
-        collisions = self._collisions(law, rate, rows)
-        return RobotTrajectory(columns, dq, ddq, law, ratios, self.placement, unreachable, joint_path, collisions)
+        findings = self._findings(law, rate, rows)
+        return RobotTrajectory(columns, dq, ddq, law, ratios, self.placement, unreachable, joint_path, findings)
 
 
 def _report(law: TimeLaw, ratios: LimitRatios, placement: Placement, unreachable, rows: int) -> dict:
@@ -563,7 +580,8 @@ def timed_path(
             law = law.stretched(factor * 1.0005)
             ratios = _check(path, law, CHECK_RATE_HZ)
     rate_free = ExportConfig(options.time_law, options.speed, options.placement, None, options.joints)
-    return TimedPath(path, law, ratios, rate_free, demo)
+    slow = slowdowns(path, law, options.speed) if law.name is TimeLawName.CONSTANT_SPEED else None
+    return TimedPath(path, law, ratios, rate_free, demo, slow)
 
 
 def robot_trajectory(result, options: ExportConfig | None = None, model: PandaModel | None = None) -> RobotTrajectory:

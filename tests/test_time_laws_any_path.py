@@ -1,0 +1,85 @@
+"""Every re-timed law keeps every limit on any reachable path, by finite differences of the exported
+CSV at 1 kHz (not only on the samples): random figure eights, spirals, corners and pauses, with and
+without a taught orientation (tests/paths.py). And constant speed means the tool's linear speed."""
+
+import io
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from app.io import trajectory_csv
+from app.robot import PANDA_LIMITS, ExportConfig, PandaModel, robot_trajectory
+from app.splines import optimize_demonstration
+from tests.paths import SHAPES, random_demonstration
+
+DT = 1e-3
+RETIMED = ("scaled", "time-optimal", "constant-speed")
+
+
+@pytest.fixture(scope="module")
+def model():
+    return PandaModel()
+
+
+def _csv_columns(trajectory) -> dict[str, np.ndarray]:
+    """The columns as a user reads them back from the downloaded CSV."""
+    text = trajectory_csv(trajectory.columns)
+    header = text.split("\n", 1)[0].split(",")
+    values = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1)
+    return {name: values[:, k] for k, name in enumerate(header)}
+
+
+def _fd_ratios(columns: dict[str, np.ndarray]) -> dict[str, float]:
+    """Peak |derivative| / limit by plain forward differences at 1 kHz (independent of app.robot.limits)."""
+    q = np.column_stack([columns[f"q{k}"] for k in range(1, 8)])
+    p = np.column_stack([columns[k] for k in "xyz"])
+    out = {"position": float(max(np.max((q - PANDA_LIMITS.q_max) / 1.0), np.max(PANDA_LIMITS.q_min - q)) + 1.0)}
+    joint_limits = (PANDA_LIMITS.dq_max, PANDA_LIMITS.ddq_max, PANDA_LIMITS.dddq_max)
+    for order, (name, limit) in enumerate(zip(("velocity", "acceleration", "jerk"), joint_limits, strict=True), 1):
+        out[name] = float(np.max(np.abs(np.diff(q, n=order, axis=0)) / DT**order / limit))
+        linear = np.linalg.norm(np.diff(p, n=order, axis=0), axis=1) / DT**order
+        out[f"cartesian_{name}"] = float(np.max(linear) / PANDA_LIMITS.translation[order - 1])
+    if "qw" in columns:
+        turned = Rotation.from_quat(np.c_[columns["qx"], columns["qy"], columns["qz"], columns["qw"]])
+        omega = (turned[1:] * turned[:-1].inv()).as_rotvec() / DT
+        for order, name in enumerate(("velocity", "acceleration", "jerk")):
+            rate = np.linalg.norm(np.diff(omega, n=order, axis=0), axis=1) / DT**order
+            out[f"rotation_{name}"] = float(np.max(rate) / PANDA_LIMITS.rotation[order])
+    return out
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 10_000), shape=st.sampled_from(SHAPES), oriented=st.booleans())
+def test_every_retimed_law_keeps_every_limit_on_any_reachable_path(model, seed, shape, oriented):
+    result = optimize_demonstration(random_demonstration(seed, oriented, shape))
+    for law in RETIMED:
+        trajectory = robot_trajectory(result, ExportConfig(time_law=law, rate_hz=1000.0), model)
+        assert trajectory.has_joints, f"seed {seed}: the generated path must be reachable"
+        columns = _csv_columns(trajectory)
+        assert np.allclose(np.diff(columns["t"]), DT, atol=1e-9)
+        ratios = _fd_ratios(columns)
+        over = {k: round(v, 4) for k, v in ratios.items() if v > 1.0}
+        assert not over, f"{law} on a {shape} (seed {seed}, oriented {oriented}): over the limits {over}"
+        speed = np.linalg.norm(np.diff(np.column_stack([columns[k] for k in "xyz"]), axis=0), axis=1) / DT
+        assert speed[0] < 0.01 and speed[-1] < 0.01  # at rest at both ends
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 10_000), shape=st.sampled_from(SHAPES), oriented=st.booleans())
+def test_constant_speed_is_the_tools_linear_speed(model, seed, shape, oriented):
+    """Never above the speed asked (+2 %); where it is below it in the cruise, the report names the limit
+    that binds, and the exported samples show that limit in use there (>= 90 % of it)."""
+    asked = 0.1
+    result = optimize_demonstration(random_demonstration(seed, oriented, shape))
+    trajectory = robot_trajectory(result, ExportConfig(time_law="constant-speed", speed=asked, rate_hz=1000.0), model)
+    c = trajectory.columns
+    speed = np.linalg.norm(np.c_[c["vx"], c["vy"], c["vz"]], axis=1)
+    assert np.max(speed) <= 1.02 * asked
+    slow = trajectory.report()["slowdowns"]
+    for part in slow:
+        window = (c["t"] >= part["t_start"] - 0.03) & (c["t"] <= part["t_end"] + 0.03)
+        assert part["limit"] and part["ratio"] >= 0.9, part
+        assert np.min(speed[window]) < 0.98 * asked
