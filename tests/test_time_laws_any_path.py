@@ -67,19 +67,47 @@ def test_every_retimed_law_keeps_every_limit_on_any_reachable_path(model, seed, 
         assert speed[0] < 0.01 and speed[-1] < 0.01  # at rest at both ends
 
 
+def _used_near(columns: dict[str, np.ndarray], limit: str, index: int) -> float:
+    """How much of the named limit the exported samples use within 10 ms of a sample (finite differences)."""
+    window = slice(max(index - 10, 0), index + 11)
+    words = limit.split()
+    if words[0] == "joint":
+        k, order = int(words[1]), 1 if words[2] == "velocity" else 2
+        bound = (PANDA_LIMITS.dq_max, PANDA_LIMITS.ddq_max)[order - 1][k - 1]
+        return float(np.max(np.abs(np.diff(columns[f"q{k}"][window], n=order)) / DT**order) / bound)
+    if limit == "the tool's rotation speed":
+        turned = Rotation.from_quat(np.c_[columns["qx"], columns["qy"], columns["qz"], columns["qw"]][window])
+        omega = (turned[1:] * turned[:-1].inv()).as_rotvec() / DT
+        return float(np.max(np.linalg.norm(omega, axis=1)) / PANDA_LIMITS.rotation[0])
+    order = 1 if limit.endswith("velocity") else 2
+    p = np.column_stack([columns[k][window] for k in "xyz"])
+    bound = PANDA_LIMITS.translation[order - 1] / np.sqrt(3.0)
+    return float(np.max(np.abs(np.diff(p, n=order, axis=0))) / DT**order / bound)
+
+
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 10_000), shape=st.sampled_from(SHAPES), oriented=st.booleans())
 def test_constant_speed_is_the_tools_linear_speed(model, seed, shape, oriented):
-    """Never above the speed asked (+2 %); where it is below it in the cruise, the report names the limit
-    that binds, and the exported samples show that limit in use there (>= 90 % of it)."""
+    """Never above the speed asked (+2 %); in the cruise, within 2 % of it except in the slowdowns the
+    report names, each with its limit, which the exported samples show in use where the tool is slowest."""
     asked = 0.1
     result = optimize_demonstration(random_demonstration(seed, oriented, shape))
     trajectory = robot_trajectory(result, ExportConfig(time_law="constant-speed", speed=asked, rate_hz=1000.0), model)
-    c = trajectory.columns
-    speed = np.linalg.norm(np.c_[c["vx"], c["vy"], c["vz"]], axis=1)
+    columns = _csv_columns(trajectory)
+    p = np.column_stack([columns[k] for k in "xyz"])
+    speed = np.r_[0.0, np.linalg.norm(np.diff(p, axis=0), axis=1) / DT]  # the speed reaching each sample
     assert np.max(speed) <= 1.02 * asked
-    slow = trajectory.report()["slowdowns"]
-    for part in slow:
-        window = (c["t"] >= part["t_start"] - 0.03) & (c["t"] <= part["t_end"] + 0.03)
-        assert part["limit"] and part["ratio"] >= 0.9, part
-        assert np.min(speed[window]) < 0.98 * asked
+    cruising = np.flatnonzero(speed >= 0.98 * asked)
+    slowdowns = trajectory.report()["slowdowns"]
+    explained = np.zeros(len(speed), dtype=bool)
+    for part in slowdowns:
+        inside = (columns["t"] >= part["t_start"] - 0.002) & (columns["t"] <= part["t_end"] + 0.002)
+        explained |= inside
+        if part["limit"] == "the tool's speed ramp":
+            continue  # nothing else near its bound: the path's own shape
+        slowest = int(np.flatnonzero(inside)[np.argmin(speed[inside])])
+        assert _used_near(columns, part["limit"], slowest) >= 0.85, part
+    if len(cruising) >= 2:
+        cruise = slice(cruising[0], cruising[-1] + 1)
+        off = (np.abs(speed[cruise] - asked) > 0.02 * asked) & ~explained[cruise]
+        assert np.mean(off) < 0.01, f"{np.mean(off):.1%} of the cruise is off the speed and not named"

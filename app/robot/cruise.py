@@ -3,10 +3,11 @@
 The cruise runs from the first moment the tool reaches the speed asked (within SPEED_SHARE) to the
 last; the ramps at the start and the end are outside it. Inside it, every interval where the tool's
 linear speed is below SPEED_SHARE of the speed asked is a slowdown, and the limit named for it is the
-one used most there (over the interval and SMOOTHING_MARGIN_S around it, since the law's smoothing
-spreads a slowdown by that much): the largest ratio of each quantity to the bound the timing
-used (TOPP-RA's share of the Panda's limits, the speed ramp), among the joints' velocities and
-accelerations, the tool's speed ramp along its path, its Cartesian axes and its rotation speed.
+one used most where the tool is slowest (within SLOWEST_MARGIN_S of it): the largest ratio of each
+quantity to the bound the timing used (TOPP-RA's share of the Panda's limits), among the joints'
+velocities and accelerations, the tool's Cartesian axes and its rotation speed. The speed ramp along
+the path is how the tool slows down, not why; it is named only when no other quantity is used to half
+its bound there.
 """
 
 from __future__ import annotations
@@ -19,9 +20,10 @@ from app.robot.timing import LIMIT_SHARE, RAMP_ACCELERATION, TimeLaw
 __all__ = ["MAX_SLOWDOWNS", "SPEED_SHARE", "slowdowns"]
 
 SPEED_SHARE = 0.98  # the tool cruises when its speed is within 2 % of the speed asked
-SMOOTHING_MARGIN_S = 0.03  # [s] around a slowdown where its cause may lie (the law's two 10 ms filters)
+SLOWEST_MARGIN_S = 0.005  # [s] around the slowest moment where its cause is looked for
 MAX_SLOWDOWNS = 20  # the report names at most this many (the first ones)
 STEP_S = 1e-3  # the rate the speed is looked at (the Panda's control rate)
+RAMP = "the tool's speed ramp"
 
 
 def _ratios(path, u: np.ndarray, du: np.ndarray, ddu: np.ndarray) -> dict[str, np.ndarray]:
@@ -30,7 +32,7 @@ def _ratios(path, u: np.ndarray, du: np.ndarray, ddu: np.ndarray) -> dict[str, n
     d1, d2 = path.points(u, 1), path.points(u, 2)
     speed_u = np.linalg.norm(d1, axis=1)
     along = np.einsum("ij,ij->i", d1, d2) / np.maximum(speed_u, 1e-12)  # d|p'|/du
-    out["the tool's speed ramp"] = np.abs(along * du**2 + speed_u * ddu) / RAMP_ACCELERATION
+    out[RAMP] = np.abs(along * du**2 + speed_u * ddu) / RAMP_ACCELERATION
     root3 = np.sqrt(3.0)
     axis_velocity = np.abs(d1 * du[:, None]).max(axis=1)
     axis_acceleration = np.abs(d2 * du[:, None] ** 2 + d1 * ddu[:, None]).max(axis=1)
@@ -71,12 +73,15 @@ def slowdowns(path, law: TimeLaw, speed: float) -> list[dict]:
     slow[cruising[0] : cruising[-1]] = tool_speed[cruising[0] : cruising[-1]] < SPEED_SHARE * speed
     edges = np.flatnonzero(np.diff(np.r_[0, slow.astype(np.int8), 0]))
     ratios = _ratios(path, u, du, ddu)
-    margin = int(round(SMOOTHING_MARGIN_S / STEP_S))
+    margin = int(round(SLOWEST_MARGIN_S / STEP_S))
     out = []
     for start, stop in zip(edges[::2][:MAX_SLOWDOWNS], edges[1::2][:MAX_SLOWDOWNS], strict=True):
-        around = slice(max(start - margin, 0), min(stop + margin, len(t)))
+        slowest = start + int(np.argmin(tool_speed[start:stop]))
+        around = slice(max(slowest - margin, 0), min(slowest + margin + 1, len(t)))
         used = {name: float(np.max(values[around])) for name, values in ratios.items()}
-        limit = max(used, key=used.get)
+        limit = max((name for name in used if name != RAMP), key=used.get)
+        if used[limit] < 0.5:
+            limit = RAMP
         out.append(
             {
                 "t_start": float(t[start]),
