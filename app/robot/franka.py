@@ -1,9 +1,9 @@
 """Run a joint trajectory on a Franka through libfranka (franky): a real Panda or franka-sim.
 
-The robot first moves slowly to the trajectory's start (a franky ``JointMotion`` at 20 % of the
-robot's dynamics), then follows the trajectory: its samples every WAYPOINT_STEP_S become franky
-joint waypoints with their positions and velocities, each reached after that step (franky joins
-them by ruckig, jerk-limited, and libfranka sends the commands at 1 kHz). Every control cycle is
+One franky motion moves the robot slowly to the trajectory's start (at 20 % of the robot's
+dynamics), holds it there for HOLD_S, then follows the trajectory: its samples every WAYPOINT_STEP_S
+become franky joint waypoints with their positions and velocities, each reached after that step
+(franky joins them by ruckig, jerk-limited, and libfranka sends the commands at 1 kHz). Every control cycle is
 logged: the measured joint positions and torques against the trajectory at the same time. The
 figures are those of the built-in simulation (app.robot.execution): the peak absolute tracking
 error and torque per joint, and the duration; with them the host, the libfranka version and
@@ -16,7 +16,6 @@ laptop); on a real Panda's real-time workstation it is harmless.
 from __future__ import annotations
 
 import re
-import time
 from dataclasses import dataclass, field
 from importlib import metadata
 
@@ -25,11 +24,18 @@ import numpy as np
 from app.errors import InvalidParameterError, TeachingError
 from app.robot.limits import PANDA_LIMITS
 
-__all__ = ["WAYPOINT_STEP_S", "RobotExecution", "RobotUnavailableError", "execute_on_robot", "libfranka_version"]
+__all__ = [
+    "WAYPOINT_STEP_S",
+    "RobotExecution",
+    "RobotUnavailableError",
+    "execute_on_robot",
+    "libfranka_version",
+    "robot_joint_limits",
+]
 
 WAYPOINT_STEP_S = 0.01  # [s] between the waypoints franky joins (10 control cycles)
 START_DYNAMICS = 0.2  # share of the robot's dynamics for the motion to the start (slow)
-SETTLED_RAD = 1e-3  # [rad, rad/s] the arm rests at the start when within this of it, this slow
+HOLD_S = 0.5  # [s] the arm holds the start before the trajectory (it settles there)
 # libfranka 0.21 speaks the FR3's protocol, and an FR3 (or franka-sim) checks the FR3's joint limits:
 # 10 rad/s^2 and 5,000 rad/s^3 on every joint (FCI "Limits for Franka Research 3"), below the Panda's
 # on some joints. franky joins the waypoints within a share of the smaller of the two, so that it
@@ -92,20 +98,10 @@ def _waypoints(franky, t: np.ndarray, q: np.ndarray, dq: np.ndarray, step_s: flo
         ms = max(1, int(round((t[i] - t[previous]) * 1000.0)))
         velocity = dq[i] if i < len(t) - 1 else np.zeros(7)
         state = franky.JointState(np.asarray(q[i], float), np.asarray(velocity, float))
-        points.append(franky.JointWaypoint(state, minimum_time=franky.Duration(ms)))
+        step = franky.Duration(ms)  # reached after its step, and never waited for longer (no lag builds up)
+        points.append(franky.JointWaypoint(state, minimum_time=step, max_total_duration=step))
         previous = i
     return points
-
-
-def _settle(robot, target: np.ndarray, timeout: float = 3.0) -> None:
-    """Wait until the arm rests at the start: franky begins the next motion from the measured state,
-    and an arm still settling there would make its first command jump (a velocity discontinuity)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        state = robot.current_joint_state
-        if np.max(np.abs(state.position - target)) < SETTLED_RAD and np.max(np.abs(state.velocity)) < SETTLED_RAD:
-            return
-        time.sleep(0.02)
 
 
 def _connect(host: str):
@@ -120,7 +116,22 @@ def _connect(host: str):
     return franky, robot
 
 
-def execute_on_robot(host: str, t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> RobotExecution:
+def robot_joint_limits() -> tuple[np.ndarray, np.ndarray]:
+    """The joint acceleration and jerk franky plans within: LIMIT_SHARE of the Panda's and the FR3's smaller."""
+    return (
+        LIMIT_SHARE * np.minimum(PANDA_LIMITS.ddq_max, FR3_JOINT_ACCELERATION),
+        LIMIT_SHARE * np.minimum(PANDA_LIMITS.dddq_max, FR3_JOINT_JERK),
+    )
+
+
+def execute_on_robot(
+    host: str,
+    t: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    waypoint_step_s: float = WAYPOINT_STEP_S,
+    joint_limits: tuple[np.ndarray, np.ndarray] | None = None,
+) -> RobotExecution:
     """Move to q[0] slowly, then follow (t, q, dq) through libfranka; log every control cycle.
 
     Args:
@@ -128,6 +139,8 @@ def execute_on_robot(host: str, t: np.ndarray, q: np.ndarray, dq: np.ndarray) ->
         t: Shape (k,), sample times [s], increasing.
         q: Shape (k, 7), joint positions [rad].
         dq: Shape (k, 7), joint velocities [rad/s].
+        waypoint_step_s: the time between the waypoints franky joins [s].
+        joint_limits: the joint acceleration and jerk franky plans within (default robot_joint_limits()).
 
     Raises:
         RobotUnavailableError: franky is missing or nothing answers at host.
@@ -139,15 +152,21 @@ def execute_on_robot(host: str, t: np.ndarray, q: np.ndarray, dq: np.ndarray) ->
     franky, robot = _connect(host)
     errors: list[str] = []
     log: list[tuple] = []
+    # One motion: the slow move to the start, a hold there, then the trajectory. Between two motions
+    # the arm is not servoed (franka-sim lets it drift by centimetres), and the next motion starts from
+    # where it drifted to.
+    start = franky.JointWaypoint(
+        franky.JointState(q[0]),
+        relative_dynamics_factor=START_DYNAMICS,
+        hold_target_duration=franky.Duration(int(HOLD_S * 1000)),
+    )
     try:
         robot.recover_from_errors()
-        robot.joint_acceleration_limit.set(LIMIT_SHARE * np.minimum(PANDA_LIMITS.ddq_max, FR3_JOINT_ACCELERATION))
-        robot.joint_jerk_limit.set(LIMIT_SHARE * np.minimum(PANDA_LIMITS.dddq_max, FR3_JOINT_JERK))
-        robot.relative_dynamics_factor = START_DYNAMICS
-        robot.move(franky.JointMotion(franky.JointState(q[0])))
-        _settle(robot, q[0])
+        acceleration, jerk = joint_limits or robot_joint_limits()
+        robot.joint_acceleration_limit.set(acceleration)
+        robot.joint_jerk_limit.set(jerk)
         robot.relative_dynamics_factor = 1.0
-        motion = franky.JointWaypointMotion(_waypoints(franky, t - t[0], q, dq, WAYPOINT_STEP_S))
+        motion = franky.JointWaypointMotion([start, *_waypoints(franky, t - t[0], q, dq, waypoint_step_s)])
         motion.register_callback(
             lambda state, _step, relative, _absolute, command: log.append(
                 (relative.to_sec(), np.array(state.q), np.array(state.tau_J), np.array(command.q))
@@ -160,12 +179,24 @@ def execute_on_robot(host: str, t: np.ndarray, q: np.ndarray, dq: np.ndarray) ->
         if robot.has_errors:
             errors.append(f"robot errors: {robot.state.current_errors}")
             robot.recover_from_errors()
-    if log:
-        times = np.array([row[0] for row in log])
-        measured = np.array([row[1] for row in log])
-        torque = np.array([row[2] for row in log])
-        commanded = np.array([row[3] for row in log])
-    else:
-        times, measured, torque, commanded = np.zeros(0), np.zeros((0, 7)), np.zeros((0, 7)), np.zeros((0, 7))
-    reference = np.column_stack([np.interp(times, t - t[0], q[:, k]) for k in range(7)]) if log else measured
-    return RobotExecution(host, times, measured, torque, commanded, reference - measured, errors)
+    return _execution(host, log, t, q, errors)
+
+
+def _execution(host: str, log: list[tuple], t: np.ndarray, q: np.ndarray, errors: list[str]) -> RobotExecution:
+    """The trajectory's part of the log, on the trajectory's clock: from the end of the hold at the start
+    (HOLD_S after the command first reaches q[0])."""
+    empty = np.zeros((0, 7))
+    if not log:
+        return RobotExecution(host, np.zeros(0), empty, empty, empty, empty, errors)
+    times = np.array([row[0] for row in log])
+    commanded = np.array([row[3] for row in log])
+    reached = np.flatnonzero(np.max(np.abs(commanded - q[0]), axis=1) < 1e-9)
+    if len(reached) == 0:  # stopped before the start was reached
+        return RobotExecution(host, np.zeros(0), empty, empty, empty, empty, errors)
+    begin = times[reached[0]] + HOLD_S
+    keep = times >= begin - 1e-9
+    times = times[keep] - begin
+    measured = np.array([row[1] for row in log])[keep]
+    torque = np.array([row[2] for row in log])[keep]
+    reference = np.column_stack([np.interp(times, t - t[0], q[:, k]) for k in range(7)])
+    return RobotExecution(host, times, measured, torque, commanded[keep], reference - measured, errors)

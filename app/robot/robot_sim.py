@@ -49,6 +49,9 @@ __all__ = [
 FRANKA_SIM_VERSION = "1.1.7"
 LIBFRANKA_PORT = 1337  # libfranka's command port (fixed by the protocol)
 _ARM_LINKS = tuple(f"panda_link{k}" for k in range(9))
+# franka-sim 1.1.7's position servo damping (mujoco_franka_sim.ARM_POSITION_KD) [N m s/rad]
+FRANKA_SIM_SERVO_DAMPING = (450.0, 450.0, 350.0, 350.0, 200.0, 200.0, 200.0)
+SERVO_ARMATURE_MARGIN = 1.5  # armature >= this x k_d dt keeps the explicit servo stable (k_d dt / I <= 2/3)
 
 
 class RobotSimError(TeachingError):
@@ -87,13 +90,22 @@ def franka_sim_python(install: bool = True, log=print) -> Path:
 
 
 def panda_mjcf(model: PandaModel) -> str:
-    """The project's MuJoCo Panda as MJCF text, for franka-sim's physics (contacts off, as in the studio)."""
+    """The project's MuJoCo Panda as MJCF text, for franka-sim's physics (contacts off, as in the studio).
+
+    franka-sim servos the commanded positions with explicit PD torques of the FR3's gains (damping
+    up to 450 N m s/rad) at 1 kHz. With the Panda's 0.1 kg m^2 of armature that servo is unstable
+    where joints 1 and 3 align (q2 near 0: their opposite motion has about 0.2 kg m^2 and
+    k_d dt / I > 2): a limit cycle of +-16 mrad, measured. Each joint therefore carries at least
+    SERVO_ARMATURE_MARGIN x k_d dt of armature in the simulated robot (0.68 kg m^2 for joints 1-2).
+    """
     import mujoco
 
     spec = mujoco.MjSpec.from_string(model.urdf)
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     for joint in spec.joints:
         if joint.name in JOINTS:
-            joint.armature = JOINT_ARMATURE
+            k = JOINTS.index(joint.name)
+            joint.armature = max(JOINT_ARMATURE, SERVO_ARMATURE_MARGIN * FRANKA_SIM_SERVO_DAMPING[k] * 1e-3)
     for geom in spec.geoms:
         geom.contype = 0
         geom.conaffinity = 0
