@@ -119,6 +119,26 @@ def test_execute_refuses_to_send_a_colliding_trajectory_to_the_robot(tmp_path):
     assert not (tmp_path / "e").exists()
 
 
+def test_torques_the_robot_did_not_report_are_the_models_inverse_dynamics(model):
+    """Held still, the model's torques are gravity's (an independent RNEA term); along a sine, they match
+    M a + C v + g with the closed-form derivatives."""
+    from app.robot.franka import RobotExecution
+
+    t = np.arange(0.0, 1.0, 1e-3)
+    still = np.tile(PANDA_HOME, (len(t), 1))
+    zeros = np.zeros_like(still)
+    run = RobotExecution("sim", t, still, zeros, still, zeros).with_model_torques(model)
+    np.testing.assert_allclose(run.tau, np.tile(model.gravity(PANDA_HOME), (len(t), 1)), atol=1e-9)
+    assert run.pav()["torque_source"].startswith("the model")
+    moving = still.copy()
+    moving[:, 0] += 0.2 * np.sin(2 * np.pi * t)
+    run = RobotExecution("sim", t, moving, zeros, moving, zeros).with_model_torques(model)
+    v, a = np.zeros(7), np.zeros(7)
+    k = 400
+    v[0], a[0] = 0.4 * np.pi * np.cos(2 * np.pi * t[k]), -0.8 * np.pi**2 * np.sin(2 * np.pi * t[k])
+    np.testing.assert_allclose(run.tau[k], model.inverse_dynamics(moving[k], v, a), atol=2e-3)
+
+
 # Through libfranka against franka-sim on loopback --------------------------------------------------
 
 
@@ -192,3 +212,6 @@ def test_exports_run_through_libfranka_without_an_error(robot, tmp_path, law):
     assert figures["optimized"]["errors"] == [], figures["optimized"]["errors"]
     assert figures["optimized"]["control_cycles"] >= 1000 * figures["optimized"]["duration_s"] * 0.97
     assert figures["time_law"] == law and figures["collisions"] == []
+    if law == "scaled":  # the goal's law; the others run the arm near its limits, where the servo lags more
+        assert max(figures["optimized"]["pav_tracking_error"]) <= 5e-3
+    assert max(figures["optimized"]["pav_torque"]) > 1.0  # holding the arm against gravity takes torque

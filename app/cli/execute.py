@@ -57,7 +57,7 @@ def _raw_joints(model, demo, placement):
     return demo.t, trajectory_ik(model, placement.points(demo.position), rotations)
 
 
-def _on_robot(host: str, t: np.ndarray, q: np.ndarray) -> dict:
+def _on_robot(model, host: str, t: np.ndarray, q: np.ndarray) -> dict:
     """Resample at 1 kHz (the built-in execution's spline) and run through libfranka."""
     import scipy.interpolate
 
@@ -66,14 +66,14 @@ def _on_robot(host: str, t: np.ndarray, q: np.ndarray) -> dict:
     spline = scipy.interpolate.CubicSpline(t, q, axis=0, bc_type="not-a-knot")
     times = np.arange(t[0], t[-1] + 0.5e-3, 1.0 / EXECUTE_RATE_HZ)
     times[-1] = min(times[-1], t[-1])
-    return execute_on_robot(host, times, spline(times), spline(times, 1)).pav()
+    return execute_on_robot(host, times, spline(times), spline(times, 1)).with_model_torques(model).pav()
 
 
 def run(args: argparse.Namespace) -> None:
     """Execute and write the Table I figures."""
     from app.errors import InvalidParameterError
     from app.io import read_demonstration, read_report_result, write_json
-    from app.robot import ExportConfig, PandaModel, execute_joint_trajectory, robot_trajectory
+    from app.robot import PANDA_LIMITS, ExportConfig, PandaModel, execute_joint_trajectory, robot_trajectory
 
     export = ExportConfig.from_mapping(vars(args), rate_hz=EXECUTE_RATE_HZ)
     demo = read_demonstration(args.demo)
@@ -81,7 +81,12 @@ def run(args: argparse.Namespace) -> None:
     trajectories = {"raw": _raw_joints(model, demo, export.placement)}
     out: dict = {"placement": export.placement.to_dict()}
     if args.report:
-        trajectory = robot_trajectory(read_report_result(args.report, demo), export, model)
+        limits = PANDA_LIMITS
+        if args.robot:  # the robot at the other end of libfranka 0.21 checks the FR3's joint limits
+            from app.robot.franka import robot_limits
+
+            limits = robot_limits()
+        trajectory = robot_trajectory(read_report_result(args.report, demo), export, model, limits)
         if not trajectory.has_joints:
             raise InvalidParameterError(f"the optimized trajectory: {trajectory.first_unreachable.describe()}")
         trajectories["optimized"] = (trajectory.columns["t"], trajectory.joint_positions)
@@ -99,7 +104,7 @@ def run(args: argparse.Namespace) -> None:
 
         out |= {"robot": args.robot, "libfranka_version": libfranka_version()}
         for name, (t, q) in trajectories.items():
-            out[name] = _on_robot(args.robot, t, q)
+            out[name] = _on_robot(model, args.robot, t, q)
         out["errors"] = [f"{name}: {e}" for name in trajectories for e in out[name]["errors"]]
     else:
         for name, (t, q) in trajectories.items():

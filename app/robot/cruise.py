@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.robot.limits import PANDA_LIMITS
+from app.robot.limits import PANDA_LIMITS, PandaLimits
 from app.robot.timing import LIMIT_SHARE, RAMP_ACCELERATION, TimeLaw
 
 __all__ = ["MAX_SLOWDOWNS", "SPEED_SHARE", "slowdowns"]
@@ -26,7 +26,7 @@ STEP_S = 1e-3  # the rate the speed is looked at (the Panda's control rate)
 RAMP = "the tool's speed ramp"
 
 
-def _ratios(path, u: np.ndarray, du: np.ndarray, ddu: np.ndarray) -> dict[str, np.ndarray]:
+def _ratios(path, u: np.ndarray, du: np.ndarray, ddu: np.ndarray, limits: PandaLimits) -> dict[str, np.ndarray]:
     """Each quantity's |value| / the bound the timing used, at the samples (k,)."""
     out: dict[str, np.ndarray] = {}
     d1, d2 = path.points(u, 1), path.points(u, 2)
@@ -36,28 +36,29 @@ def _ratios(path, u: np.ndarray, du: np.ndarray, ddu: np.ndarray) -> dict[str, n
     root3 = np.sqrt(3.0)
     axis_velocity = np.abs(d1 * du[:, None]).max(axis=1)
     axis_acceleration = np.abs(d2 * du[:, None] ** 2 + d1 * ddu[:, None]).max(axis=1)
-    out["a Cartesian axis velocity"] = axis_velocity / (LIMIT_SHARE * PANDA_LIMITS.translation[0] / root3)
-    out["a Cartesian axis acceleration"] = axis_acceleration / (LIMIT_SHARE * PANDA_LIMITS.translation[1] / root3)
+    out["a Cartesian axis velocity"] = axis_velocity / (LIMIT_SHARE * limits.translation[0] / root3)
+    out["a Cartesian axis acceleration"] = axis_acceleration / (LIMIT_SHARE * limits.translation[1] / root3)
     if path.orientation is not None:
         rotation = np.linalg.norm(path.angular_rate(u), axis=1) * du
-        out["the tool's rotation speed"] = rotation / (LIMIT_SHARE * PANDA_LIMITS.rotation[0])
+        out["the tool's rotation speed"] = rotation / (LIMIT_SHARE * limits.rotation[0])
     if path.q_spline is not None:
         q1, q2 = path.q_spline(u, 1), path.q_spline(u, 2)
-        velocity = np.abs(q1 * du[:, None]) / (LIMIT_SHARE * PANDA_LIMITS.dq_max)
-        acceleration = np.abs(q2 * du[:, None] ** 2 + q1 * ddu[:, None]) / (LIMIT_SHARE * PANDA_LIMITS.ddq_max)
+        velocity = np.abs(q1 * du[:, None]) / (LIMIT_SHARE * limits.dq_max)
+        acceleration = np.abs(q2 * du[:, None] ** 2 + q1 * ddu[:, None]) / (LIMIT_SHARE * limits.ddq_max)
         for k in range(7):
             out[f"joint {k + 1} velocity"] = velocity[:, k]
             out[f"joint {k + 1} acceleration"] = acceleration[:, k]
     return out
 
 
-def slowdowns(path, law: TimeLaw, speed: float) -> list[dict]:
+def slowdowns(path, law: TimeLaw, speed: float, limits: PandaLimits = PANDA_LIMITS) -> list[dict]:
     """The cruise's slowdowns of a constant-speed law, each with the limit that binds there.
 
     Args:
         path: the timed path (app.robot.trajectory's _Path: points, angular_rate, q_spline).
         law: the constant-speed law (before an export rate's stretch of less than a period).
         speed: the speed asked [m/s].
+        limits: the limits the law keeps.
 
     Returns:
         At most MAX_SLOWDOWNS of ``{"t_start", "t_end", "min_speed", "limit", "ratio"}``: times [s],
@@ -72,7 +73,7 @@ def slowdowns(path, law: TimeLaw, speed: float) -> list[dict]:
     slow = np.zeros(len(t), dtype=bool)
     slow[cruising[0] : cruising[-1]] = tool_speed[cruising[0] : cruising[-1]] < SPEED_SHARE * speed
     edges = np.flatnonzero(np.diff(np.r_[0, slow.astype(np.int8), 0]))
-    ratios = _ratios(path, u, du, ddu)
+    ratios = _ratios(path, u, du, ddu, limits)
     margin = int(round(SLOWEST_MARGIN_S / STEP_S))
     out = []
     for start, stop in zip(edges[::2][:MAX_SLOWDOWNS], edges[1::2][:MAX_SLOWDOWNS], strict=True):

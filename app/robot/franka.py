@@ -16,13 +16,13 @@ laptop); on a real Panda's real-time workstation it is harmless.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import metadata
 
 import numpy as np
 
 from app.errors import InvalidParameterError, TeachingError
-from app.robot.limits import PANDA_LIMITS
+from app.robot.limits import PANDA_LIMITS, PandaLimits
 
 __all__ = [
     "WAYPOINT_STEP_S",
@@ -31,9 +31,10 @@ __all__ = [
     "execute_on_robot",
     "libfranka_version",
     "robot_joint_limits",
+    "robot_limits",
 ]
 
-WAYPOINT_STEP_S = 0.01  # [s] between the waypoints franky joins (10 control cycles)
+WAYPOINT_STEP_S = 0.02  # [s] between the waypoints franky joins (20 control cycles; at 10 ruckig lost the path)
 START_DYNAMICS = 0.2  # share of the robot's dynamics for the motion to the start (slow)
 HOLD_S = 0.5  # [s] the arm holds the start before the trajectory (it settles there)
 # libfranka 0.21 speaks the FR3's protocol, and an FR3 (or franka-sim) checks the FR3's joint limits:
@@ -43,6 +44,7 @@ HOLD_S = 0.5  # [s] the arm holds the start before the trajectory (it settles th
 FR3_JOINT_ACCELERATION = 10.0
 FR3_JOINT_JERK = 5000.0
 LIMIT_SHARE = 0.9  # franky plans within this share of them: the robot checks its commands' differences
+TRAJECTORY_SHARE = 0.6  # the trajectories sent keep within this share (franky joins them without cutting)
 
 
 class RobotUnavailableError(TeachingError):
@@ -73,10 +75,26 @@ class RobotExecution:
     commanded: np.ndarray
     tracking_error: np.ndarray
     errors: list[str] = field(default_factory=list)
+    from_robot: bool = True  # the torques are the robot's tau_J (else the model's)
 
     @property
     def duration(self) -> float:
         return float(self.t[-1]) if len(self.t) else 0.0
+
+    @property
+    def torque_reported(self) -> bool:
+        """Whether the robot reported joint torques (franka-sim reports none under position control)."""
+        return bool(len(self.t)) and bool(np.any(self.tau != 0.0))
+
+    def with_model_torques(self, model) -> RobotExecution:
+        """When the robot reported no torques: the Panda model's inverse dynamics of the measured motion
+        (velocities and accelerations by central differences of the 1 kHz positions), gravity included."""
+        if self.torque_reported or len(self.t) < 3:
+            return self
+        dq = np.gradient(self.q, self.t, axis=0)
+        ddq = np.gradient(dq, self.t, axis=0)
+        tau = np.array([model.inverse_dynamics(a, b, c) for a, b, c in zip(self.q, dq, ddq, strict=True)])
+        return RobotExecution(self.host, self.t, self.q, tau, self.commanded, self.tracking_error, self.errors, False)
 
     def pav(self) -> dict:
         """Peak absolute tracking error [rad] and torque [N m] per joint, as the built-in simulation's."""
@@ -84,6 +102,7 @@ class RobotExecution:
         return {
             "pav_tracking_error": [0.0] * 7 if empty else np.abs(self.tracking_error).max(axis=0).tolist(),
             "pav_torque": [0.0] * 7 if empty else np.abs(self.tau).max(axis=0).tolist(),
+            "torque_source": "the robot (tau_J)" if self.from_robot else "the model's inverse dynamics of the motion",
             "duration_s": self.duration,
             "control_cycles": int(len(self.t)),
             "errors": list(self.errors),
@@ -114,6 +133,16 @@ def _connect(host: str):
     except Exception as error:  # libfranka raises NetworkException, IncompatibleVersionException, ...
         raise RobotUnavailableError(f"no Franka answered at {host}: {error}") from None
     return franky, robot
+
+
+def robot_limits() -> PandaLimits:
+    """The limits an export keeps to run through libfranka 0.21: the Panda's, with the joint acceleration
+    and jerk within TRAJECTORY_SHARE of the FR3's (below what franky plans within, robot_joint_limits)."""
+    return replace(
+        PANDA_LIMITS,
+        ddq_max=np.minimum(PANDA_LIMITS.ddq_max, TRAJECTORY_SHARE * FR3_JOINT_ACCELERATION),
+        dddq_max=np.minimum(PANDA_LIMITS.dddq_max, TRAJECTORY_SHARE * FR3_JOINT_JERK),
+    )
 
 
 def robot_joint_limits() -> tuple[np.ndarray, np.ndarray]:

@@ -48,7 +48,7 @@ from app.robot.collisions import Collision, CollisionChecker
 from app.robot.config import ExportConfig
 from app.robot.cruise import slowdowns
 from app.robot.ik import follow_path
-from app.robot.limits import PANDA_LIMITS, LimitRatios, sampled_ratios
+from app.robot.limits import PANDA_LIMITS, LimitRatios, PandaLimits, sampled_ratios
 from app.robot.model import PANDA_HOME, PandaModel
 from app.robot.placement import Placement
 from app.robot.timing import (
@@ -257,7 +257,7 @@ class _Path:
         return self.placement.vectors(omega)
 
 
-def _time_law(path: _Path, options: ExportConfig, demo) -> TimeLaw:
+def _time_law(path: _Path, options: ExportConfig, demo, limits: PandaLimits = PANDA_LIMITS) -> TimeLaw:
     name = options.time_law
     if name is TimeLawName.DEMONSTRATION:
         return demonstration_law(demo.t[0], demo.duration)
@@ -267,8 +267,8 @@ def _time_law(path: _Path, options: ExportConfig, demo) -> TimeLaw:
     joint_path = path.q_spline(path.u) if path.q_spline is not None else np.zeros((len(path.u), 0))
     if name is TimeLawName.CONSTANT_SPEED:
         linear, angle = path.length()
-        return constant_speed_law(path.u, joint_path, path.points(path.u), linear, PANDA_LIMITS, options.speed, angle)
-    return time_optimal_law(path.u, joint_path, path.points(path.u), PANDA_LIMITS)
+        return constant_speed_law(path.u, joint_path, path.points(path.u), linear, limits, options.speed, angle)
+    return time_optimal_law(path.u, joint_path, path.points(path.u), limits)
 
 
 def _export_rate(options: ExportConfig, demo) -> float:
@@ -343,7 +343,7 @@ def _up(value: float, digits: int = 3) -> float:
     return float(np.ceil(value / scale) * scale)
 
 
-def _check(path: _Path, law: TimeLaw, rate_hz: float) -> LimitRatios:
+def _check(path: _Path, law: TimeLaw, rate_hz: float, limits: PandaLimits = PANDA_LIMITS) -> LimitRatios:
     """The limit ratios of a timing at rate_hz (lower for a very long law): the larger of the samples'
     finite differences and their exact derivatives (app.robot.limits.sampled_ratios), computed a block
     of CHECK_BLOCK samples at a time (blocks overlap by the 3 samples a jerk needs), so its memory
@@ -366,7 +366,7 @@ def _check(path: _Path, law: TimeLaw, rate_hz: float) -> LimitRatios:
         if path.orientation is not None:
             rotations, omega = path.rotations(u), np.c_[columns["wx"], columns["wy"], columns["wz"]]
         position, velocity, acceleration = (np.c_[tuple(columns[p + k] for k in "xyz")] for p in ("", "v", "a"))
-        block = sampled_ratios(t, position, velocity, acceleration, q, dq, ddq, rotations, omega)
+        block = sampled_ratios(t, position, velocity, acceleration, q, dq, ddq, rotations, omega, limits)
         if values is None:
             values, per_joint = dict(block.values), block.per_joint.copy()
         else:
@@ -548,7 +548,11 @@ def path_bytes(path: _Path) -> int:
 
 
 def timed_path(
-    result, options: ExportConfig | None = None, model: PandaModel | None = None, path: _Path | None = None
+    result,
+    options: ExportConfig | None = None,
+    model: PandaModel | None = None,
+    path: _Path | None = None,
+    limits: PandaLimits = PANDA_LIMITS,
 ) -> TimedPath:
     """The robot's part of an export: placement, IK, time law and limit ratios (rate-independent).
 
@@ -559,6 +563,7 @@ def timed_path(
         model: the Panda; default: this thread's model (shared_model).
         path: the result's :func:`joint_path` at the same placement and joints, if it is known already
             (the IK is then not run again).
+        limits: the limits the time laws keep and the ratios are of (default the Panda's).
     """
     options = options or ExportConfig()
     demo = result.demonstration
@@ -569,8 +574,8 @@ def timed_path(
             path.follow(model or shared_model())
     else:
         _check_sizes(path, options, demo)
-    law = _time_law(path, options, demo)
-    ratios = _check(path, law, CHECK_RATE_HZ)
+    law = _time_law(path, options, demo, limits)
+    ratios = _check(path, law, CHECK_RATE_HZ, limits)
     retimed = law.name in (TimeLawName.TIME_OPTIMAL, TimeLawName.CONSTANT_SPEED) or not ratios.within_limits
     if law.name is not TimeLawName.DEMONSTRATION and retimed:
         for _ in range(6):  # FD ratios scale almost exactly with the stretch: one or two rounds
@@ -578,25 +583,29 @@ def timed_path(
             if factor <= 1.0:
                 break
             law = law.stretched(factor * 1.0005)
-            ratios = _check(path, law, CHECK_RATE_HZ)
+            ratios = _check(path, law, CHECK_RATE_HZ, limits)
     rate_free = ExportConfig(options.time_law, options.speed, options.placement, None, options.joints)
-    slow = slowdowns(path, law, options.speed) if law.name is TimeLawName.CONSTANT_SPEED else None
+    slow = slowdowns(path, law, options.speed, limits) if law.name is TimeLawName.CONSTANT_SPEED else None
     return TimedPath(path, law, ratios, rate_free, demo, slow)
 
 
-def robot_trajectory(result, options: ExportConfig | None = None, model: PandaModel | None = None) -> RobotTrajectory:
+def robot_trajectory(
+    result, options: ExportConfig | None = None, model: PandaModel | None = None, limits: PandaLimits = PANDA_LIMITS
+) -> RobotTrajectory:
     """The export of an optimization result under a time law and a placement, at its rate.
 
     Args:
         result: an app.splines OptimizationResult (its splines and demonstration are used).
         options: the time law, speed, rate, placement and whether to compute joints.
         model: the Panda; default: this thread's model (shared_model).
+        limits: the limits the time laws keep (default the Panda's; app.robot.franka.robot_limits for a
+            robot on libfranka 0.21).
 
     Returns:
         The sampled trajectory with its limit ratios; without joints when out of reach.
     """
     options = options or ExportConfig()
-    return timed_path(result, options, model).trajectory(options.rate_hz)
+    return timed_path(result, options, model, limits=limits).trajectory(options.rate_hz)
 
 
 def _sample(path: _Path, law: TimeLaw, times: np.ndarray):
