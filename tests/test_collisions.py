@@ -6,6 +6,7 @@ import pytest
 from app.demonstration import Demonstration
 from app.robot import PANDA_HOME, PANDA_LIMITS, ExportConfig, PandaModel, Placement, robot_trajectory
 from app.robot.collisions import TABLE, CollisionChecker
+from app.robot.reach import first_unreachable_sample
 from app.splines import OptimizationConfig, optimize_demonstration
 
 
@@ -89,3 +90,23 @@ def test_a_path_through_the_table_reports_its_first_colliding_sample(model):
     assert TABLE in hit["pair"]
     assert hit["t"] == pytest.approx(low.columns["t"][hit["index"]])
     assert low.report()["collisions"] == low.collisions
+
+
+# Reach decided by the IK (app.robot.reach) --------------------------------------------------------
+
+
+def test_the_first_unreachable_sample_is_where_a_second_solver_first_fails(model):
+    """A line from in front of the robot out to 1.3 m: the sample named is unreachable for scipy's bounded
+    least squares from 13 starts (an independent solver), and the sample before it is reachable."""
+    from tests.test_robot_trajectory import _reachable_by_bounded_least_squares
+
+    position = np.c_[np.linspace(0.4, 1.3, 400), np.zeros(400), np.full(400, 0.4)]
+    down = model.tool_pose(PANDA_HOME)[1]
+    k = first_unreachable_sample(model, position)
+    assert k is not None and 0 < k < 399
+    assert not _reachable_by_bounded_least_squares(model, position[k], down)
+    assert _reachable_by_bounded_least_squares(model, position[k - 1], down)
+    assert first_unreachable_sample(model, position[:k]) is None
+    # Placed 0.2 m farther out, the path leaves the reach 0.2 m earlier along it (90 samples of 2.26 mm).
+    farther = first_unreachable_sample(model, position, placement=Placement((0.2, 0.0, 0.0)))
+    assert abs((k - farther) - 0.2 / (0.9 / 399)) <= 2

@@ -136,7 +136,13 @@ def test_torques_the_robot_did_not_report_are_the_models_inverse_dynamics(model)
     v, a = np.zeros(7), np.zeros(7)
     k = 400
     v[0], a[0] = 0.4 * np.pi * np.cos(2 * np.pi * t[k]), -0.8 * np.pi**2 * np.sin(2 * np.pi * t[k])
-    np.testing.assert_allclose(run.tau[k], model.inverse_dynamics(moving[k], v, a), atol=2e-3)
+    exact = model.inverse_dynamics(moving[k], v, a)
+    np.testing.assert_allclose(run.tau[k], exact, rtol=5e-3, atol=1e-3)  # a cubic fit over 41 ms: 0.1 % bias
+    # Positions measured to 1e-5 rad (franka-sim's) leave the torques within 0.5 N m of the noiseless ones.
+    noisy = moving + 1e-5 * np.random.default_rng(2).normal(size=moving.shape)
+    run = RobotExecution("sim", t, noisy, zeros, noisy, zeros).with_model_torques(model)
+    assert np.max(np.abs(run.tau[100:-100] - RobotExecution("sim", t, moving, zeros, moving, zeros)
+                         .with_model_torques(model).tau[100:-100])) < 0.5  # fmt: skip
 
 
 # Through libfranka against franka-sim on loopback --------------------------------------------------

@@ -437,3 +437,27 @@ def test_a_take_held_still_is_optimized_once_and_drawn_without_a_tube(studio_gui
         gui.studio.delete_recording(recording.id)
         gui.intents.request(ask.Select(SAMPLE))
         wait_for(lambda: gui.snapshot()["recording"] == SAMPLE and gui.snapshot()["result_id"], what="the sample")
+
+
+def test_reach_in_the_scene_is_the_iks_at_the_placement(studio_gui):
+    """A take that leaves the reach: the scene counts (and draws in magenta) the samples from the first one
+    the IK cannot reach at the recording's placement, as app.robot.reach names it."""
+    from app.demonstration import Demonstration
+    from app.robot import PandaModel
+    from app.robot.reach import first_unreachable_sample
+
+    gui, _ = studio_gui
+    t = np.arange(300) * 0.01
+    position = np.c_[np.linspace(0.45, 1.2, 300), np.zeros(300), np.full(300, 0.4)]
+    expected = 300 - first_unreachable_sample(PandaModel(), position)
+    recording = gui.studio.save_demonstration(Demonstration(t, position, stiffness=np.full(300, 0.5)), "leaves reach")
+    try:
+        wait_for(lambda: gui.snapshot()["recording"] == recording.id, what="the take to be shown")
+        assert gui.snapshot()["out_of_reach"] == expected
+        assert "out of reach" in gui.results.view.handles
+        wait_for(lambda: gui.snapshot()["optimized_out_of_reach"] is not None, what="the optimized path's reach")
+        assert 0 < gui.snapshot()["optimized_out_of_reach"] <= 300
+    finally:
+        gui.studio.delete_recording(recording.id)
+        gui.intents.request(ask.Select(SAMPLE))
+        wait_for(lambda: gui.snapshot()["recording"] == SAMPLE and gui.snapshot()["result_id"], what="the sample")

@@ -86,3 +86,12 @@ class Exports:
         outcome.tag.send_file_download(name, body, save_immediately=True)  # one click, one download
         within = "over the Panda's limits" if report.get("limits_exceeded") else "within the Panda's limits"
         export.message.content = f"Downloaded `{name}` ({within})."
+        hits = report.get("collisions") or []
+        self.results.view.mark_collision(hits[0]["position"] if hits else None, self.gui.studio.placement(
+            self.results.demo_id) if hits else None)  # fmt: skip
+        if hits:
+            first = hits[0]
+            export.message.content += (
+                f" **The Panda collides** at t = {first['t']:.2f} s: {first['pair'][0]} with {first['pair'][1]} "
+                "(red marker); move the path with its placement."
+            )

@@ -21,7 +21,7 @@ from app.gui.scene import (
 )
 from app.splines import ConstraintType, Demonstration, OptimizationConfig, OptimizationResult, never_moves
 
-__all__ = ["PANDA_REACH_M", "SPLINES", "TUBE_GLYPHS", "ResultView", "frame_points", "legend_html", "out_of_reach"]
+__all__ = ["SPLINES", "TUBE_GLYPHS", "ResultView", "frame_points", "legend_html"]
 
 TUBE_GLYPHS = 600  # at most this many cylinders or boxes: the narrowest and widest of 300 stretches
 TUBE_RINGS = 900  # the ball's tube: at most this many rings of 14 vertices
@@ -29,21 +29,12 @@ DEMO_POINTS = 20_000  # at most this many points of the demonstration
 # The optimized spline is the thickest, so it stays visible where the others run along it.
 SPLINE_THICKNESS = {"approximating": 0.0015, "smoothing": 0.002, "constrained": 0.0045}
 
-# Franka's datasheet gives the Panda a maximum reach of 855 mm, measured from joint 2 (the shoulder).
-PANDA_REACH_M = 0.855
-PANDA_SHOULDER = np.array([0.0, 0.0, 0.333])
-
 # The three splines of Fig. 3 of paper 000, by what they are.
 SPLINES = (
     ("approximating", "approximating (lambda = 0)", "the minimum-N search's fit without smoothing"),
     ("smoothing", "smoothing (unconstrained)", "smoothing spline at the same N, tolerances ignored"),
     ("constrained", "constrained (optimized)", "the result: smooth and inside the tube"),
 )
-
-
-def out_of_reach(points: np.ndarray) -> np.ndarray:
-    """Shape (n,) bool: samples farther from the Panda's shoulder than its reach. points: Shape (n, 3) [m]."""
-    return np.linalg.norm(np.asarray(points) - PANDA_SHOULDER, axis=1) > PANDA_REACH_M
 
 
 def _swatch(rgb) -> str:
@@ -65,6 +56,7 @@ def legend_html() -> str:
         for key, text in (
             ("compare", "an earlier optimization, overlaid (History)"),
             ("out_of_reach", "samples out of the Panda's reach"),
+            ("collision", "where a downloaded trajectory first collides"),
             ("trail", "the take being recorded"),
             ("eds", "distance singularities of the guide path (Guide)"),
         )
@@ -111,13 +103,27 @@ class ResultView:
             if handle is not None:
                 handle.remove()
 
+    def mark_collision(self, position, placement=None) -> None:
+        """A red sphere where the exported trajectory first collides (None: none), in the scene's frame
+        (the path as recorded: the placement's yaw and translation undone)."""
+        if position is None:
+            self.drop("collision")
+            return
+        point = np.asarray(position, dtype=float)
+        if placement is not None:
+            point = placement.rotation.T @ (point - np.asarray(placement.translation, dtype=float))
+        sphere = self.server.scene.add_icosphere("/demo/collision", radius=0.012, color=COLOURS["collision"])
+        sphere.position = tuple(float(v) for v in point)
+        self._put("collision", sphere)
+
     def set_visible(self, key: str, visible: bool) -> None:
         self.visible[key] = visible
         if key in self.handles:
             self.handles[key].visible = visible
 
-    def draw_demonstration(self, demo: Demonstration) -> int:
-        """The samples coloured by stiffness, out-of-reach samples highlighted; returns how many are out of reach."""
+    def draw_demonstration(self, demo: Demonstration, first_unreachable: int | None = None) -> int:
+        """The samples coloured by stiffness; from the first one out of the Panda's reach (by the IK at the
+        placement, app.robot.reach) on, highlighted. Returns how many are highlighted."""
         has_channel = demo.stiffness is not None or demo.tolerance is not None
         sigma = demo.sigma(OptimizationConfig()) if has_channel else np.zeros(demo.n_samples)
         scene = self.server.scene
@@ -132,7 +138,9 @@ class ResultView:
                 point_shape="circle",
             ),
         )
-        far = out_of_reach(demo.position)
+        far = np.zeros(demo.n_samples, dtype=bool)
+        if first_unreachable is not None:
+            far[first_unreachable:] = True
         if far.any():
             outside = demo.position[far]
             outside = outside[decimate(len(outside), TUBE_GLYPHS)]

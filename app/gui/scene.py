@@ -37,6 +37,7 @@ COLOURS = {
     "constrained": (20, 160, 60),  # green: the optimized (constrained) spline
     "compare": (0, 170, 200),  # cyan: an earlier optimization overlaid
     "out_of_reach": (255, 0, 255),  # magenta: samples the Panda cannot reach
+    "collision": (230, 20, 20),  # red: where an export first collides (with the Panda itself or the table)
     "trail": (20, 20, 20),  # near black: the take being recorded
     "eds": (140, 70, 20),  # brown: Euclidean distance singularities of the guide path
     "reference": (20, 200, 120),  # the guidance reference point mu(s)

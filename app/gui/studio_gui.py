@@ -102,6 +102,7 @@ class StudioGui:
         self._outcome_handlers: dict[str, Callable[[Outcome], None]] = {
             "optimize": self.results.optimized,
             "load": self.results.loaded,
+            "reach": self.results.reach_found,
             "replay": self.sigma.replay_loaded,
             "lists": self._lists_loaded,
             "save": self.motion.saved,

@@ -36,6 +36,7 @@ __all__ = [
 
 WAYPOINT_STEP_S = 0.02  # [s] between the waypoints franky joins (20 control cycles; at 10 ruckig lost the path)
 START_DYNAMICS = 0.2  # share of the robot's dynamics for the motion to the start (slow)
+TORQUE_WINDOW = 41  # control cycles of the Savitzky-Golay derivatives of measured positions (41 ms)
 HOLD_S = 0.5  # [s] the arm holds the start before the trajectory (it settles there)
 # libfranka 0.21 speaks the FR3's protocol, and an FR3 (or franka-sim) checks the FR3's joint limits:
 # 10 rad/s^2 and 5,000 rad/s^3 on every joint (FCI "Limits for Franka Research 3"), below the Panda's
@@ -87,12 +88,17 @@ class RobotExecution:
         return bool(len(self.t)) and bool(np.any(self.tau != 0.0))
 
     def with_model_torques(self, model) -> RobotExecution:
-        """When the robot reported no torques: the Panda model's inverse dynamics of the measured motion
-        (velocities and accelerations by central differences of the 1 kHz positions), gravity included."""
-        if self.torque_reported or len(self.t) < 3:
+        """When the robot reported no torques: the Panda model's inverse dynamics of the measured motion,
+        gravity included. Velocities and accelerations are the measured positions' Savitzky-Golay
+        derivatives (cubic, over TORQUE_WINDOW control cycles): plain differences of positions measured
+        to 1e-5 rad at 1 kHz would make accelerations of 10 rad/s^2 out of the noise alone."""
+        if self.torque_reported or len(self.t) < TORQUE_WINDOW:
             return self
-        dq = np.gradient(self.q, self.t, axis=0)
-        ddq = np.gradient(dq, self.t, axis=0)
+        from scipy.signal import savgol_filter
+
+        step = float(np.median(np.diff(self.t)))
+        dq = savgol_filter(self.q, TORQUE_WINDOW, 3, deriv=1, delta=step, axis=0)
+        ddq = savgol_filter(self.q, TORQUE_WINDOW, 3, deriv=2, delta=step, axis=0)
         tau = np.array([model.inverse_dynamics(a, b, c) for a, b, c in zip(self.q, dq, ddq, strict=True)])
         return RobotExecution(self.host, self.t, self.q, tau, self.commanded, self.tracking_error, self.errors, False)
 

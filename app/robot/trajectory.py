@@ -483,8 +483,9 @@ class TimedPath:
         hit = self.path.collision
         if hit is None:
             return []
-        row, t, _ = self._first_row(law, rate, rows, float(self.path.u[hit.index]))
-        return [{"index": row, "t": t, "pair": list(hit.pair), "depth_m": hit.depth}]
+        row, t, u = self._first_row(law, rate, rows, float(self.path.u[hit.index]))
+        position = [float(v) for v in self.path.points(np.array([u]))[0]]
+        return [{"index": row, "t": t, "pair": list(hit.pair), "depth_m": hit.depth, "position": position}]
 
     def report(self, rate_hz: float | None = None) -> dict:
         """The export's part of the report at a rate (what RobotTrajectory.report gives), without sampling it."""
