@@ -66,6 +66,7 @@ def collisions(model: PandaModel, result) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the figure eight only")
+    parser.add_argument("--part", choices=("all", "exports", "table"), default="all", help="what to run")
     args = parser.parse_args()
     model = PandaModel()
     demos = {"figure-eight": random_demonstration(11, oriented=True, kind="figure-eight")}
@@ -73,13 +74,13 @@ def main() -> None:
         for name in ("obstacle_course_synthetic", "tilted_welding_synthetic"):
             demos[name] = read_demonstration(ROOT / "recordings" / f"{name}.csv")
     results = {name: optimize_demonstration(demo) for name, demo in demos.items()}
-    if "obstacle_course_synthetic" in results:
+    if "obstacle_course_synthetic" in results and args.part != "table":
         collisions(model, results["obstacle_course_synthetic"])
     limits = robot_limits()
     with tempfile.TemporaryDirectory() as folder, RobotSim(Path(folder)) as sim:
         print(f"\nThrough libfranka {libfranka_version()} (franky) against franka-sim at {sim.host}")
         print("  export                            errors  PAV error, worst joint [mrad]: libfranka / built-in")
-        for name, result in results.items():
+        for name, result in results.items() if args.part != "table" else ():
             for law in LAWS:
                 trajectory = robot_trajectory(result, ExportConfig(time_law=law, rate_hz=1000.0), model, limits)
                 t, q = trajectory.columns["t"], trajectory.joint_positions
@@ -94,7 +95,7 @@ def main() -> None:
                 for error in run.errors:
                     print(f"      {error.splitlines()[0]}")
         print("\nTable I through libfranka (franka-sim) next to the built-in simulation: raw vs optimized (scaled)")
-        for name, result in results.items():
+        for name, result in results.items() if args.part != "exports" else ():
             demo = result.demonstration
             raw_q = trajectory_ik(model, demo.position, None if demo.quaternion is None else _rotations(demo))
             scaled = robot_trajectory(result, ExportConfig(time_law="scaled", rate_hz=1000.0), model, limits)

@@ -461,3 +461,28 @@ def test_reach_in_the_scene_is_the_iks_at_the_placement(studio_gui):
         gui.studio.delete_recording(recording.id)
         gui.intents.request(ask.Select(SAMPLE))
         wait_for(lambda: gui.snapshot()["recording"] == SAMPLE and gui.snapshot()["result_id"], what="the sample")
+
+
+def test_the_placement_gizmo_moves_the_path_saves_it_and_decides_the_reach_again(studio_gui):
+    """Dropping the gizmo 1 m farther out: the drawn path nodes take the placement's pose, the recording
+    keeps it (as the API's placement), and the reach is decided again there (now out of reach)."""
+    gui, _ = studio_gui
+    rid = gui.snapshot()["recording"]
+    before = gui.studio.placement(rid)
+    centre = gui.placing.centre
+    try:
+        assert gui.snapshot()["out_of_reach"] == 0
+        target = tuple(float(v) for v in centre + np.array([1.0, 0.0, 0.0]))
+        half = np.deg2rad(30.0) / 2
+        gui.intents.request(ask.Place(rid, target, (np.cos(half), 0.0, 0.0, np.sin(half)), True))
+        wait_for(lambda: gui.studio.placement(rid) != before, what="the placement to be saved")
+        placed = gui.studio.placement(rid)
+        assert placed.yaw_deg == pytest.approx(30.0)
+        np.testing.assert_allclose(placed.points(centre[None])[0], target, atol=1e-9)
+        handle = gui.results.view.handles["constrained"]
+        np.testing.assert_allclose(handle.position, placed.translation, atol=1e-9)
+        np.testing.assert_allclose(handle.wxyz, (np.cos(half), 0.0, 0.0, np.sin(half)), atol=1e-9)
+        wait_for(lambda: gui.snapshot()["out_of_reach"] > 0, what="the reach at the new placement")
+    finally:
+        gui.studio.set_placement(rid, before)
+        wait_for(lambda: gui.snapshot()["out_of_reach"] == 0, what="the reach back at the old placement")

@@ -87,8 +87,7 @@ class Exports:
         within = "over the Panda's limits" if report.get("limits_exceeded") else "within the Panda's limits"
         export.message.content = f"Downloaded `{name}` ({within})."
         hits = report.get("collisions") or []
-        self.results.view.mark_collision(hits[0]["position"] if hits else None, self.gui.studio.placement(
-            self.results.demo_id) if hits else None)  # fmt: skip
+        self.results.view.mark_collision(hits[0]["position"] if hits else None)
         if hits:
             first = hits[0]
             export.message.content += (

@@ -22,6 +22,7 @@ __all__ = [
     "LiveAction",
     "Optimize",
     "PanelValues",
+    "Place",
     "Refused",
     "ResetHand",
     "Restore",
@@ -146,6 +147,16 @@ class Refused:
 
     message: str
     undo: tuple | None = None
+
+
+@dataclass(frozen=True)
+class Place:
+    """The placement gizmo moved (``done``: the drag ended, the placement is saved): its pose in the scene."""
+
+    recording_id: str
+    position: tuple
+    wxyz: tuple
+    done: bool
 
 
 @dataclass(frozen=True)

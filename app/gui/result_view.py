@@ -23,6 +23,7 @@ from app.splines import ConstraintType, Demonstration, OptimizationConfig, Optim
 
 __all__ = ["SPLINES", "TUBE_GLYPHS", "ResultView", "frame_points", "legend_html"]
 
+_NOT_PLACED = {"collision"}  # drawn in the robot's frame already
 TUBE_GLYPHS = 600  # at most this many cylinders or boxes: the narrowest and widest of 300 stretches
 TUBE_RINGS = 900  # the ball's tube: at most this many rings of 14 vertices
 DEMO_POINTS = 20_000  # at most this many points of the demonstration
@@ -85,6 +86,7 @@ class ResultView:
         self.drawn: dict[str, object] = {}  # what each handle shows (to skip a redraw of the same)
         self.sent = 0  # scene nodes sent (tests and the bench count them)
         self._orientations: tuple[object, np.ndarray] | None = None  # (demo, cylinder orientations)
+        self.pose = ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))  # the placement: every path node's position, wxyz
 
     def _put(self, key: str, handle) -> None:
         old = self.handles.pop(key, None)
@@ -94,6 +96,19 @@ class ResultView:
         self.sent += 1
         if not self.visible.get(key, True):
             handle.visible = False
+        if key not in _NOT_PLACED:
+            handle.position, handle.wxyz = self.pose
+
+    def place(self, placement) -> None:
+        """Show every path node where the placement puts it (p -> R_z(yaw) p + t: the node's own pose)."""
+        half = 0.5 * np.deg2rad(placement.yaw_deg)
+        pose = (tuple(float(v) for v in placement.translation), (float(np.cos(half)), 0.0, 0.0, float(np.sin(half))))
+        if pose == self.pose:
+            return
+        self.pose = pose
+        for key, handle in self.handles.items():
+            if key not in _NOT_PLACED:
+                handle.position, handle.wxyz = pose
 
     def drop(self, *keys: str) -> None:
         """Remove what was drawn under these names."""
@@ -103,16 +118,13 @@ class ResultView:
             if handle is not None:
                 handle.remove()
 
-    def mark_collision(self, position, placement=None) -> None:
-        """A red sphere where the exported trajectory first collides (None: none), in the scene's frame
-        (the path as recorded: the placement's yaw and translation undone)."""
+    def mark_collision(self, position) -> None:
+        """A red sphere where the exported trajectory first collides, in the robot's frame (None: none)."""
         if position is None:
             self.drop("collision")
             return
         point = np.asarray(position, dtype=float)
-        if placement is not None:
-            point = placement.rotation.T @ (point - np.asarray(placement.translation, dtype=float))
-        sphere = self.server.scene.add_icosphere("/demo/collision", radius=0.012, color=COLOURS["collision"])
+        sphere = self.server.scene.add_icosphere("/collision", radius=0.012, color=COLOURS["collision"])
         sphere.position = tuple(float(v) for v in point)
         self._put("collision", sphere)
 

@@ -16,11 +16,10 @@ from app.errors import TeachingError
 from app.gui import panels
 from app.gui.optimizing import Job, LiveOptimization, same_config
 from app.gui.parameters import PANEL_BY_NAME, ParameterError, config_parameters, panel_config, panel_values
+from app.gui.placing import demo_reach
 from app.gui.plots import PlotSet
 from app.gui.result_view import ResultView, frame_points
 from app.gui.worker import Outcome
-from app.robot.reach import first_unreachable_sample
-from app.robot.trajectory import shared_model
 from app.splines import OptimizationConfig
 
 __all__ = ["GUI_TIME_BUDGET_S", "Loaded", "Results"]
@@ -89,10 +88,7 @@ class Results:
     def _load(self, recording_id: str) -> Loaded:  # a worker
         demo = self.studio.demonstration(recording_id)
         semg = self.studio.store.has_semg(recording_id) and self.studio.calibration is not None
-        first = first_unreachable_sample(
-            shared_model(), demo.position, demo.quaternion, self.studio.placement(recording_id)
-        )
-        return Loaded(recording_id, demo, semg, first)
+        return Loaded(recording_id, demo, semg, demo_reach(demo, self.studio.placement(recording_id)))
 
     def loaded(self, outcome: Outcome) -> None:
         if outcome.tag != self._loading:
@@ -112,6 +108,7 @@ class Results:
         self.studio.selection.update("gui", recording_id=loaded.recording_id)
         far = self.view.draw_demonstration(demo, loaded.first_unreachable)
         self.far = (far, None)
+        gui.placing.show(loaded.recording_id, demo.position)
         gui.robot.show_task(loaded.recording_id)
         self.view.drop("tube", "approximating", "smoothing", "constrained", "compare", "collision")
         self.plots.clear()
@@ -282,25 +279,7 @@ class Results:
         derivatives = result.position.spline.evaluate_derivatives(result.demonstration.u, 2)
         with self.gui.plots_folder:
             self.plots.show(result, derivatives)
-        placement, version = self.studio.placement(self.demo_id), self.version
-        self.gui.loader.submit("reach", lambda: self._optimized_reach(result, placement), tag=(stored, version))
-
-    @staticmethod
-    def _optimized_reach(result, placement) -> int:  # a worker: the optimized samples out of reach, by the IK
-        columns = result.sample()
-        positions = np.c_[columns["x"], columns["y"], columns["z"]]
-        quaternions = np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]] if "qw" in columns else None
-        first = first_unreachable_sample(shared_model(), positions, quaternions, placement)
-        return 0 if first is None else len(positions) - first
-
-    def reach_found(self, outcome: Outcome) -> None:
-        stored, version = outcome.tag
-        if stored is not self.stored or outcome.error is not None:
-            return  # another result is shown now
-        far = int(outcome.value)
-        self.far = (self.far[0], far)
-        if far:
-            self.gui.set_status(f"{self.demo_id}: optimized (version {version}); {far} optimized samples out of reach")
+        self.gui.placing.check_optimized(stored, self.version)
 
     @property
     def details_due(self) -> bool:

@@ -32,6 +32,7 @@ from app.gui import requests as ask
 from app.gui.exporting import Exports
 from app.gui.live_panel import build_live_panel
 from app.gui.motion import LIVE_SOURCE, Motion
+from app.gui.placing import Placing
 from app.gui.results import Results
 from app.gui.robot_view import RobotView
 from app.gui.scene import wxyz_from_matrix
@@ -89,6 +90,7 @@ class StudioGui:
             ask.Download: self.exports.download,
             ask.ResetHand: lambda r: self.motion.hand_to_tool(),
             ask.Frame: lambda r: self.results.frame(r.client),
+            ask.Place: lambda r: self.placing.place(r),
             ask.Seek: lambda r: setattr(self.replay, "time", r.seconds),
             ask.Toggle: self._toggle,
             ask.Restore: lambda r: self.results.restore(r.label),
@@ -102,7 +104,8 @@ class StudioGui:
         self._outcome_handlers: dict[str, Callable[[Outcome], None]] = {
             "optimize": self.results.optimized,
             "load": self.results.loaded,
-            "reach": self.results.reach_found,
+            "reach": self.placing.reach_found,
+            "demo reach": self.placing.demo_reach_found,
             "replay": self.sigma.replay_loaded,
             "lists": self._lists_loaded,
             "save": self.motion.saved,
@@ -152,6 +155,7 @@ class StudioGui:
         self.guide = use_panels.guide_panel(gui, self.intents)
         self.export = use_panels.export_panel(gui, self.intents)
         self.results = Results(self)
+        self.placing = Placing(self)
         self.exports = Exports(self)
 
     def add_stiffness_source(self, name: str, read: Callable[[], float | None]) -> None:
@@ -316,6 +320,8 @@ class StudioGui:
             self.results.select(recording_id)  # a saved or uploaded recording appears in the scene
         elif event == "deleted":
             self.results.deleted(recording_id)
+        elif event == "placement":
+            self.placing.changed(recording_id)
         elif event == "optimized" and recording_id == self.results.demo_id:
             self.results.refresh_history()  # the page's optimizations are listed; the scene follows the selection
         elif event == "calibration":
