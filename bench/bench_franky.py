@@ -22,15 +22,19 @@ import time
 from pathlib import Path
 
 import numpy as np
-import scipy.interpolate
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from app.io import read_demonstration  # noqa: E402
 from app.robot import ExportConfig, PandaModel, execute_joint_trajectory, robot_trajectory  # noqa: E402
-from app.robot.franka import execute_on_robot, libfranka_version, robot_limits  # noqa: E402
-from app.robot.kinematics import trajectory_ik  # noqa: E402
+from app.robot.franka import (  # noqa: E402
+    execute_on_robot,
+    execute_samples_on_robot,
+    libfranka_version,
+    robot_limits,
+)
+from app.robot.kinematics import demonstration_joints  # noqa: E402
 from app.robot.robot_sim import RobotSim  # noqa: E402
 from app.robot.trajectory import _collision_checker, joint_path  # noqa: E402
 from app.splines import optimize_demonstration  # noqa: E402
@@ -41,12 +45,6 @@ LAWS = ("scaled", "time-optimal", "constant-speed")
 
 def _mrad(values) -> str:
     return " ".join(f"{v * 1e3:6.2f}" for v in values)
-
-
-def _on_robot(host: str, model, t: np.ndarray, q: np.ndarray):
-    spline = scipy.interpolate.CubicSpline(t, q, axis=0)
-    times = np.arange(t[0], t[-1], 1e-3)
-    return execute_on_robot(host, times, spline(times), spline(times, 1)).with_model_torques(model)
 
 
 def collisions(model: PandaModel, result) -> None:
@@ -97,7 +95,7 @@ def main() -> None:
         print("\nTable I through libfranka (franka-sim) next to the built-in simulation: raw vs optimized (scaled)")
         for name, result in results.items() if args.part != "exports" else ():
             demo = result.demonstration
-            raw_q = trajectory_ik(model, demo.position, None if demo.quaternion is None else _rotations(demo))
+            raw_q = demonstration_joints(model, demo)
             scaled = robot_trajectory(result, ExportConfig(time_law="scaled", rate_hz=1000.0), model, limits)
             runs = {
                 "raw": (demo.t, raw_q),
@@ -105,7 +103,7 @@ def main() -> None:
             }
             print(f"  {name}")
             for part, (t, q) in runs.items():
-                robot = _on_robot(sim.host, model, t, q)
+                robot = execute_samples_on_robot(sim.host, model, t, q)
                 built_in = execute_joint_trajectory(model, t, q).pav()
                 figures = robot.pav()
                 note = f"  ({len(robot.errors)} libfranka errors)" if robot.errors else ""
@@ -115,12 +113,6 @@ def main() -> None:
                 print(
                     f"    {'':9s}                  built-in  " + " ".join(f"{v:6.2f}" for v in built_in["pav_torque"])
                 )
-
-
-def _rotations(demo) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_quat(demo.quaternion[:, [1, 2, 3, 0]]).as_matrix()
 
 
 if __name__ == "__main__":

@@ -221,3 +221,18 @@ def test_exports_run_through_libfranka_without_an_error(robot, tmp_path, law):
     if law == "scaled":  # the goal's law; the others run the arm near its limits, where the servo lags more
         assert max(figures["optimized"]["pav_tracking_error"]) <= 5e-3
     assert max(figures["optimized"]["pav_torque"]) > 1.0  # holding the arm against gravity takes torque
+
+
+def test_the_panels_run_on_robot_sends_the_scaled_export_through_libfranka(robot, model):
+    """The Execute panel's job with a host: the optimized path's scaled export within the robot's limits, run
+    through libfranka with no error; the raw demonstration at its own timing runs too (any reflex named)."""
+    from app.gui.motion import robot_run
+    from app.robot import Placement
+    from app.splines import optimize_demonstration
+
+    result = optimize_demonstration(random_demonstration(11, oriented=True, kind="figure-eight"))
+    run = robot_run(result, "optimized", Placement(), robot.host)
+    assert run.errors == [] and run.duration > 1.0
+    assert np.max(np.abs(run.tracking_error)) <= 5e-3
+    raw = robot_run(result, "raw", Placement(), robot.host)
+    assert len(raw.t) > 0 and all(isinstance(e, str) for e in raw.errors)

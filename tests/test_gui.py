@@ -486,3 +486,10 @@ def test_the_placement_gizmo_moves_the_path_saves_it_and_decides_the_reach_again
     finally:
         gui.studio.set_placement(rid, before)
         wait_for(lambda: gui.snapshot()["out_of_reach"] == 0, what="the reach back at the old placement")
+
+
+def test_run_on_robot_refuses_a_host_that_is_not_an_address(gui):
+    """The Execute panel's host field: a value that is no host name or IP is refused in the status line."""
+    gui.intents.request(ask.Execute("optimized", "not a host; rm"))
+    wait_for(lambda: "robot host must be" in gui.snapshot()["status"], what="the refusal")
+    assert "'not a host; rm'" in gui.snapshot()["status"]

@@ -6,8 +6,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
-
 from app.cli.options import add_config_options, add_place_option
 
 __all__ = ["register"]
@@ -44,41 +42,17 @@ def register(sub) -> None:
     exe.set_defaults(handler=run)
 
 
-def _raw_joints(model, demo, placement):
-    """The demonstration's joint trajectory (IK of its placed samples) at its own timing."""
-    from scipy.spatial.transform import Rotation
-
-    from app.robot.kinematics import trajectory_ik
-
-    rotations = None
-    if demo.quaternion is not None:
-        turned = placement.quaternions(demo.quaternion)
-        rotations = Rotation.from_quat(turned[:, [1, 2, 3, 0]]).as_matrix()
-    return demo.t, trajectory_ik(model, placement.points(demo.position), rotations)
-
-
-def _on_robot(model, host: str, t: np.ndarray, q: np.ndarray) -> dict:
-    """Resample at 1 kHz (the built-in execution's spline) and run through libfranka."""
-    import scipy.interpolate
-
-    from app.robot.franka import execute_on_robot
-
-    spline = scipy.interpolate.CubicSpline(t, q, axis=0, bc_type="not-a-knot")
-    times = np.arange(t[0], t[-1] + 0.5e-3, 1.0 / EXECUTE_RATE_HZ)
-    times[-1] = min(times[-1], t[-1])
-    return execute_on_robot(host, times, spline(times), spline(times, 1)).with_model_torques(model).pav()
-
-
 def run(args: argparse.Namespace) -> None:
     """Execute and write the Table I figures."""
     from app.errors import InvalidParameterError
     from app.io import read_demonstration, read_report_result, write_json
     from app.robot import PANDA_LIMITS, ExportConfig, PandaModel, execute_joint_trajectory, robot_trajectory
+    from app.robot.kinematics import demonstration_joints
 
     export = ExportConfig.from_mapping(vars(args), rate_hz=EXECUTE_RATE_HZ)
     demo = read_demonstration(args.demo)
     model = PandaModel()
-    trajectories = {"raw": _raw_joints(model, demo, export.placement)}
+    trajectories = {"raw": (demo.t, demonstration_joints(model, demo, export.placement))}
     out: dict = {"placement": export.placement.to_dict()}
     if args.report:
         limits = PANDA_LIMITS
@@ -100,11 +74,11 @@ def run(args: argparse.Namespace) -> None:
                 f"{first['pair'][1]}): not sent to the robot; add --allow-collisions to run it anyway"
             )
     if args.robot:
-        from app.robot.franka import libfranka_version
+        from app.robot.franka import execute_samples_on_robot, libfranka_version
 
         out |= {"robot": args.robot, "libfranka_version": libfranka_version()}
         for name, (t, q) in trajectories.items():
-            out[name] = _on_robot(model, args.robot, t, q)
+            out[name] = execute_samples_on_robot(args.robot, model, t, q).pav()
         out["errors"] = [f"{name}: {e}" for name in trajectories for e in out[name]["errors"]]
     else:
         for name, (t, q) in trajectories.items():

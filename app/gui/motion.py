@@ -6,12 +6,14 @@ back as outcomes; their joint paths are then played back at the loop's rate.
 
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import replace
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from app.errors import TeachingError
 from app.gui.guidance import GUIDE_LAWS, GuidanceSession
 from app.gui.plots import phase_plot
 from app.gui.recorder import TakeRecorder
@@ -23,6 +25,31 @@ __all__ = ["LIVE_SOURCE", "TAKE_RATE_HZ", "Motion"]
 LIVE_SOURCE = "live sEMG"
 TAKE_RATE_HZ = 100.0
 TRAIL_EVERY = 5  # ticks between redraws of the recording trail
+
+
+_HOST = re.compile(r"[A-Za-z0-9][A-Za-z0-9.\-:]{0,252}")  # a host name, an IPv4 or an IPv6 address
+
+
+def robot_run(result, which: str, placement, host: str):
+    """A worker's job: the raw demonstration or the scaled export through libfranka (app.robot.franka)."""
+    from app.robot import ExportConfig, robot_trajectory
+    from app.robot.franka import execute_on_robot, execute_samples_on_robot, robot_limits
+    from app.robot.kinematics import demonstration_joints
+    from app.robot.trajectory import shared_model
+
+    model = shared_model()
+    if which == "raw":
+        demo = result.demonstration
+        return execute_samples_on_robot(host, model, demo.t, demonstration_joints(model, demo, placement))
+    export = ExportConfig("scaled", placement=placement, rate_hz=1000.0)
+    trajectory = robot_trajectory(result, export, model, robot_limits())
+    if trajectory.collisions:
+        hit = trajectory.collisions[0]
+        raise TeachingError(f"not sent: the Panda would collide at t = {hit['t']:.2f} s ({' with '.join(hit['pair'])})")
+    if not trajectory.has_joints:
+        raise TeachingError(f"not sent: {trajectory.first_unreachable.describe()}")
+    run = execute_on_robot(host, trajectory.columns["t"], trajectory.joint_positions, trajectory.joint_velocities)
+    return run.with_model_torques(model)
 
 
 class Motion:
@@ -151,10 +178,13 @@ class Motion:
 
     # ------------------------------------------------------------ execution
 
-    def start_execution(self, which: str) -> None:
+    def start_execution(self, which: str, host: str | None = None) -> None:
         gui, results = self.gui, self.gui.results
         if results.result is None:
             gui.set_status("optimize a demonstration first")
+            return
+        if host is not None and not _HOST.fullmatch(host):
+            gui.set_status(f"robot host must be a host name or an IP address, got {host!r}")
             return
         if gui.jobs.busy("execute"):
             gui.set_status("an execution is already running")
@@ -177,7 +207,11 @@ class Motion:
             log, _ = execute_tool_trajectory(self._execution_model, demo.t, positions, quat)
             return log
 
-        gui.set_status(f"{recording_id}: executing the {which} trajectory on the simulated Panda")
+        if host is not None:
+            placement = gui.studio.placement(recording_id)
+            run = lambda: robot_run(result, which, placement, host)  # noqa: E731
+        where = f"through libfranka on {host}" if host else "on the simulated Panda"
+        gui.set_status(f"{recording_id}: executing the {which} trajectory {where}")
         gui.jobs.submit("execute", run, tag=(recording_id, which))
 
     def finish_execution(self, outcome: Outcome, tick_s: float) -> None:
@@ -190,6 +224,7 @@ class Motion:
             return
         log = outcome.value
         self.executions[which] = log.pav()
+        errors = self.executions[which].get("errors") or []
         stride = max(1, int(round(tick_s / self.model.timestep)))
         self._playback = (log.q[::stride], 0)
         rows = []
@@ -204,7 +239,7 @@ class Motion:
         gui.execute.figures.content = (
             f"**{recording_id}**, PAV error [mrad] / torque [N m]\n\n"
             "| joint | demonstration | optimized |\n|---|---|---|\n" + "\n".join(rows)
-        )
+        ) + "".join(f"\n\n**libfranka:** {error.splitlines()[0]}" for error in errors)
         gui.set_status(f"{recording_id}: playing the {which} execution")
 
     def forget_executions(self) -> None:

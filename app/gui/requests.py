@@ -75,9 +75,11 @@ class Cancel:
 
 @dataclass(frozen=True)
 class Execute:
-    """Run the ``"raw"`` demonstration or the ``"optimized"`` trajectory on the simulated Panda."""
+    """Run the ``"raw"`` demonstration or the ``"optimized"`` trajectory on the simulated Panda, or with a
+    ``host`` through libfranka on the Franka (or franka-sim) there."""
 
     which: str
+    host: str | None = None
 
 
 @dataclass(frozen=True)

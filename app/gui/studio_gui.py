@@ -85,7 +85,7 @@ class StudioGui:
             ask.Discard: lambda r: self.motion.discard(),
             ask.Optimize: lambda r: self.results.parameters(r.values, apply=True),
             ask.PanelValues: lambda r: self.results.parameters(r.values, apply=False),
-            ask.Execute: lambda r: self.motion.start_execution(r.which),
+            ask.Execute: lambda r: self.motion.start_execution(r.which, r.host),
             ask.Cancel: lambda r: self.results.cancel(),
             ask.Download: self.exports.download,
             ask.ResetHand: lambda r: self.motion.hand_to_tool(),

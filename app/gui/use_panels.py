@@ -43,11 +43,21 @@ def execute_panel(gui, intents: Intents) -> SimpleNamespace:
         )
         raw = gui.add_button("Run demonstration", hint="The raw demonstration, as recorded.")
         optimized = gui.add_button("Run optimized", hint="The constrained spline of the current optimization.")
+        on_robot = gui.add_checkbox(
+            "Run on robot",
+            initial_value=False,
+            hint="Through libfranka (franky) on the Franka or franka-sim at the host below "
+            "(`python -m app robot-sim` starts one here); the optimized run is its scaled export.",
+        )
+        host = gui.add_text("Robot host", initial_value="127.0.0.1", hint="the robot's address (FCI on)")
         figures = gui.add_markdown("")
 
-    raw.on_click(lambda _event: intents.request(ask.Execute("raw")))
-    optimized.on_click(lambda _event: intents.request(ask.Execute("optimized")))
-    return SimpleNamespace(figures=figures)
+    def run(which: str) -> None:
+        intents.request(ask.Execute(which, host.value.strip() if on_robot.value else None))
+
+    raw.on_click(lambda _event: run("raw"))
+    optimized.on_click(lambda _event: run("optimized"))
+    return SimpleNamespace(figures=figures, on_robot=on_robot, host=host)
 
 
 def guide_panel(gui, intents: Intents) -> SimpleNamespace:

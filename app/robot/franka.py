@@ -29,6 +29,7 @@ __all__ = [
     "RobotExecution",
     "RobotUnavailableError",
     "execute_on_robot",
+    "execute_samples_on_robot",
     "libfranka_version",
     "robot_joint_limits",
     "robot_limits",
@@ -235,3 +236,14 @@ def _execution(host: str, log: list[tuple], t: np.ndarray, q: np.ndarray, errors
     torque = np.array([row[2] for row in log])[keep]
     reference = np.column_stack([np.interp(times, t - t[0], q[:, k]) for k in range(7)])
     return RobotExecution(host, times, measured, torque, commanded[keep], reference - measured, errors)
+
+
+def execute_samples_on_robot(host: str, model, t: np.ndarray, q: np.ndarray) -> RobotExecution:
+    """Joint samples (t, q) through libfranka: resampled at 1 kHz by the built-in execution's spline
+    (not-a-knot), torques from the model where the robot reports none."""
+    import scipy.interpolate
+
+    spline = scipy.interpolate.CubicSpline(t, q, axis=0, bc_type="not-a-knot")
+    times = np.arange(t[0], t[-1] + 0.5e-3, 1e-3)
+    times[-1] = min(times[-1], t[-1])
+    return execute_on_robot(host, times, spline(times), spline(times, 1)).with_model_torques(model)

@@ -10,7 +10,7 @@ import numpy as np
 from app.robot.ik import IkError, bounded_step, follow_path
 from app.robot.model import PANDA_HOME, PandaModel
 
-__all__ = ["IkError", "orientation_error", "solve_ik", "trajectory_ik"]
+__all__ = ["IkError", "demonstration_joints", "orientation_error", "solve_ik", "trajectory_ik"]
 
 
 def orientation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
@@ -98,3 +98,17 @@ def trajectory_ik(
             "keep the path inside the Panda's workspace (or place it closer to the robot)"
         )
     return path.q
+
+
+def demonstration_joints(model: PandaModel, demo, placement=None) -> np.ndarray:
+    """The joint trajectory of a demonstration's own samples at a placement (trajectory_ik), shape (n, 7)."""
+    from scipy.spatial.transform import Rotation
+
+    from app.robot.placement import Placement
+
+    placement = placement or Placement()
+    rotations = None
+    if demo.quaternion is not None:
+        turned = placement.quaternions(demo.quaternion)
+        rotations = Rotation.from_quat(turned[:, [1, 2, 3, 0]]).as_matrix()
+    return trajectory_ik(model, placement.points(demo.position), rotations)
