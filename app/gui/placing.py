@@ -51,6 +51,7 @@ class Placing:
         self.handle = None
         self.recording_id: str | None = None
         self.centre = np.zeros(3)
+        self._waiting = None  # the newest drawn result whose reach waits for the one in flight
 
     def show(self, recording_id: str, positions: np.ndarray) -> None:
         """Put the gizmo on a newly shown recording, at its saved placement."""
@@ -106,12 +107,19 @@ class Placing:
     # ------------------------------------------------------------ reach at the placement
 
     def check_optimized(self, stored, version: int) -> None:
-        """Decide, in a worker, how much of a drawn optimization is out of reach at the placement."""
+        """Decide, in a worker, how much of a drawn optimization is out of reach at the placement (one at a
+        time: while a slider is dragged, only the newest drawn result waits for the one in flight)."""
+        if self.gui.loader.busy("reach"):
+            self._waiting = (stored, version)
+            return
         placement = self.gui.studio.placement(stored.recording_id)
         self.gui.loader.submit("reach", lambda: _optimized_reach(stored.result, placement), tag=(stored, version))
 
     def reach_found(self, outcome: Outcome) -> None:
         results = self.gui.results
+        waiting, self._waiting = self._waiting, None
+        if waiting is not None and waiting[0] is results.stored:
+            self.check_optimized(*waiting)
         stored, version = outcome.tag
         if stored is not results.stored or outcome.error is not None:
             return  # another result is shown now

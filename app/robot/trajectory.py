@@ -198,7 +198,7 @@ class _Path:
         self.unreachable_u: float | None = None
         self.collision: Collision | None = None  # the first colliding grid pose (index into u)
         self.ik = None
-        self._length: np.ndarray | None = None
+        self._length: tuple[np.ndarray, np.ndarray] | None = None
 
     def follow(self, model: PandaModel) -> None:
         """The joint path: minimum-norm IK on the grid, then a C2 spline in u (or the first pose out of reach)."""
