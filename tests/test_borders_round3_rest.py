@@ -119,6 +119,7 @@ def test_a_large_csv_export_is_written_a_block_at_a_time(client, studio, recordi
     monkeypatch.setattr(trajectory_module, "BLOCK_ROWS", 500)
     sizes = []
     real = trajectory_module._sample
+    monkeypatch.setattr(trajectory_module, "CHECK_BLOCK", 497)  # the limit check's blocks: 497 + the 3 of a jerk
     monkeypatch.setattr(trajectory_module, "_sample", lambda path, law, t: sizes.append(len(t)) or real(path, law, t))
     result = client.post(f"/api/recordings/{recording}/optimize", json={"constraint": "ball"}).json()["result_id"]
     response = client.get(f"/api/recordings/{recording}/trajectory.csv", params={"result": result, "rate": 250})
@@ -147,8 +148,8 @@ def test_the_limit_check_is_computed_a_block_at_a_time_with_the_same_ratios(stud
     timed = studio.timed(stored, studio._export_config(stored, None))
     whole = trajectory_module._check(timed.path, timed.law, 1000.0)
     sizes = []
-    real = trajectory_module.limit_ratios
-    monkeypatch.setattr(trajectory_module, "limit_ratios", lambda t, *a: sizes.append(len(t)) or real(t, *a))
+    real = trajectory_module.sampled_ratios
+    monkeypatch.setattr(trajectory_module, "sampled_ratios", lambda t, *a: sizes.append(len(t)) or real(t, *a))
     monkeypatch.setattr(trajectory_module, "CHECK_BLOCK", 97)
     blocks = trajectory_module._check(timed.path, timed.law, 1000.0)
     assert blocks.values == whole.values and np.array_equal(blocks.per_joint, whole.per_joint)

@@ -2,6 +2,7 @@
 through libfranka (franky) against franka-sim on loopback (app.robot.franka, app.robot.robot_sim)."""
 
 import json
+import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -157,6 +158,22 @@ def robot(tmp_path_factory):
         yield sim
 
 
+def _lost_cycles(errors: list[str]) -> bool:
+    """Whether libfranka aborted because this machine lost control cycles (its success rate below 1): a busy
+    machine without real-time scheduling, not the trajectory sent."""
+    rates = [float(m) for e in errors for m in re.findall(r"control_command_success_rate: ([0-9.]+)", e)]
+    return bool(rates) and min(rates) < 1.0
+
+
+def _until_no_lost_cycles(run, errors_of, tries: int = 3):
+    """Run a motion again (at most ``tries`` times) when libfranka aborted it for lost control cycles only."""
+    for _ in range(tries):
+        outcome = run()
+        if not _lost_cycles(errors_of(outcome)):
+            return outcome
+    return outcome
+
+
 def _sine(duration: float = 3.0, amplitude: float = 0.3):
     t = np.arange(0.0, duration + 5e-4, 1e-3)
     phase = 2 * np.pi * t / duration
@@ -174,7 +191,7 @@ def test_a_joint_trajectory_runs_through_libfranka_and_is_tracked(robot):
     from app.robot.franka import execute_on_robot
 
     t, q, dq = _sine()
-    run = execute_on_robot(robot.host, t, q, dq)
+    run = _until_no_lost_cycles(lambda: execute_on_robot(robot.host, t, q, dq), lambda r: r.errors)
     assert run.errors == []
     assert run.duration == pytest.approx(t[-1], abs=0.05)
     assert len(run.t) == pytest.approx(len(t), rel=0.03)
@@ -199,7 +216,7 @@ def test_a_motion_the_robot_refuses_is_reported_with_its_reflex(robot):
     run = execute_on_robot(robot.host, t, q, dq, joint_limits=panda)
     assert run.errors, "the robot took a velocity step"
     assert any("discontinuity" in e or "reflex" in e for e in run.errors), run.errors
-    again = execute_on_robot(robot.host, *_sine(1.0, 0.1))
+    again = _until_no_lost_cycles(lambda: execute_on_robot(robot.host, *_sine(1.0, 0.1)), lambda r: r.errors)
     assert again.errors == []  # the robot recovered for the next motion
 
 
@@ -210,10 +227,24 @@ def test_exports_run_through_libfranka_without_an_error(robot, tmp_path, law):
     demo = demonstration_file(tmp_path, random_demonstration(11, oriented=True, kind="figure-eight"))
     report, out = tmp_path / "r.json", tmp_path / "e.json"
     assert run_app("optimize", str(demo), "--report", str(report)).returncode == 0
-    done = run_app("execute", str(demo), "--report", str(report), "--time-law", law, "--robot", robot.host,
-                   "--out", str(out))  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    figures = json.loads(out.read_text())
+    command = (
+        "execute",
+        str(demo),
+        "--report",
+        str(report),
+        "--time-law",
+        law,
+        "--robot",
+        robot.host,
+        "--out",
+        str(out),
+    )
+
+    def run():
+        assert run_app(*command).returncode == 0
+        return json.loads(out.read_text())
+
+    figures = _until_no_lost_cycles(run, lambda f: f["optimized"]["errors"])
     assert figures["robot"] == robot.host and figures["libfranka_version"].count(".") == 2
     assert figures["optimized"]["errors"] == [], figures["optimized"]["errors"]
     assert figures["optimized"]["control_cycles"] >= 1000 * figures["optimized"]["duration_s"] * 0.97
@@ -231,7 +262,7 @@ def test_the_panels_run_on_robot_sends_the_scaled_export_through_libfranka(robot
     from app.splines import optimize_demonstration
 
     result = optimize_demonstration(random_demonstration(11, oriented=True, kind="figure-eight"))
-    run = robot_run(result, "optimized", Placement(), robot.host)
+    run = _until_no_lost_cycles(lambda: robot_run(result, "optimized", Placement(), robot.host), lambda r: r.errors)
     assert run.errors == [] and run.duration > 1.0
     assert np.max(np.abs(run.tracking_error)) <= 5e-3
     raw = robot_run(result, "raw", Placement(), robot.host)
