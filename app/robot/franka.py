@@ -1,10 +1,10 @@
-"""Run a joint trajectory on a Franka through libfranka (franky): a real Panda or franka-sim.
+"""Run a joint trajectory on a Franka through libfranka (franky): a real robot or franka-sim.
 
 One franky motion moves the robot slowly to the trajectory's start (at 20 % of the robot's
 dynamics), holds it there for HOLD_S, then follows the trajectory: its samples every WAYPOINT_STEP_S
 become franky joint waypoints with their positions and velocities, each reached after that step
-(franky joins them by ruckig, jerk-limited, and libfranka sends the commands at 1 kHz). Every control cycle is
-logged: the measured joint positions and torques against the trajectory at the same time. The
+(franky joins them by ruckig, jerk-limited, and libfranka sends the commands at 1 kHz). Every
+control cycle is logged: the measured joint positions and torques against the trajectory at the same time. The
 figures are those of the built-in simulation (app.robot.execution): the peak absolute tracking
 error and torque per joint, and the duration; with them the host, the libfranka version and
 ``errors``: every libfranka exception and reflex, empty when none.
