@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> None:
         trajectories["optimized"] = (trajectory.columns["t"], trajectory.joint_positions)
         out["time_law"] = trajectory.time_law.name.value
         out["limit_ratios"] = trajectory.ratios.as_dict()
-        out["collisions"] = trajectory.report().get("collisions", [])
+        out["collisions"] = trajectory.collisions
         if out["collisions"] and args.robot and not args.allow_collisions:
             first = out["collisions"][0]
             raise InvalidParameterError(

@@ -49,9 +49,9 @@ class CollisionChecker:
         import mujoco
 
         self._mujoco = mujoco
-        spec = mujoco.MjSpec.from_string(model.urdf)
+        spec = model.mujoco_spec(contacts=True)
         for geom in spec.geoms:
-            geom.contype, geom.conaffinity, geom.margin = 1, 1, 0.0
+            geom.margin = 0.0
         for mesh in spec.meshes:
             mesh.maxhullvert = HULL_VERTICES
         self._add_fingers(spec, model)

@@ -128,7 +128,10 @@ class PandaModel:
         self.mj_data = mujoco.MjData(self.mj_model)
         self.tool_site = mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_SITE, "tool")
 
-    def _build_mujoco(self):
+    def mujoco_spec(self, contacts: bool = False):
+        """The Panda as a MuJoCo spec from the one description: the implicit integrator at the physics step,
+        the joints' armature, and contacts on every geom or on none. The simulation, franka-sim's robot
+        (app.robot.robot_sim) and the collision check (app.robot.collisions) start from it."""
         mujoco = self._mujoco
         try:
             spec = mujoco.MjSpec.from_string(self.urdf)
@@ -140,8 +143,12 @@ class PandaModel:
             if joint.name in JOINTS:
                 joint.armature = JOINT_ARMATURE
         for geom in spec.geoms:
-            geom.contype = 0  # no contacts: the arm moves in free space, teaching is contact-free
-            geom.conaffinity = 0
+            geom.contype = geom.conaffinity = int(contacts)
+        return spec
+
+    def _build_mujoco(self):
+        mujoco = self._mujoco
+        spec = self.mujoco_spec()  # no contacts: the arm moves in free space, teaching is contact-free
         # The tool frame, placed on link 7 exactly where Pinocchio puts it.
         frame = self.pin_model.frames[self.tool_frame]
         parent = self.pin_model.names[frame.parentJoint]

@@ -98,17 +98,11 @@ def panda_mjcf(model: PandaModel) -> str:
     k_d dt / I > 2): a limit cycle of +-16 mrad, measured. Each joint therefore carries at least
     SERVO_ARMATURE_MARGIN x k_d dt of armature in the simulated robot (0.68 kg m^2 for joints 1-2).
     """
-    import mujoco
-
-    spec = mujoco.MjSpec.from_string(model.urdf)
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec = model.mujoco_spec()
     for joint in spec.joints:
         if joint.name in JOINTS:
             k = JOINTS.index(joint.name)
             joint.armature = max(JOINT_ARMATURE, SERVO_ARMATURE_MARGIN * FRANKA_SIM_SERVO_DAMPING[k] * 1e-3)
-    for geom in spec.geoms:
-        geom.contype = 0
-        geom.conaffinity = 0
     return spec.to_xml()
 
 
