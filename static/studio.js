@@ -502,13 +502,19 @@ async function download(choice, confirmed = false) {
     const over = response.headers.get("x-limits-exceeded");
     const collision = response.headers.get("x-collision");
     message.textContent = `downloaded ${link.download}` + (over ? `; over the Panda's limits (${over})` : "; within the Panda's limits") +
-      (unreachable ? `; out of the Panda's reach from ${unreachable}` : "") + (collision ? `; the Panda collides at ${collision}` : "");
+      (unreachable ? `; out of the Panda's reach from ${unreachable}` : "") + (collision ? `; ${collisionText(collision)}` : "");
     message.className = over || unreachable || collision ? "error" : "";
   } catch (error) {
     message.textContent = `not downloaded: ${error.message}`;
     message.className = "error";
     status(`${recordingName(id)}: download refused: ${error.message}`, true);
   }
+}
+
+function collisionText(header) {
+  // X-Collision: "index=K; t=T; pair=A,B" -> words (the pair as the report names it)
+  const fields = Object.fromEntries(header.split(";").map((part) => part.trim().split("=")));
+  return `the Panda collides at t = ${fields.t} s (${(fields.pair || "").split(",").join(" with ")}): move the path`;
 }
 
 const pending = { choice: null };
