@@ -181,10 +181,12 @@ def test_dragging_the_panel_slider_re_optimizes_and_the_page_follows(page, studi
     _until(lambda: _scene(studio)["version"] > before["version"], 60, "a new spline version")
     after = _scene(studio)
     assert after["max_violation_ratio"] <= 1 + 1e-6 and 0.0005 <= after["rho_min"] <= 0.006
-    shown = f"{after['rho_min'] * 1e3:.6g}"
-    page.wait_for_function(
-        f"Math.abs(document.querySelector('[data-key=rho_min]').value - {shown}) < 1e-6", timeout=20_000
-    )
+
+    def page_shows_the_scene() -> bool:  # the scene's value now (a drag may still be delivering newer ones)
+        shown = page.evaluate("Number(document.querySelector('[data-key=rho_min]').value)")
+        return abs(shown - _scene(studio)["rho_min"] * 1e3) < 1e-6
+
+    _until(page_shows_the_scene, 20, "the page's form to show the scene's rho_min")
 
 
 def test_dragging_the_page_slider_moves_the_scene(page, studio):

@@ -12,6 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from app.io import trajectory_csv
 from app.robot import PANDA_LIMITS, ExportConfig, PandaModel, robot_trajectory
+from app.robot.timing import LIMIT_SHARE
 from app.splines import optimize_demonstration
 from tests.paths import SHAPES, random_demonstration
 
@@ -105,8 +106,11 @@ def test_constant_speed_is_the_tools_linear_speed(model, seed, shape, oriented):
         explained |= inside
         if part["limit"] == "the tool's speed ramp":
             continue  # nothing else near its bound: the path's own shape
+        # The named limit is in use where the tool is slowest, as much as the report says (its ratio is to the
+        # share of the limit the timing used; the samples' differences see it to within 5 %).
         slowest = int(np.flatnonzero(inside)[np.argmin(speed[inside])])
-        assert _used_near(columns, part["limit"], slowest) >= 0.85, part
+        assert part["ratio"] >= 0.5, part
+        assert _used_near(columns, part["limit"], slowest) >= 0.95 * LIMIT_SHARE * part["ratio"], part
     if len(cruising) >= 2:
         cruise = slice(cruising[0], cruising[-1] + 1)
         off = (np.abs(speed[cruise] - asked) > 0.02 * asked) & ~explained[cruise]

@@ -85,8 +85,10 @@ class PanelParameter:
         return value * self.spec.display_scale
 
     def to_config(self, value: float) -> float:
-        """The panel value in the config's unit (SI)."""
-        return 10.0**value if self.log else value / self.spec.display_scale
+        """The panel value in the config's unit (SI); a log10 beyond a float's range is inf (then refused)."""
+        if not self.log:
+            return value / self.spec.display_scale
+        return 10.0**value if value < 308.0 else math.inf
 
     def text(self, value: float) -> str:
         return f"{js_number(value)} {self.unit}".strip()
