@@ -78,14 +78,16 @@ def test_a_page_on_another_origin_changes_nothing(studio):
     with urllib.request.urlopen(request, timeout=30) as response:
         mine = json.loads(response.read())
     history_url = f"{server.base}/api/recordings/{mine['id']}/history"
-    settled = []  # the scene may optimize the new recording itself: wait until it is done
+    settled = []  # the scene optimizes a new recording itself (after its reach check): wait until it has
 
     def history_settled() -> bool:
-        settled.append(len(get_json(history_url)))
-        return len(settled) > 6 and len(set(settled[-6:])) == 1
+        history = get_json(history_url)
+        settled.append(len(history))
+        scene_done = any(entry["origin"] == "scene" for entry in history)
+        return scene_done and len(settled) > 4 and len(set(settled[-4:])) == 1
 
-    assert wait_for(history_settled, timeout=60, interval=0.5)
-    history_before = get_json(history_url)
+    assert wait_for(history_settled, timeout=120, interval=0.5), "the scene never optimized the upload"
+    callers_before = _callers(get_json(history_url))
     files_before = {p.name: p.read_bytes() for p in user.iterdir()}
     listed_before = sorted(e["id"] for e in get_json(f"{server.base}/api/recordings"))
     html = ATTACK.format(
@@ -106,7 +108,13 @@ def test_a_page_on_another_origin_changes_nothing(studio):
     assert results["read"] == "blocked", "another origin must not read the recordings (no CORS)"
     assert sorted(e["id"] for e in get_json(f"{server.base}/api/recordings")) == listed_before
     assert {p.name: p.read_bytes() for p in user.iterdir()} == files_before
-    assert get_json(history_url) == history_before, "the form post (an optimize with no body) must not run"
+    # an HTTP caller's optimization is recorded with origin "api": the form post must not have made one
+    assert _callers(get_json(history_url)) == callers_before, "the form post (an optimize with no body) must not run"
+
+
+def _callers(history: list[dict]) -> list[dict]:
+    """The history entries an HTTP caller asked for (the scene's own are its own business)."""
+    return [entry for entry in history if entry["origin"] == "api"]
 
 
 def test_the_scene_accepts_its_own_origin_and_refuses_a_foreign_one(studio):
