@@ -86,5 +86,5 @@ def test_help_gives_each_scenarios_defaults(capsys):
         main(["guide", "--help"])
     shown = " ".join(capsys.readouterr().out.split())
     assert "still-target" in shown
-    assert "--horizon STEPS" in shown and "200 still-target" in shown
-    assert "47.8 center-reaching, 400 target-following, 400 still-target" in shown
+    assert "--horizon STEPS" in shown and "200 still target" in shown
+    assert "47.8 center reaching, 400 target following, 400 still target" in shown

@@ -30,8 +30,13 @@ __all__ = ["LQT_OPTIONS", "register"]
 
 def _per_scenario(field: str, describe) -> str:
     """'default: the scenario's, 47.8 center-reaching, 400 target-following, ...' from scenario_lqt."""
-    values = ", ".join(f"{describe(name, field)} {name}" for name in SCENARIOS)
+    values = ", ".join(f"{describe(name, field)} {_words(name)}" for name in SCENARIOS)
     return f"default: the scenario's, {values}"
+
+
+def _words(scenario: str) -> str:
+    # "still target", not "still-target": argparse wraps help lines at hyphens.
+    return scenario.replace("-", " ")
 
 
 def _lqt_value(scenario: str, field: str) -> str:
@@ -54,14 +59,14 @@ def register(sub) -> None:
     guide.add_argument("--path", metavar="REPORT.json", help="use the optimized spline of this report as the fixture")
     guide.add_argument("--out", required=True, metavar="LOG.csv", help="write the time log here")
     guide.add_argument("--report", required=True, metavar="R.json", help="write the Table I figures here")
-    durations = [
-        f"{scenario_duration(name):g} s {name}" if name != "target-following" else
-        f"the time to travel the path at {TARGET_SPEED * 100:g} cm/s, at most {TARGET_FOLLOWING_MAX_S:g} s, {name}"
-        for name in SCENARIOS
-    ]  # fmt: skip
-    add_parameter_option(
-        guide, DURATION, metavar="S", default_text=f"default: the scenario's own, {', '.join(durations)}"
+    fixed = ", ".join(
+        f"{scenario_duration(name):g} s {_words(name)}" for name in SCENARIOS if name != "target-following"
     )
+    durations = (
+        f"{fixed}, and for target following the time to travel the path at {TARGET_SPEED * 100:g} cm/s, "
+        f"at most {TARGET_FOLLOWING_MAX_S:g} s"
+    )
+    add_parameter_option(guide, DURATION, metavar="S", default_text=f"default: the scenario's own, {durations}")
     add_parameter_option(guide, SEED, metavar="K", default=0)
     add_parameter_option(
         guide,
