@@ -7,7 +7,10 @@ the per-step wall time of the phase update is printed (median, 99th percentile, 
 and the LQT at T_W = 50, 100 and 200 (the default). Goal: LQT p99 <= 100 us at T_W = 200.
 Beside each LQT line, the baseline in the same process: the dense eq. (16) step of
 :func:`app.fixture.dense_lqt_commands` (stacked J, S_u, Q, a dense (T-1)x(T-1) solve per
-iteration), timed from the same states, with the largest difference of the two command sequences.
+iteration), timed from the same states, with the largest difference of the two command sequences
+relative to their size. That difference is rounding in e = x - mu(s): where the run's phase tracks
+the hand closely, |e| is small beside |mu| and the commands are conditioned accordingly (from
+random states both solves agree to ~1e-15, tests/test_lqt.py).
 Last, the numba kernel's first-call cost: compiled in a fresh process with an empty cache, and
 loaded from the cache. Figures are printed, never asserted.
 """
