@@ -24,9 +24,14 @@ import sys
 import tempfile
 import time
 
-import numpy as np
+# One BLAS thread: the fast step is single-threaded, and on a shared machine a threaded dense
+# solve mostly measures the contention.
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
 
-from app.fixture import (
+import numpy as np  # noqa: E402
+
+from app.fixture import (  # noqa: E402
     LqtConfig,
     MinimumJerkLqtPhase,
     TargetFollowingUser,
