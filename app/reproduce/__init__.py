@@ -4,19 +4,26 @@
 and ``out_dir/results.json``; ``python -m app reproduce`` is the command line.
 """
 
-from app.reproduce.comparison import OPERATIONS, build_claims, build_tables, evaluate, resolve
 from app.reproduce.paper import PaperValue, paper_values
-from app.reproduce.report import COMMAND, default_recordings, reproduce
+from app.reproduce.provenance import changed_files, git_changes, provenance
+from app.reproduce.report import COMMAND, build_claims, build_tables, default_recordings, reproduce
+from app.reproduce.rows import OPERATIONS, evaluate, percent_change, resolve
+from app.reproduce.verdicts import VERDICTS
 
 __all__ = [
     "COMMAND",
     "OPERATIONS",
+    "VERDICTS",
     "PaperValue",
     "build_claims",
     "build_tables",
+    "changed_files",
     "default_recordings",
     "evaluate",
+    "git_changes",
     "paper_values",
+    "percent_change",
+    "provenance",
     "reproduce",
     "resolve",
 ]

@@ -1,7 +1,10 @@
 """Paper 000 reproduced on the shipped obstacle-course demonstration (Sec. V-A, VI-B, VI-D).
 
-Every figure comes from the project's public functions: the optimizer (Alg. 1 and the constrained
-smoothing B-spline), the metrics, the sEMG chain and the simulated Panda's execution.
+The obstacle course is the sample on which the tolerance tube shapes the spline at the paper's
+settings (recordings/README.md): without the constraints the smoothing spline would leave the
+tube at most samples, so Table III's constrained rows differ from the smoothing row. Every figure
+comes from the project's public functions: the optimizer (Alg. 1 and the constrained smoothing
+B-spline), the metrics, the sEMG chain and the simulated Panda's execution.
 """
 
 from __future__ import annotations
@@ -11,27 +14,40 @@ from pathlib import Path
 import numpy as np
 
 from app.metrics import approximation_error, finite_difference_derivatives, jerk_mav_mhav
-from app.robot import PandaModel, execute_tool_trajectory
+from app.reproduce.execution_runs import run_table1
+from app.reproduce.spline_experiments import constraint_types, pick_and_place, two_way
 from app.semg import calibrate, stiffness_at, stiffness_from_semg
 from app.splines import (
     BSpline,
-    FitCache,
     OptimizationConfig,
+    SampleConstraints,
     SplineFitProblem,
     TrajectoryOptimizer,
     cylinder_frames,
     solve_constrained,
 )
 
-__all__ = ["DEMONSTRATION", "STIFFNESS_LEVELS", "run_paper_000"]
+__all__ = ["DEMONSTRATION", "STIFFNESS_LEVELS", "mhav_as_printed", "recordings_read", "run_paper_000"]
 
 DEMONSTRATION = "obstacle_course_synthetic"
+ORIENTATION_DEMONSTRATION = "tilted_welding_synthetic"
 # The task's three requested accuracy levels (Sec. V-A): minimum, intermediate, highest.
 STIFFNESS_LEVELS = (("minimum", 0.0, 0.25), ("intermediate", 0.25, 0.75), ("highest", 0.75, 1.0 + 1e-9))
 # Table III's constrained rows by their tolerance scale.
 SCALE_KEYS = {1.0: "constrained_rho", 0.5: "constrained_half_rho", 2.0: "constrained_double_rho"}
 RHO_SCALES_FULL = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 RHO_SCALES_QUICK = (0.5, 1.0, 2.0)
+
+
+def recordings_read(recordings: Path) -> list[Path]:
+    """Every sample file the paper 000 runs read."""
+    return [
+        recordings / f"{DEMONSTRATION}.csv",
+        recordings / f"{DEMONSTRATION}_semg.csv",
+        recordings / f"{DEMONSTRATION}_semg_truth.csv",
+        recordings / "mvc_calibration_synthetic_semg.csv",
+        recordings / f"{ORIENTATION_DEMONSTRATION}.csv",
+    ]
 
 
 def _read(recordings: Path):
@@ -52,19 +68,34 @@ def _j1_j2(spline: BSpline, u: np.ndarray, points: np.ndarray) -> dict[str, floa
     return {"J1": approximation_error(spline.evaluate(u), points), "J2": spline.roughness()}
 
 
+def mhav_as_printed(jerk: np.ndarray) -> float:
+    """MHAV as paper 000 Sec. VI-D defines it: the mean of the rectified jerk values "that are greater
+    than 1.5 times the interquartile range" (of those values); 0 if none is.
+
+    :func:`app.metrics.jerk_mav_mhav` reads the definition as the Tukey fence (Q3 + 1.5 IQR), which
+    a smooth spline's jerk never crosses; both are reported.
+
+    Args:
+        jerk: Shape (n,) or (n, d).
+    """
+    values = np.abs(jerk) if np.ndim(jerk) == 1 else np.linalg.norm(jerk, axis=1)
+    q1, q3 = np.percentile(values, [25, 75])
+    high = values[values > 1.5 * (q3 - q1)]
+    return float(high.mean()) if high.size else 0.0
+
+
 def _jerk_by_level(demo, spline: BSpline) -> dict:
     _, _, jerk_raw = finite_difference_derivatives(demo.t, demo.position)
     jerk_opt = spline.evaluate(demo.u, 3) / demo.duration**3
     out = {}
-    for name, low, high in STIFFNESS_LEVELS:
+    levels = (*STIFFNESS_LEVELS, ("all", -1.0, 2.0))
+    for name, low, high in levels:
         mask = (demo.stiffness >= low) & (demo.stiffness < high)
-        raw_mav, raw_mhav = jerk_mav_mhav(jerk_raw[mask])
-        opt_mav, opt_mhav = jerk_mav_mhav(jerk_opt[mask])
-        out[name] = {
-            "samples": int(mask.sum()),
-            "demonstration": {"mav": raw_mav, "mhav": raw_mhav},
-            "optimized": {"mav": opt_mav, "mhav": opt_mhav},
-        }
+        entry = {"samples": int(mask.sum())}
+        for which, jerk in (("demonstration", jerk_raw[mask]), ("optimized", jerk_opt[mask])):
+            mav, mhav = jerk_mav_mhav(jerk)
+            entry[which] = {"mav": mav, "mhav": mhav, "mhav_printed": mhav_as_printed(jerk)}
+        out[name] = entry
     return out
 
 
@@ -83,9 +114,9 @@ def _table3_at_one_n(demo, config: OptimizationConfig, n_control_points: int) ->
         "smoothing": _j1_j2(BSpline(problem.solve(config.lam)), u, q),
     }
     for scale in (1.0, 0.5, 2.0):
-        rho = _scaled(config, scale)
-        tolerance = demo.position_tolerance(rho)
-        solution = solve_constrained(problem, config.lam, tolerance, config.constraint, frames, warm)
+        tolerance = demo.position_tolerance(_scaled(config, scale))
+        constraints = SampleConstraints(tolerance, config.constraint, frames)
+        solution = solve_constrained(problem, config.lam, constraints, warm_start=warm)
         entry = _j1_j2(BSpline(solution.control_points), u, q)
         entry["max_violation_ratio"] = solution.max_violation_ratio
         out[SCALE_KEYS[scale]] = entry
@@ -94,16 +125,8 @@ def _table3_at_one_n(demo, config: OptimizationConfig, n_control_points: int) ->
     return out
 
 
-def _j1_against_n(demo, quick: bool) -> dict:
-    """Paper 000 Fig. 5: J1 of the approximating (lambda = 0) spline against N + 1."""
-    counts = list(range(4, 101, 8) if quick else range(4, 401, 2))
-    cache = FitCache(demo.u, demo.position, np.ones(demo.n_samples))
-    j1 = []
-    for count in counts:
-        deviations = cache.deviations(count)
-        j1.append(float(np.sum(deviations**2)) if deviations is not None else None)
-    rises = sum(1 for a, b in zip(j1, j1[1:], strict=False) if a is not None and b is not None and b > a)
-    return {"n_control_points": counts, "J1": j1, "rises": rises}
+def _path_length(points: np.ndarray) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
 
 
 def _orientation(recordings: Path, optimizer: TrajectoryOptimizer) -> tuple[dict, dict]:
@@ -115,8 +138,9 @@ def _orientation(recordings: Path, optimizer: TrajectoryOptimizer) -> tuple[dict
     from scipy.spatial.transform import Rotation
 
     from app.io import read_demonstration
+    from app.synthetic import TILTED_WELDING_POINTS
 
-    demo = read_demonstration(recordings / "tilted_welding_synthetic.csv")
+    demo = read_demonstration(recordings / f"{ORIENTATION_DEMONSTRATION}.csv")
     result = optimizer.optimize(demo)
     channel = result.orientation.result
     reference = Rotation.from_quat(result.orientation.reference[[1, 2, 3, 0]])
@@ -124,16 +148,27 @@ def _orientation(recordings: Path, optimizer: TrajectoryOptimizer) -> tuple[dict
     optimized = channel.spline.evaluate(demo.u)
     _, _, jerk_raw = finite_difference_derivatives(demo.t, demonstrated)
     jerk_opt = channel.spline.evaluate(demo.u, 3) / demo.duration**3
+    position = result.position.spline.evaluate(demo.u)
     measured = {
         "n_samples": demo.n_samples,
         "n_control_points": channel.spline.n_control_points,
         "max_violation_ratio": channel.max_violation_ratio,
         "position_max_violation_ratio": result.position.max_violation_ratio,
+        "position_n_control_points": result.position.spline.n_control_points,
         "max_deviation_deg": float(np.degrees(np.max(np.abs(optimized - demonstrated)))),
         "angular_jerk_mav_demonstration": jerk_mav_mhav(jerk_raw)[0],
         "angular_jerk_mav_optimized": jerk_mav_mhav(jerk_opt)[0],
+        "two_way": two_way(demo, position, TILTED_WELDING_POINTS),
     }
-    series = {"u": demo.u, "demonstrated": demonstrated, "optimized": optimized, "tolerance": channel.tolerance}
+    series = {
+        "u": demo.u,
+        "demonstrated": demonstrated,
+        "optimized": optimized,
+        "tolerance": channel.tolerance,
+        "position": demo.position,
+        "position_optimized": position,
+        "split": measured["two_way"]["split_samples"],
+    }
     return measured, series
 
 
@@ -158,38 +193,41 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
         "n_samples": demo.n_samples,
         "duration_s": demo.duration,
         "rate_hz": float(1.0 / np.median(np.diff(demo.t))),
-    }
-    measured["config"] = {
-        "rho_min": config.rho_min,
-        "rho_max": config.rho_max,
-        "lambda": config.lam,
-        "constraint": config.constraint.value,
+        "config": {
+            "rho_min": config.rho_min,
+            "rho_max": config.rho_max,
+            "lambda": config.lam,
+            "constraint": config.constraint.value,
+        },
     }
 
-    # Table II: peak and mean of speed and acceleration.
+    # Table II: peak and mean of speed and acceleration; and the path lengths (Sec. VI-B).
     motion = result.motion_metrics()
-    measured["table2"] = {"original": motion["demonstration"], "optimized": motion["optimized"]}
+    optimized = position.spline.evaluate(u)
+    measured["table2"] = {
+        "original": motion["demonstration"] | {"path_length_m": _path_length(q)},
+        "optimized": motion["optimized"]
+        | {"path_length_m": _path_length(position.spline.evaluate(np.linspace(0, 1, 20 * len(u))))},
+    }
 
     # Table III: J1 and J2 of the five splines (the constrained ones at rho*, rho*/2, 2 rho*).
     table3 = {
-        "approximated": _j1_j2(position.approximating, u, q),
-        "smoothing": _j1_j2(position.smoothing, u, q),
+        "approximated": _j1_j2(position.approximating, u, q)
+        | {"n_control_points": position.approximating.n_control_points},
+        "smoothing": _j1_j2(position.smoothing, u, q) | {"n_control_points": position.smoothing.n_control_points},
     }
-    table3["approximated"]["n_control_points"] = position.approximating.n_control_points
-    table3["smoothing"]["n_control_points"] = position.smoothing.n_control_points
     constrained = {1.0: result}
     for scale in (0.5, 2.0):
         constrained[scale] = optimizer.optimize(demo, _scaled(config, scale))
     for scale, run in constrained.items():
         entry = _j1_j2(run.position.spline, u, q)
         entry["n_control_points"] = run.position.spline.n_control_points
-        entry["J1_reported"], entry["J2_reported"] = run.position.J1, run.position.J2
         entry["max_violation_ratio"] = run.position.max_violation_ratio
         table3[SCALE_KEYS[scale]] = entry
     measured["table3"] = table3
     measured["table3_one_n"] = _table3_at_one_n(demo, config, constrained[0.5].position.spline.n_control_points)
 
-    # N + 1 against the tolerance scale (Alg. 1's count).
+    # N + 1 against the tolerance scale (Alg. 1's count): our own sweep, the paper gives none.
     scales = RHO_SCALES_QUICK if quick else RHO_SCALES_FULL
     sweep = {
         scale: (constrained[scale] if scale in constrained else optimizer.optimize(demo, _scaled(config, scale)))
@@ -202,38 +240,33 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
         "n_control_points": [sweep[s].position.spline.n_control_points for s in scales],
         "J2": [sweep[s].position.J2 for s in scales],
     }
-
-    measured["j1_against_n"] = _j1_against_n(demo, quick)
+    measured["constraint_types"] = constraint_types(demo, config)
+    measured["pick_and_place"], pick_series = pick_and_place()
     measured["orientation"], orientation_series = _orientation(recordings, optimizer)
 
     # Sec. VI-D: jerk MAV and MHAV per requested stiffness level, demonstrated and optimized.
     measured["jerk"] = _jerk_by_level(demo, position.spline)
-    measured["jerk"]["all"] = {
-        "demonstration": {"mav": motion["demonstration"]["jerk_mav"], "mhav": motion["demonstration"]["jerk_mhav"]},
-        "optimized": {"mav": motion["optimized"]["jerk_mav"], "mhav": motion["optimized"]["jerk_mhav"]},
-    }
 
     # Fig. 10 / 12: stiffness from the sEMG (calibrated on the MVC recording) and the tolerance.
     calibration = calibrate(mvc.signal, mvc.rate_hz).calibration
     sigma_semg = stiffness_at(semg.t, stiffness_from_semg(semg.signal, semg.rate_hz, calibration), demo.t)
     sigma_truth = np.interp(demo.t, truth[:, 0], truth[:, 1])
-    optimized = position.spline.evaluate(u)
     deviation = np.linalg.norm(optimized - q, axis=1)
     measured["stiffness"] = {
         "semg_rms_error": float(np.sqrt(np.mean((sigma_semg - sigma_truth) ** 2))),
         "semg_correlation": float(np.corrcoef(sigma_semg, sigma_truth)[0, 1]),
         "max_violation_ratio": position.max_violation_ratio,
         "max_deviation_m": float(deviation.max()),
+        "max_deviation_over_rho": float(np.max(deviation / position.tolerance)),
+        "constraint": position.constraint.value,
     }
 
     # Table I: the raw and the optimized trajectory executed on the simulated Panda.
-    model = PandaModel()
-    raw_log, _ = execute_tool_trajectory(model, demo.t, demo.position, demo.quaternion)
     columns = result.sample()
-    optimized_log, _ = execute_tool_trajectory(model, demo.t, np.c_[columns["x"], columns["y"], columns["z"]], None)
-    measured["table1"] = {"original": raw_log.pav(), "optimized": optimized_log.pav()}
+    measured["table1"], execution = run_table1(
+        demo.t, demo.position, demo.quaternion, np.c_[columns["x"], columns["y"], columns["z"]]
+    )
 
-    stride = max(1, len(raw_log.t) // 3000)
     series = {
         "t": demo.t,
         "position": q,
@@ -250,8 +283,7 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
             np.linalg.norm(position.spline.evaluate(u, 1), axis=1) / demo.duration,
         ),
         "orientation": orientation_series,
-        "execution_t": raw_log.t[::stride],
-        "execution_error": (raw_log.tracking_error[::stride], optimized_log.tracking_error[::stride]),
-        "execution_torque": (raw_log.tau[::stride], optimized_log.tau[::stride]),
+        "pick_and_place": pick_series,
+        **execution,
     }
     return measured, series

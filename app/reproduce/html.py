@@ -13,7 +13,8 @@ table{border-collapse:collapse;margin:.5em 0 1.5em;font-size:13px}
 th,td{border:1px solid #ccc;padding:3px 8px;text-align:left}
 th{background:#f2f2f2} td.num{text-align:right;font-variant-numeric:tabular-nums}
 .reproduced{color:#176317;font-weight:600}.partly{color:#9a6700;font-weight:600}
-.not{color:#a40e26;font-weight:600} figure{margin:1em 0 2em} figcaption{font-size:13px;color:#444}
+.not{color:#a40e26;font-weight:600}.untestable{color:#555;font-weight:600}
+blockquote{margin:0;font-style:italic} figure{margin:1em 0 2em} figcaption{font-size:13px;color:#444}
 img{max-width:100%} code{background:#f4f4f4;padding:0 3px}
 .paper{color:#888} p.note{font-size:13px;color:#444;max-width:900px}
 """
@@ -56,13 +57,22 @@ def _table(table: dict) -> str:
 
 
 def _claims(claims: list[dict], paper: str) -> str:
-    css = {"reproduced": "reproduced", "partly": "partly", "not reproduced": "not"}
-    lines = ["<table>", "<tr><th>claim</th><th>check</th><th>verdict</th><th>ours</th><th>why</th></tr>"]
+    css = {
+        "reproduced": "reproduced",
+        "partly": "partly",
+        "not reproduced": "not",
+        "not testable in simulation": "untestable",
+    }
+    lines = [
+        "<table>",
+        "<tr><th>the paper says</th><th>where</th><th>our check</th><th>verdict</th><th>ours</th><th>why</th></tr>",
+    ]
     for claim in claims:
         if claim["paper"] != paper:
             continue
         lines.append(
-            f"<tr><td>{html.escape(claim['claim'])}</td><td>{html.escape(claim['check'])}</td>"
+            f"<tr><td><blockquote>&ldquo;{html.escape(claim['quote'])}&rdquo;</blockquote></td>"
+            f"<td>{html.escape(claim['source'])}</td><td>{html.escape(claim['check'])}</td>"
             f"<td class='{css[claim['verdict']]}'>{claim['verdict']}</td><td>{html.escape(claim['evidence'])}</td>"
             f"<td>{html.escape(claim['explanation'])}</td></tr>"
         )
@@ -89,7 +99,10 @@ def render_html(results: dict, figures: list[dict]) -> str:
         "001": [f for f in figures if f["title"].startswith("Paper 001")],
     }
     settings = results["measured"]["p001"]["settings"]
-    counts = {v: sum(c["verdict"] == v for c in results["claims"]) for v in ("reproduced", "partly", "not reproduced")}
+    verdicts = ("reproduced", "partly", "not reproduced", "not testable in simulation")
+    counts = {v: sum(c["verdict"] == v for c in results["claims"]) for v in verdicts}
+    origin = results["provenance"]
+    commit = (origin["commit"] or "unknown")[:12] + (" with uncommitted changes" if origin["dirty"] else "")
     parts = [
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
         "<title>Reproduction of papers 000 and 001</title>",
@@ -99,14 +112,19 @@ def render_html(results: dict, figures: list[dict]) -> str:
         f"{' (quick: reduced runs)' if results['quick'] else ''}. Every number under <em>ours</em> is computed "
         "in that run from the project's public functions; the <em>paper</em> column holds the papers' printed "
         "values (or a change computed from them), in grey under ours in each cell. The data behind every cell is "
-        "in <code>results.json</code>.</p>",
+        "in <code>results.json</code>, which also records the commit (" + html.escape(commit) + ") and a digest of "
+        f"each of the {len(origin['files'])} files the run read.</p>",
         f"<p>Claims: {counts['reproduced']} reproduced, {counts['partly']} partly, {counts['not reproduced']} not "
+        f"reproduced, {counts['not testable in simulation']} not testable in simulation. Every claim quotes the "
+        "paper; a claimed difference needs a margin (5 % unless the check says otherwise), so a tie is not "
         "reproduced.</p>",
         "<h2>Paper 000: robot programming by demonstration with sEMG stiffness</h2>",
         f"<p>Demonstration: the shipped synthetic obstacle course ({results['measured']['p000']['n_samples']} "
         f"samples, {results['measured']['p000']['duration_s']:.0f} s); rho 5-25 mm, lambda 1e-5, cylinders, as in "
-        "Sec. V-A. The paper's subject S1 demonstrated a different path, so magnitudes differ; the claims compare "
-        "directions and orders of magnitude.</p>",
+        "Sec. V-A. This is the sample on which the tube shapes the spline at the paper's settings "
+        "(recordings/README.md). "
+        "The paper's subject S1 demonstrated a different path, so magnitudes differ; the claims compare directions "
+        "and orders of magnitude.</p>",
         "<h3>Claims</h3>",
         _claims(results["claims"], "000"),
         *[_table(t) for t in by_paper["000"]],
@@ -117,8 +135,9 @@ def render_html(results: dict, figures: list[dict]) -> str:
         f"c1 = {settings['target_following']['c1']:g}, c2 = {settings['target_following']['c2']:g}; c3 = 0.01, "
         f"R = 1e-5. Tremor {1000 * settings['tremor_m']:.1f} mm at 8-12 Hz; target following also without tremor. "
         f"Center reaching: {settings['center_users']} simulated users, {settings['center_duration_s']:g} s each; "
-        f"target following: {settings['target_users']} users, {settings['target_duration_s']:g} s. DSJ in the "
-        "paper's form (eq. 21, sum without dt, rate-dependent) and in the rate-independent form (times dt).</p>",
+        f"target following: {settings['target_users']} users, {settings['target_duration_s']:g} s. DSJ as eq. (21) "
+        "prints it (second derivative, sum without dt, rate-dependent) and of the jerk (printed sum and "
+        "rate-independent).</p>",
         "<h3>Claims</h3>",
         _claims(results["claims"], "001"),
         *[_table(t) for t in by_paper["001"]],

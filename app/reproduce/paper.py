@@ -26,6 +26,9 @@ _PAV_ERROR_ORIGINAL = (0.0101, 0.0160, 0.0100, 0.0190, 0.0055, 0.0101, 0.0191)
 _PAV_ERROR_OPTIMIZED = (0.0039, 0.0039, 0.0038, 0.0081, 0.0013, 0.0022, 0.0026)
 _PAV_TORQUE_ORIGINAL = (41.8444, 43.7600, 37.1008, 59.9982, 11.7998, 12.0000, 12.0000)
 _PAV_TORQUE_OPTIMIZED = (12.9185, 12.2010, 13.1934, 21.7350, 5.1917, 11.0771, 9.0137)
+# The printed Delta % columns (not recomputed from the rounded entries).
+_PAV_ERROR_DELTA = (-61.65, -75.38, -61.56, -57.34, -76.11, -77.73, -86.30)
+_PAV_TORQUE_DELTA = (-69.12, -72.11, -64.43, -63.77, -56.00, -7.69, -24.88)
 
 
 def _table_000() -> dict[str, PaperValue]:
@@ -44,6 +47,12 @@ def _table_000() -> dict[str, PaperValue]:
         out[f"p000.table1.optimized.pav_torque.{i}"] = PaperValue(
             _PAV_TORQUE_OPTIMIZED[i], _JOINT_TABLE, row, "PAV{tau} Optimized [N m]"
         )
+        out[f"p000.table1.delta.pav_tracking_error.{i}"] = PaperValue(
+            _PAV_ERROR_DELTA[i], _JOINT_TABLE, row, "PAV{theta~} Delta %"
+        )
+        out[f"p000.table1.delta.pav_torque.{i}"] = PaperValue(
+            _PAV_TORQUE_DELTA[i], _JOINT_TABLE, row, "PAV{tau} Delta %"
+        )
     table2 = "000 Table II"
     for row, key in (("Original Trj", "original"), ("Optimized Trj", "optimized")):
         values = (15.6483, 3.9882, 6.2120e03, 1.1664e03) if key == "original" else (5.7571, 3.1987, 435.4710, 138.1530)
@@ -54,6 +63,14 @@ def _table_000() -> dict[str, PaperValue]:
             strict=True,
         ):
             out[f"p000.table2.{key}.{name}"] = PaperValue(value, table2, row, column)
+    # Sec. VI-B prints the changes of Table II's peaks and of the mean speed.
+    for name, value in (("peak_speed", -63.20), ("peak_acceleration", -92.98), ("mean_speed", -19.79)):
+        out[f"p000.table2.change.{name}"] = PaperValue(value, "000 Sec. VI-B", "S1", f"{name} change %")
+    # Sec. III-C, the pick-and-place example (Figs. 4-7).
+    pick = "000 Sec. III-C"
+    out["p000.pick_and_place.n_samples"] = PaperValue(145, pick, "input trajectory", "points")
+    out["p000.pick_and_place.N"] = PaperValue(14, pick, "minimum feasible N", "N")
+    out["p000.pick_and_place.lambda"] = PaperValue(0.01, pick, "constrained smoothing", "lambda")
     table3 = "000 Table III"
     for key, row, j1, j2 in (
         ("approximated", "Approximated B-spline (lambda = 0)", 0.0154, 6.7831e05),

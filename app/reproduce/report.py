@@ -2,16 +2,22 @@
 
 from __future__ import annotations
 
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from app.reproduce.comparison import build_claims, build_tables
-from app.reproduce.demonstration_runs import run_paper_000
-from app.reproduce.guidance_runs import run_paper_001
+from app.reproduce.claims_000 import claims_000
+from app.reproduce.claims_001 import claims_001
+from app.reproduce.demonstration_runs import recordings_read, run_paper_000
+from app.reproduce.guidance_runs import collect_paper_001, submit_paper_001
 from app.reproduce.html import render_html
 from app.reproduce.paper import paper_values
+from app.reproduce.provenance import provenance
+from app.reproduce.tables_000 import tables_000
+from app.reproduce.tables_001 import tables_001
 
-__all__ = ["COMMAND", "default_recordings", "reproduce"]
+__all__ = ["COMMAND", "build_claims", "build_tables", "default_recordings", "reproduce"]
 
 COMMAND = "python -m app reproduce"
 
@@ -21,8 +27,20 @@ def default_recordings() -> Path:
     return Path(__file__).resolve().parents[2] / "recordings"
 
 
+def build_tables(measured: dict) -> list[dict]:
+    """Every ours-vs-paper table of the report, each with its note on how ours differ."""
+    return tables_000(measured) + tables_001(measured)
+
+
+def build_claims(measured: dict) -> list[dict]:
+    """Each claim of both papers that the report addresses, with its verdict and why."""
+    return claims_000(measured) + claims_001(measured)
+
+
 def reproduce(out_dir: str | Path, quick: bool = False, recordings: str | Path | None = None) -> dict:
     """Reproduce both papers' tables and figures that a simulation can address.
+
+    The paper 001 runs go to a process pool first; paper 000 runs in this process meanwhile.
 
     Args:
         out_dir: folder to write ``index.html`` and ``results.json`` to (created if missing).
@@ -36,8 +54,11 @@ def reproduce(out_dir: str | Path, quick: bool = False, recordings: str | Path |
 
     start = time.perf_counter()
     folder = Path(recordings) if recordings is not None else default_recordings()
-    measured_000, series_000 = run_paper_000(folder, quick)
-    measured_001, series_001 = run_paper_001(quick)
+    workers = max(1, min(2, os.cpu_count() or 1))
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        pending = submit_paper_001(pool, quick)
+        measured_000, series_000 = run_paper_000(folder, quick)
+        measured_001, series_001 = collect_paper_001(pending)
     measured = json_ready({"p000": measured_000, "p001": measured_001})
     results = {
         "command": COMMAND + (" --quick" if quick else ""),
@@ -52,6 +73,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, recordings: str | Path |
     figures = render_figures({"p000": series_000, "p001": series_001}, measured)
     results["figures"] = [{"id": f["id"], "title": f["title"], "caption": f["caption"]} for f in figures]
     results["runtime_s"] = time.perf_counter() - start
+    results["provenance"] = provenance(recordings_read(folder))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "results.json", results)
