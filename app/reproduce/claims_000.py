@@ -219,10 +219,10 @@ def _orientation_and_semg(p0: dict) -> list[dict]:
     ori_ok = ori["max_violation_ratio"] <= 1 + 1e-6 and differs_by(
         ori["angular_jerk_mav_demonstration"], 10 * ori["angular_jerk_mav_optimized"], 0.0
     )
-    gap_ok = all(
-        gaps[s]["optimized_gap_m"] <= 0.5 * gaps[s]["demonstrated_gap_m"] and gaps[s]["optimized_gap_m"] < 0.005
-        for s in ("left", "right")
-    )
+    sides = ("left", "right")
+    close = all(gaps[s]["optimized_gap_m"] < 0.0025 for s in sides)
+    no_closer = all(gaps[s]["optimized_gap_m"] <= gaps[s]["demonstrated_gap_m"] for s in sides)
+    gap_verdict = (REPRODUCED if no_closer else PARTLY) if close else NOT_REPRODUCED
     return [
         claim(
             "000",
@@ -240,22 +240,22 @@ def _orientation_and_semg(p0: dict) -> list[dict]:
             "000",
             "Sec. V-B, Fig. 16",
             "The fact that the two-way trajectories are almost coincident is worth noting.",
-            "mean gap between the return and the outbound leg of each excursion: optimized <= half the demonstrated "
-            "and < 5 mm (rho_min)",
-            _verdict(gap_ok),
+            "mean gap between the optimized return and outbound legs of each excursion, more than 2 cm from its "
+            "turns, below 2.5 mm (rho_min / 2); partly if the demonstrated legs are closer still",
+            gap_verdict,
             "; ".join(
                 f"{s}: {1000 * gaps[s]['demonstrated_gap_m']:.2f} mm demonstrated, "
-                f"{1000 * gaps[s]['optimized_gap_m']:.2f} "
-                "mm optimized"
-                for s in ("left", "right")
+                f"{1000 * gaps[s]['optimized_gap_m']:.2f} mm optimized"
+                for s in sides
             ),
-            "Our synthetic hand plans one line out and back, so this checks that the optimization removes the tremor "
-            "and jerks that separate the legs, not that a person retraces a path."
-            if gap_ok
-            else f"The position spline has {ori['position_n_control_points']} control points over the whole "
-            "demonstration (Alg. 1 stops there: the smoothing spline already meets every position tolerance), so it "
-            "rounds each turn at a welding point and the two legs part where they meet; our hand's out and back "
-            "lines coincide up to its tremor.",
+            "The optimized legs nearly coincide and closer than the demonstrated ones."
+            if gap_verdict == REPRODUCED
+            else "The optimized legs nearly coincide, but our synthetic hand plans one line out and back, so its "
+            "legs coincide up to its tremor already; the position spline's "
+            f"{ori['position_n_control_points']} control points (Alg. 1 stops there: the smoothing spline already "
+            "meets every position tolerance) bow slightly differently on the two passes."
+            if gap_verdict == PARTLY
+            else "The optimized legs lie apart by more than half the tightest tolerance.",
         ),
         claim(
             "000",

@@ -172,7 +172,7 @@ def _following(p1: dict) -> list[dict]:
 
 def _center(p1: dict) -> list[dict]:
     cr = p1["center_reaching"]
-    closest = {law: cr[law]["closest_to_centre_m"] for law in ("gn", "lqt", "vm")}
+    error = {law: cr[law]["mean_error_m"] for law in ("gn", "lqt", "vm")}
     angle = cr["gn"]["pooled_force_angle_rate_p95_near_eds"] / cr["lqt"]["pooled_force_angle_rate_p95_near_eds"]
     rate = cr["gn"]["pooled_force_rate_median_near_eds"] / cr["lqt"]["pooled_force_rate_median_near_eds"]
     phase = cr["gn"]["max_phase_rate"] / cr["lqt"]["max_phase_rate"]
@@ -187,12 +187,14 @@ def _center(p1: dict) -> list[dict]:
             "Sec. IV-B, Fig. 5(b)",
             "reaching the center of $\\gamma(\\hat{s})$ is not problematic in the LQT case, while it becomes "
             "complicated for the GN case",
-            "closest approach to the osculating centre: GN at least 50 % farther than LQT",
-            _verdict(differs_by(closest["gn"], closest["lqt"], 0.5)),
-            _listed({k: 100 * v for k, v in closest.items()}, ".2f", " cm"),
-            "Under GN the phase jumps near the centre and the fixture pushes the hand away."
-            if differs_by(closest["gn"], closest["lqt"], 0.5)
-            else "GN's user gets as close to the centre as LQT's.",
+            "mean distance of the end effector from the hand's goal (at and past the centre): GN at least 50 % "
+            "above LQT",
+            _verdict(differs_by(error["gn"], error["lqt"], 0.5)),
+            _listed({k: 100 * v for k, v in error.items()}, ".3f", " cm"),
+            "Under GN the phase jumps near the centre and the fixture's spring pulls the end effector off the goal; "
+            "LQT's phase moves smoothly, so the hand gets where it wants."
+            if differs_by(error["gn"], error["lqt"], 0.5)
+            else "GN's user reaches the goal as well as LQT's.",
         ),
         claim(
             "001",

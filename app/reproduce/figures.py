@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.ticker import FuncFormatter, NullFormatter  # noqa: E402
 
-__all__ = ["COLORS", "LABELS", "legend_outside", "png", "readable", "render_figures"]
+__all__ = ["COLORS", "LABELS", "legend_below", "legend_outside", "png", "readable", "render_figures"]
 
 COLORS = {"gn": "tab:red", "lqt": "tab:blue", "vm": "tab:green", "gc": "tab:purple"}
 LABELS = {"gn": "GN", "lqt": "LQT", "vm": "VM", "gc": "GC"}
@@ -46,6 +46,11 @@ def readable(*axes) -> None:
 def legend_outside(ax, **kwargs) -> None:
     """The legend to the right of the axes, off the data."""
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=8, **kwargs)
+
+
+def legend_below(ax, ncol: int = 3, **kwargs) -> None:
+    """The legend under the axes (below the x label), off the data and off the neighbouring panels."""
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), borderaxespad=0.0, fontsize=8, ncol=ncol, **kwargs)
 
 
 def render_figures(series: dict, measured: dict) -> list[dict]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from app.reproduce.figures import legend_outside, png, readable
+from app.reproduce.figures import legend_below, legend_outside, png, readable
 from app.reproduce.paper import paper_values
 from app.reproduce.rows import percent_change
 
@@ -166,21 +166,23 @@ def pick_and_place(series: dict, measured: dict):
     for name, color, label in styles:
         a.plot(s[name][0][:, 1], s[name][0][:, 2], color=color, lw=1.2, label=label)
         c.plot(s["u"], np.linalg.norm(s[name][2], axis=1), color=color, lw=1.0, label=label)
-    a.axvspan(-0.08, 0.08, ymax=0.45, color="0.85", label="obstacle")
+    y, z, rho = s["points"][:, 1], s["points"][:, 2], s["tolerance"]
+    a.fill_between(y, z - rho, z + rho, color="0.85", lw=0, label="feasible region, q_j +- rho_j in z")
     a.set(xlabel="y [m]", ylabel="z [m]")
-    legend_outside(a)
+    legend_below(a, ncol=2)
     sweep = m["j1_against_n"]
     b.plot(sweep["n_control_points"], sweep["J1"], ".-", lw=0.8)
     b.set(yscale="log", xlabel="N + 1 [-]", ylabel="J1, approximating spline [m^2]")
     c.plot(s["u"], np.linalg.norm(s["input_derivatives"][1], axis=1), color="r", lw=0.5, label="input (differences)")
     c.set(yscale="log", xlabel="u [-]", ylabel="||d2s/du2|| [m]")
-    legend_outside(c)
+    legend_below(c, ncol=2)
     readable(a, b, c)
-    fig.subplots_adjust(wspace=0.75)
+    fig.subplots_adjust(wspace=0.35)
     return png(fig), (
         "Our stand-in for the pick-and-place example of Sec. III-C (the paper's input is not published): 145 "
         "samples with wobble and an involuntary movement, tolerance 4 mm at the pick and the place, 8 mm over the "
-        f"obstacle, 30 mm elsewhere, ball constraints. Left (Fig. 6): the paths, Alg. 1's N = {m['N']}, lambda = "
+        f"obstacle (the grey band shows q_j +- rho_j in z), "
+        f"30 mm elsewhere, ball constraints. Left (Fig. 6): the paths, Alg. 1's N = {m['N']}, lambda = "
         f"{m['lambda']:g}. Middle (Fig. 5): J1 of the approximating spline against N + 1 from 4 to 145. Right "
         "(Fig. 7): the norm of the second derivative with respect to u."
     )

@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from app.metrics import force_off_tangent, moving_average
-from app.reproduce.figures import COLORS, LABELS, legend_outside, png, readable
+from app.reproduce.figures import COLORS, LABELS, legend_below, legend_outside, png, readable
 from app.reproduce.guidance_runs import FORCE_WINDOW
 from app.reproduce.paper import paper_values
 
@@ -59,26 +60,21 @@ def center_reaching(series: dict, measured: dict):
     cr = measured["p001"]["center_reaching"]
     center = np.array(cr["osculating_center"])
     fig = plt.figure(figsize=(14, 7.5))
-    grid = fig.add_gridspec(2, 3, wspace=0.5, hspace=0.35)
+    grid = fig.add_gridspec(2, 3, wspace=0.45, hspace=0.6)
     ax = fig.add_subplot(grid[0, 0])
     window = slice(0, min(6000, len(logs["gn"].t)))  # the first 6 s, as Fig. 5(b)
     for law in ("gn", "lqt"):
         ax.plot(logs[law].x[window, 0], logs[law].x[window, 1], color=COLORS[law], lw=0.8, label=LABELS[law])
     ax.plot(*center[:2], "k+", ms=12, label="osculating centre")
-    ax.set_aspect("equal")
+    ax.xaxis.set_major_locator(MaxNLocator(3))
     ax.set(xlabel="x [m]", ylabel="y [m]", title="(b) end effector, first 6 s")
-    legend_outside(ax)
+    legend_below(ax)
     dist = fig.add_subplot(grid[1, 0])
     for law in ("gn", "lqt", "vm"):
-        dist.plot(
-            logs[law].t,
-            100 * np.linalg.norm(logs[law].x - center, axis=1),
-            color=COLORS[law],
-            lw=0.8,
-            label=LABELS[law],
-        )
-    dist.set(xlabel="t [s]", ylabel="distance to the centre [cm]", yscale="log", title="(b) distance to the centre")
-    legend_outside(dist)
+        error = np.linalg.norm(logs[law].x - logs[law].target, axis=1)
+        dist.plot(logs[law].t, 100 * error, color=COLORS[law], lw=0.8, label=LABELS[law])
+    dist.set(xlabel="t [s]", ylabel="||x - goal|| [cm]", yscale="log", title="(b) distance from the hand's goal")
+    legend_below(dist)
     start = logs["gn"].x[0]
     reach = (center - start) / np.linalg.norm(center - start)
     a1, a2 = fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
@@ -104,7 +100,8 @@ def center_reaching(series: dict, measured: dict):
     return png(fig), (
         "Fig. 5, center reaching: simulated users push toward the osculating centre of a half circle (r = "
         f"{100 * cr['radius_m']:.0f} cm); LQT c1 = 47.8, c2 = 0.02, c3 = 0.01, R = 1e-5; tremor "
-        f"{1000 * settings['tremor_m']:.1f} mm. (b) the first 6 s of user 1 and the distance to the centre; (c) "
+        f"{1000 * settings['tremor_m']:.1f} mm. (b) the first 6 s of user 1, and the end effector's "
+        "distance from the hand's goal (VM coincides with LQT); (c) "
         f"force smoothed over {FORCE_WINDOW} samples (20 ms), its argument measured in the plane of the curve from "
         "the reach direction (shown where |F| >= 1 N); (d), (e) samples where the margin of eq. (8) is below 0.2, "
         f"all {settings['center_users']} users, boxes 25-75 %, whiskers 5-95 %."

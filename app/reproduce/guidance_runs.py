@@ -125,14 +125,13 @@ def _center(by_task: dict, plan: dict) -> tuple[dict, dict, dict]:
     centre = path.osculating_center(0.5 * path.length)
     center, logs, rates = {}, {}, {}
     for method in CENTER_METHODS:
-        reports, magnitudes, angles, closest = [], [], [], []
+        reports, magnitudes, angles = [], [], []
         for seed in plan["center_seeds"]:
             log, report = by_task[("center-reaching", method, plan["center_duration"], seed, TREMOR_M, None)]
             reports.append(report)
             magnitude, angle = _near_eds_rates(log, path, 0.001)
             magnitudes.append(magnitude)
             angles.append(angle)
-            closest.append(float(np.min(np.linalg.norm(log.x - centre, axis=1))))
             if seed == 0:
                 logs[method] = log
         center[method] = _mean_reports(reports)
@@ -140,7 +139,6 @@ def _center(by_task: dict, plan: dict) -> tuple[dict, dict, dict]:
         center[method]["pooled_force_angle_rate_median_near_eds"] = float(np.median(pooled_angle))
         center[method]["pooled_force_angle_rate_p95_near_eds"] = float(np.percentile(pooled_angle, 95))
         center[method]["pooled_force_rate_median_near_eds"] = float(np.median(pooled_magnitude))
-        center[method]["closest_to_centre_m"] = float(np.mean(closest))
         rates[method] = (pooled_magnitude, pooled_angle)
     center["osculating_center"] = centre.tolist()
     center["radius_m"] = float(1.0 / path.curvature(np.array([0.5 * path.length]))[0])

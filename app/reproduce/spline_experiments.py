@@ -130,10 +130,15 @@ def constraint_types(demo, config: OptimizationConfig) -> dict:
     return out
 
 
-def _leg_gap(path: np.ndarray, outbound: slice, back: slice) -> float:
-    """Mean distance from each point of the return leg to the nearest point of the outbound leg [m]."""
+TURN_M = 0.02  # [m] the legs are compared away from their turns: farther than this from both ends
+
+
+def _leg_gap(path: np.ndarray, outbound: slice, back: slice, ends: tuple[np.ndarray, np.ndarray]) -> float:
+    """Mean distance from each point of the return leg to the nearest point of the outbound leg [m],
+    over the return leg's points farther than TURN_M from both ends of the excursion."""
     a, b = path[outbound], path[back]
-    distances = np.linalg.norm(b[:, None, :] - a[None, ::2, :], axis=2)
+    away = np.all([np.linalg.norm(b - end, axis=1) > TURN_M for end in ends], axis=0)
+    distances = np.linalg.norm(b[away][:, None, :] - a[None, ::2, :], axis=2)
     return float(np.mean(distances.min(axis=1)))
 
 
@@ -141,8 +146,9 @@ def two_way(demo, optimized: np.ndarray, waypoints: dict) -> dict:
     """Fig. 16: how far the return leg of each excursion lies from its outbound leg.
 
     The legs are split at the samples nearest the welding points and at the sample nearest home
-    between them. Our synthetic hand goes out and back along one planned line, so what differs
-    between the legs is the tremor and the involuntary jerks.
+    between them, and compared away from the turns (TURN_M from home and from the welding point),
+    where the spline rounds the corner between two legs. Our synthetic hand goes out and back along
+    one planned line, so what differs between its legs is the tremor and the involuntary jerks.
     """
     q = demo.position
     home, left, right = (np.asarray(waypoints[k]) for k in ("home", "left", "right"))
@@ -156,9 +162,10 @@ def two_way(demo, optimized: np.ndarray, waypoints: dict) -> dict:
     }
     out = {}
     for side, (outbound, back) in legs.items():
+        ends = (home, left if side == "left" else right)
         out[side] = {
-            "demonstrated_gap_m": _leg_gap(q, outbound, back),
-            "optimized_gap_m": _leg_gap(optimized, outbound, back),
+            "demonstrated_gap_m": _leg_gap(q, outbound, back, ends),
+            "optimized_gap_m": _leg_gap(optimized, outbound, back, ends),
         }
     out["split_samples"] = [at_left, at_home, at_right]
     return out

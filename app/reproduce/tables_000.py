@@ -201,7 +201,8 @@ def _notes(m: dict) -> dict[str, str]:
         "machine.",
         "p000-pick-and-place": "The paper's input trajectory is not published; ours is a stand-in with 145 samples "
         "(spline_experiments.pick_and_place_input), so N differs.",
-        "p000-two-way": "Mean distance from each sample of the return leg to the outbound leg of the same excursion.",
+        "p000-two-way": "Mean distance from each sample of the return leg to the outbound leg of the same excursion, "
+        "over the samples more than 2 cm from home and from the welding point (away from the turns).",
     }
 
 

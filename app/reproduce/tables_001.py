@@ -66,7 +66,7 @@ def _fig5(m: dict) -> dict:
     t = Table(m, "p001-fig5", "Paper 001, Fig. 5: center reaching, force near the EDS", "001 Fig. 5")
     for law in ("gn", "lqt", "vm"):
         for key, column, unit, op in (
-            ("closest_to_centre_m", "closest approach to the osculating centre (Fig. 5(b))", "cm", "cm"),
+            ("mean_error_m", "mean ||x - goal|| (Fig. 5(b))", "cm", "cm"),
             ("pooled_force_rate_median_near_eds", "d|F|/dt near the EDS, median", "N/s", "value"),
             ("pooled_force_angle_rate_median_near_eds", "d angle(F)/dt near the EDS, median", "rad/s", "value"),
             ("pooled_force_angle_rate_p95_near_eds", "d angle(F)/dt near the EDS, 95th percentile", "rad/s", "value"),
