@@ -74,7 +74,7 @@ def _dsj(p1: dict) -> list[dict]:
             if x_ok
             else "In simulation the end effector's second derivative comes from the user's hand through the "
             "admittance; away from an EDS the fixture's spring passes on the phase's jitter only as K times a tiny "
-            "step of mu(s), so DSJ(x) is about the same for every law. The paper's differences need effects we do "
+            "step of mu(s), so DSJ(x) is about the same for every law. The paper's differences may need effects we do "
             "not model (sensor noise fed back through the force, the real robot's dynamics).",
         ),
     ]
@@ -124,10 +124,10 @@ def _following(p1: dict) -> list[dict]:
             f"mean ||F|| {_listed(force, '.3g', ' N')}; after the first {lag:g} s {_listed(after, '.3g', ' N')}",
             "As in Fig. 6(c)."
             if gc_force
-            else "Our simulated user is a spring toward a target on the curve, so it never holds the end effector "
-            "against a drift off the curve, and the GC robot renders the same light admittance; LQT's larger mean "
-            "comes from its start-up from rest, when the phase lags the hand and the fixture's spring pulls back "
-            "(compare the means after the start-up).",
+            else "Our simulated user is a spring toward a target on the curve, so without a fixture (GC) it needs "
+            "no force to stay on the curve, and the GC robot renders the same light admittance. LQT's larger mean "
+            "lasts after the start-up and lies along the tangent (the off-tangent force of Fig. 6(d) is about the "
+            "same for every law), as when its phase trails the hand and the fixture's spring resists the motion.",
         ),
         claim(
             "001",
@@ -138,8 +138,9 @@ def _following(p1: dict) -> list[dict]:
             _listed(off, ".3g", " N"),
             "As in Fig. 6(d)."
             if gc_off
-            else "The paper's larger GC effort comes from a person stabilizing the real arm's inertia and friction "
-            "off the curve, which the simulation does not contain: our user's force points at a target on the curve.",
+            else "Our simulated user's force points at a target on the curve, so without a fixture nothing pushes "
+            "the end effector off it; a person holding a real arm's inertia and friction on the curve is not "
+            "modelled.",
         ),
         claim(
             "001",
@@ -152,8 +153,7 @@ def _following(p1: dict) -> list[dict]:
             "VM vibrates where the curve bends most."
             if vm_ok
             else "Our VM has no vibration of its own that grows with curvature: its s_ddot is the tremor passed "
-            "through eq. (20), about the same along the curve; the paper attributes its vibration to the choice of "
-            "B and K on the real robot.",
+            "through eq. (20), about the same along the curve.",
         ),
         claim(
             "001",
@@ -164,8 +164,8 @@ def _following(p1: dict) -> list[dict]:
             step_verdict,
             "median / 99th percentile per update: "
             + ", ".join(f"{k.upper()} {1000 * a:.3f} / {1000 * b:.3f} ms" for k, (a, b) in steps.items()),
-            "Timed in this run with the other runs sharing the cores; the paper ran MATLAB through ROS and gives "
-            "neither its rate nor its step time.",
+            "Timed in this run with the other runs sharing the cores; the paper gives neither its control rate nor "
+            "its step time.",
         ),
     ]
 

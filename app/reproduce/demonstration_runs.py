@@ -240,7 +240,7 @@ def run_paper_000(recordings: Path, quick: bool = False) -> tuple[dict, dict]:
         "n_control_points": [sweep[s].position.spline.n_control_points for s in scales],
         "J2": [sweep[s].position.J2 for s in scales],
     }
-    measured["constraint_types"] = constraint_types(demo, config)
+    measured["constraint_types"] = constraint_types(demo, config, done=position)
     measured["pick_and_place"], pick_series = pick_and_place()
     measured["orientation"], orientation_series = _orientation(recordings, optimizer)
 

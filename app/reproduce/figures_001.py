@@ -141,7 +141,6 @@ def target_following(series: dict, measured: dict):
         e2.plot(log.t[window], log.s_ddot[window], color=COLORS[law], ls=style, lw=0.8, zorder=order, label=LABELS[law])
     e1.set(ylabel="s_dot [m/s]", xlabel="t [s]", title="(e) phase velocity, last 3 s")
     e2.set(ylabel="s_ddot [m/s^2]", xlabel="t [s]", title="(e) phase acceleration, last 3 s")
-    e2.set_yscale("symlog", linthresh=0.1)
     legend_outside(e1)
     readable(c, d, e1, e2)
     settings = measured["p001"]["settings"]

@@ -1,7 +1,8 @@
 """The papers' own numbers, each with its table (or section) and row.
 
 These are the only numbers in the report that are typed in; every other number is computed by
-the run. Keys are dotted names that the comparison rows of :mod:`app.reproduce.comparison` point to.
+the run. Keys are dotted names that the table rows of :mod:`app.reproduce.tables_000` and
+:mod:`app.reproduce.tables_001` point to.
 """
 
 from __future__ import annotations

@@ -108,26 +108,39 @@ def pick_and_place() -> tuple[dict, dict]:
     return measured, series
 
 
-def constraint_types(demo, config: OptimizationConfig) -> dict:
+def constraint_types(demo, config: OptimizationConfig, done=None) -> dict:
     """Sec. III-B: ball, box and cylinder on the demonstration at the paper's settings.
 
-    The time is the constrained solve's (Alg. 1's second stage), each with a fresh optimizer so
-    that no run reuses another's fits.
+    The time is the constrained solve's (Alg. 1's second stage: the fits that the first stage
+    caches do not enter it), each type with a fresh optimizer.
+
+    Args:
+        demo: the demonstration.
+        config: the paper's settings; its constraint type is taken from ``done`` if given.
+        done: the SplineResult of ``config`` already computed (not solved again).
     """
     out = {}
+    if done is not None:
+        out[done.constraint.value] = _constraint_entry(done, done.solve_seconds + done.search_seconds)
     for kind in (ConstraintType.BALL, ConstraintType.BOX, ConstraintType.CYLINDER):
+        if kind.value in out:
+            continue
         run_config = OptimizationConfig(rho_min=config.rho_min, rho_max=config.rho_max, lam=config.lam, constraint=kind)
         start = time.perf_counter()
         position = TrajectoryOptimizer().optimize(demo, run_config).position
-        out[kind.value] = {
-            "J1": position.J1,
-            "J2": position.J2,
-            "n_control_points": position.spline.n_control_points,
-            "solve_seconds": position.solve_seconds,
-            "total_seconds": time.perf_counter() - start,
-            "max_violation_ratio": position.max_violation_ratio,
-        }
-    return out
+        out[kind.value] = _constraint_entry(position, time.perf_counter() - start)
+    return {kind: out[kind] for kind in ("ball", "box", "cylinder")}
+
+
+def _constraint_entry(position, total_seconds: float) -> dict:
+    return {
+        "J1": position.J1,
+        "J2": position.J2,
+        "n_control_points": position.spline.n_control_points,
+        "solve_seconds": position.solve_seconds,
+        "total_seconds": total_seconds,
+        "max_violation_ratio": position.max_violation_ratio,
+    }
 
 
 TURN_M = 0.02  # [m] the legs are compared away from their turns: farther than this from both ends
