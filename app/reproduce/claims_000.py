@@ -147,7 +147,7 @@ def _table1(p0: dict) -> list[dict]:
         claim(
             "000",
             "Table I",
-            "$\\Delta\\%$",
+            "for the Original and the Optimized Trajectory Obtained in Experiment #1 for Subject S1",
             f"each of the 14 per-joint changes within {DELTA_POINTS:g} points of the paper's printed Delta % (torque "
             "without gravity); partly if at least half are",
             agreement,
