@@ -113,7 +113,8 @@ def render_html(results: dict, figures: list[dict]) -> str:
         "in that run from the project's public functions; the <em>paper</em> column holds the papers' printed "
         "values (or a change computed from them), in grey under ours in each cell. The data behind every cell is "
         "in <code>results.json</code>, which also records the commit (" + html.escape(commit) + ") and a digest of "
-        f"each of the {len(origin['files'])} files the run depended on (the app/ modules it imported and the recordings it read).</p>",
+        f"each of the {len(origin['files'])} files the run depended on (the app/ modules it imported and the "
+        "recordings it read).</p>",
         f"<p>Claims: {counts['reproduced']} reproduced, {counts['partly']} partly, {counts['not reproduced']} not "
         f"reproduced, {counts['not testable in simulation']} not testable in simulation. Every claim quotes the "
         "paper; a claimed difference needs a margin (5 % unless the check says otherwise), so a tie is not "
