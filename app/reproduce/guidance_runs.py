@@ -46,7 +46,10 @@ def _run(task: tuple) -> tuple[tuple, object, dict]:
 def _mean_reports(reports: list[dict]) -> dict:
     out = {}
     for key in reports[0]:
-        values = np.array([r[key] for r in reports], dtype=float)
+        if not all(r[key] is None or isinstance(r[key], (int, float)) for r in reports):
+            out[key] = reports[0][key]  # a label, not a figure to average
+            continue
+        values = np.array([np.nan if r[key] is None else r[key] for r in reports], dtype=float)
         finite = values[np.isfinite(values)]
         out[key] = float(finite.mean()) if finite.size else None
     out["runs"] = len(reports)
