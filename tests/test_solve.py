@@ -121,7 +121,7 @@ def test_constrained_solution_matches_clarabel_and_holds_everywhere(kind, warm_r
 def test_screened_ratios_bound_the_true_ones_and_are_exact_where_they_matter(kind):
     """updated_ratios: never below the true ratio, and equal to it wherever the true one exceeds 0.95
     (there the working set needs it), for moves of the spline from tiny to large."""
-    from app.splines.solve import _NEAR, _WorkingSetQP
+    from app.splines.working_set import NEAR, WorkingSetQP
 
     u, q, rho = _fixture()
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
@@ -129,7 +129,7 @@ def test_screened_ratios_bound_the_true_ones_and_are_exact_where_they_matter(kin
     ball = kind is ConstraintType.BALL
     constraints = SampleConstraints(rho * (1.5 if ball else 1.0), kind, frames, 1.5 if frames is not None else 1.0)
     problem = SplineFitProblem(u, q, np.ones(len(u)), 30)
-    qp = _WorkingSetQP(problem, LAM, constraints)
+    qp = WorkingSetQP(problem, LAM, constraints)
     start = problem.solve(0.0)
     known = qp.ratios(start)
     rng = np.random.default_rng(3)
@@ -141,7 +141,7 @@ def test_screened_ratios_bound_the_true_ones_and_are_exact_where_they_matter(kin
         exacts.append(exact)
         truth = qp.ratios(moved)
         assert np.all(screened >= truth - 1e-12)
-        near = truth > _NEAR
+        near = truth > NEAR
         np.testing.assert_allclose(screened[near], truth[near], rtol=1e-12)
         if exact:
             np.testing.assert_allclose(screened, truth, rtol=1e-12)
@@ -358,7 +358,7 @@ def test_a_polished_round_equals_piqp_on_the_same_rows(monkeypatch):
     """At the paper's size the cylinder's later rounds only refine a few cuts; the polish (one
     equality-constrained solve on the last active rows, KKT checked) must then give PIQP's optimum
     of the same working set, and the whole solve must stay within every tolerance."""
-    from app.splines.solve import _WorkingSetQP
+    from app.splines.working_set import WorkingSetQP
     from app.synthetic import obstacle_course
 
     d = obstacle_course(n_samples=57_000, duration=57.45, seed=0)
@@ -368,7 +368,7 @@ def test_a_polished_round_equals_piqp_on_the_same_rows(monkeypatch):
     cache = FitCache(u, d.position, np.ones(len(u)))
     search = minimum_control_points(cache, constraints, str)
     problem = cache.problem(search.n_control_points)
-    qp = _WorkingSetQP(problem, 1e-5, constraints)
+    qp = WorkingSetQP(problem, 1e-5, constraints)
     control_points = qp.unconstrained()
     ratios = qp.ratios(control_points)
     compared = 0
@@ -395,8 +395,8 @@ def test_a_polished_round_equals_piqp_on_the_same_rows(monkeypatch):
         exact.append(all_evaluated)
         return ratios, all_evaluated
 
-    updated_ratios = _WorkingSetQP.updated_ratios
-    monkeypatch.setattr(_WorkingSetQP, "updated_ratios", spied)
+    updated_ratios = WorkingSetQP.updated_ratios
+    monkeypatch.setattr(WorkingSetQP, "updated_ratios", spied)
     solution = solve_constrained(
         problem, 1e-5, constraints, warm_start=search.control_points, warm_ratios=search.ratios
     )

@@ -19,6 +19,7 @@ import scipy.sparse as sp
 
 from app.splines.bspline import clamped_uniform_knots
 from app.splines.constraints import ConstraintType, SampleConstraints
+from app.splines.qp_matrices import constraint_matrix, to_casadi
 from app.splines.smoothing import SplineFitProblem, basis_rows
 
 __all__ = ["feasible_radius", "phase_one", "rows_phase_one", "smallest_normal_eigenvalue"]
@@ -31,29 +32,6 @@ _LP_OPTIONS = {  # the certificate is checked afterwards, so the LP need not be 
     "print_problem": False,
     "piqp": {"eps_abs": 1e-7, "eps_rel": 1e-7, "verbose": False},
 }
-
-
-def _constraint_matrix(
-    spans: np.ndarray,
-    basis_t: np.ndarray,
-    target: np.ndarray,
-    directions: np.ndarray,
-    scales: np.ndarray,
-    n_interior: int,
-    p: int,
-) -> tuple[sp.csr_matrix, np.ndarray]:
-    """Rows s_i d_i^T (B_I(u_j) X - target_j), as A x - c with x the internal control points by axis."""
-    dim, m = directions.shape[1], len(spans)
-    # Row i holds, for every axis c and basis a, column c (N - 1) + (span - p + a - 1) when that control
-    # point is internal: built row by row in increasing column order (CSR), without sorting.
-    index = (spans - p - 1)[:, None] + np.arange(p + 1)  # (m, p + 1)
-    columns = (np.arange(dim)[None, :, None] * n_interior + index[:, None, :]).reshape(m, dim * (p + 1))
-    values = (directions[:, :, None] * (basis_t.T * scales[:, None])[:, None, :]).reshape(m, dim * (p + 1))
-    keep = np.tile((index >= 0) & (index < n_interior), (1, dim))
-    indptr = np.r_[0, np.cumsum(keep.sum(axis=1))]
-    matrix = sp.csr_matrix((values[keep], columns[keep], indptr), shape=(m, dim * n_interior))
-    offset = scales * np.einsum("jc,jc->j", directions, target)
-    return matrix, offset
 
 
 def feasible_radius(smallest_eigenvalue: float, weights: np.ndarray, constraints: SampleConstraints, dim: int) -> float:
@@ -128,7 +106,7 @@ def rows_phase_one(
     first, last = spans - p == 0, spans == n_control_points - 1
     target[first] -= basis_t[0, first, None] * points[0]
     target[last] -= basis_t[p, last, None] * points[-1]
-    matrix, offset = _constraint_matrix(spans, basis_t, target, directions, scales, n_control_points - 2, p)
+    matrix, offset = constraint_matrix(spans, basis_t, target, directions, scales, n_control_points - 2, p)
     tau, used = phase_one(matrix, offset, radius, center[1:-1].T.ravel())
     return tau, None if used is None else tuple(r[used] for r in rows)
 
@@ -181,7 +159,7 @@ def _phase_one_piqp(
     # A vanishing proximal term: PIQP often runs a pure LP to its iteration limit, a strictly convex
     # QP it solves; the certificate is checked afterwards whatever produced it.
     h_lp = sp.identity(n_x + 1, format="csc") * _PHASE_ONE_REGULARIZATION
-    a_casadi, h_casadi = _to_casadi(a_lp), _to_casadi(h_lp)
+    a_casadi, h_casadi = to_casadi(a_lp), to_casadi(h_lp)
     gradient = np.zeros(n_x + 1)
     gradient[-1] = 1.0
     inf = np.full(n_rows, np.inf)
@@ -224,10 +202,3 @@ def _phase_one_highs(
         return None
     marginals = -np.asarray(result.ineqlin.marginals)  # >= 0 for a minimization
     return float(result.x[-1]), np.maximum(marginals[:n_rows], 0.0), np.maximum(marginals[n_rows:], 0.0)
-
-
-def _to_casadi(matrix: sp.spmatrix) -> casadi.DM:
-    matrix = sp.csc_matrix(matrix)
-    matrix.sort_indices()
-    sparsity = casadi.Sparsity(matrix.shape[0], matrix.shape[1], matrix.indptr.tolist(), matrix.indices.tolist())
-    return casadi.DM(sparsity, matrix.data.tolist())
