@@ -42,7 +42,9 @@ from app.lsl import LiveLink
 from app.recordings import NotFoundError, Recording, RecordingStore
 from app.results import ORIGINS, ByteCache, ResultStore
 from app.robot import ExportConfig, Placement, RobotTrajectory
-from app.robot.trajectory import TimedPath, check_export_size, joint_path, path_bytes, timed_path
+from app.robot.export_size import check_export_size
+from app.robot.placed_path import joint_path, path_bytes
+from app.robot.timed_path import TimedPath, timed_path
 from app.selection import SharedSelection
 from app.semg import Calibration, CalibrationResult, calibrate, semg_stiffness_for_demonstration
 from app.splines import Demonstration, OptimizationConfig, OptimizationResult, TrajectoryOptimizer

@@ -35,8 +35,8 @@ from app.robot.franka import (  # noqa: E402
     robot_limits,
 )
 from app.robot.kinematics import demonstration_joints  # noqa: E402
+from app.robot.placed_path import joint_path, shared_collision_checker  # noqa: E402
 from app.robot.robot_sim import RobotSim  # noqa: E402
-from app.robot.trajectory import _collision_checker, joint_path  # noqa: E402
 from app.splines import optimize_demonstration  # noqa: E402
 from tests.paths import random_demonstration  # noqa: E402
 
@@ -50,7 +50,7 @@ def _mrad(values) -> str:
 def collisions(model: PandaModel, result) -> None:
     print("\nCollision check of an export (the Panda with itself and the table z = 0)")
     path = joint_path(result, ExportConfig().placement, model=model)
-    checker = _collision_checker(model)
+    checker = shared_collision_checker(model)
     start = time.perf_counter()
     checker.first_collision(path.ik.q)
     check = time.perf_counter() - start

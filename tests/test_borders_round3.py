@@ -13,7 +13,7 @@ import pytest
 from fastapi.testclient import TestClient
 from support import free_port, own_client
 
-import app.robot.trajectory as trajectory_module
+import app.robot.placed_path as placed_path_module
 from app.api import create_app
 from app.cli import main
 from app.errors import InvalidParameterError
@@ -81,7 +81,7 @@ def no_ik(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("the export ran the inverse kinematics before refusing its size")
 
-    return lambda: monkeypatch.setattr(trajectory_module, "follow_path", refuse)
+    return lambda: monkeypatch.setattr(placed_path_module, "follow_path", refuse)
 
 
 def _refused_422(response, *needles: str) -> str:

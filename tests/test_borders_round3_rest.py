@@ -16,7 +16,8 @@ from fastapi.testclient import TestClient
 from support import RECORDINGS, StudioProcess, multipart, own_client, plain_demo, wait_for
 from test_borders_round3 import _memory_budget
 
-import app.robot.trajectory as trajectory_module
+import app.robot.placed_path as placed_path_module
+import app.robot.timed_path as timed_module
 import app.studio as studio_module
 from app.api import create_app
 from app.cli import main
@@ -50,13 +51,13 @@ def recording(client) -> str:
 def ik_calls(monkeypatch):
     """How often the inverse kinematics ran (every export's costly part)."""
     calls = []
-    real = trajectory_module.follow_path
+    real = placed_path_module.follow_path
 
     def counted(*args, **kwargs):
         calls.append(len(args[1]))
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(trajectory_module, "follow_path", counted)
+    monkeypatch.setattr(placed_path_module, "follow_path", counted)
     return calls
 
 
@@ -116,11 +117,11 @@ def test_a_large_csv_export_is_written_a_block_at_a_time(client, studio, recordi
     """An export larger than what is kept whole goes out in blocks of rows: no sampling of more rows at once,
     and the file equals the one written whole; at most LARGE_EXPORTS of them are written at once."""
     monkeypatch.setattr(studio_module, "EXPORT_KEPT_BYTES", 10_000)
-    monkeypatch.setattr(trajectory_module, "BLOCK_ROWS", 500)
+    monkeypatch.setattr(timed_module, "BLOCK_ROWS", 500)
     sizes = []
-    real = trajectory_module._sample
-    monkeypatch.setattr(trajectory_module, "CHECK_BLOCK", 497)  # the limit check's blocks: 497 + the 3 of a jerk
-    monkeypatch.setattr(trajectory_module, "_sample", lambda path, law, t: sizes.append(len(t)) or real(path, law, t))
+    real = timed_module.sample_path
+    monkeypatch.setattr(timed_module, "CHECK_BLOCK", 497)  # the limit check's blocks: 497 + the 3 of a jerk
+    monkeypatch.setattr(timed_module, "sample_path", lambda path, law, t: sizes.append(len(t)) or real(path, law, t))
     result = client.post(f"/api/recordings/{recording}/optimize", json={"constraint": "ball"}).json()["result_id"]
     response = client.get(f"/api/recordings/{recording}/trajectory.csv", params={"result": result, "rate": 250})
     assert response.status_code == 200 and response.headers["X-Result-Id"] == result
@@ -146,12 +147,12 @@ def test_the_limit_check_is_computed_a_block_at_a_time_with_the_same_ratios(stud
     97 samples it gives exactly the ratios of one block, and never holds more samples."""
     stored = studio.optimize(recording, OptimizationConfig(constraint="ball"))
     timed = studio.timed(stored, studio._export_config(stored, None))
-    whole = trajectory_module._check(timed.path, timed.law, 1000.0)
+    whole = timed_module._check(timed.path, timed.law, 1000.0)
     sizes = []
-    real = trajectory_module.sampled_ratios
-    monkeypatch.setattr(trajectory_module, "sampled_ratios", lambda t, *a: sizes.append(len(t)) or real(t, *a))
-    monkeypatch.setattr(trajectory_module, "CHECK_BLOCK", 97)
-    blocks = trajectory_module._check(timed.path, timed.law, 1000.0)
+    real = timed_module.sampled_ratios
+    monkeypatch.setattr(timed_module, "sampled_ratios", lambda t, *a: sizes.append(len(t)) or real(t, *a))
+    monkeypatch.setattr(timed_module, "CHECK_BLOCK", 97)
+    blocks = timed_module._check(timed.path, timed.law, 1000.0)
     assert blocks.values == whole.values and np.array_equal(blocks.per_joint, whole.per_joint)
     assert max(sizes) == 100 and sum(sizes) > 20_000
 
@@ -225,8 +226,8 @@ def test_optimize_answers_before_any_inverse_kinematics(client, recording, ik_ca
 def test_the_robot_part_is_computed_once_per_result_whatever_the_rate(client, recording, ik_calls, monkeypatch):
     """CSV at three rates, MCAP, the report, and a second time law: one IK; one time law table per law."""
     laws = []
-    real = trajectory_module._time_law
-    monkeypatch.setattr(trajectory_module, "_time_law", lambda *a: laws.append(a[1].time_law) or real(*a))
+    real = timed_module._time_law
+    monkeypatch.setattr(timed_module, "_time_law", lambda *a: laws.append(a[1].time_law) or real(*a))
     result = client.post(f"/api/recordings/{recording}/optimize", json={"constraint": "ball"}).json()["result_id"]
     for rate in (20, 50, 200):
         csv = client.get(f"/api/recordings/{recording}/trajectory.csv", params={"result": result, "rate": rate})

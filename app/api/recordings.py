@@ -12,7 +12,7 @@ from app.api.schema import HTTP_DEFAULT_BUDGET_S, OptimizeRequest
 from app.api.trajectories import ExportQuery, export_headers, make_export
 from app.api.uploads import read_upload
 from app.robot import ExportConfig, Placement
-from app.robot.trajectory import check_export_size
+from app.robot.export_size import check_export_size
 from app.selection import result_file_name
 from app.splines import OptimizationConfig
 

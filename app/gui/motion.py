@@ -32,10 +32,9 @@ _HOST = re.compile(r"[A-Za-z0-9][A-Za-z0-9.\-:]{0,252}")  # a host name, an IPv4
 
 def robot_run(result, which: str, placement, host: str):
     """A worker's job: the raw demonstration or the scaled export through libfranka (app.robot.franka)."""
-    from app.robot import ExportConfig, robot_trajectory
+    from app.robot import ExportConfig, robot_trajectory, shared_model
     from app.robot.franka import execute_on_robot, execute_samples_on_robot, robot_limits
     from app.robot.kinematics import demonstration_joints
-    from app.robot.trajectory import shared_model
 
     model = shared_model()
     if which == "raw":

@@ -14,9 +14,9 @@ import numpy as np
 from app.errors import TeachingError
 from app.gui import requests as ask
 from app.gui.worker import Outcome
+from app.robot import shared_model
 from app.robot.placement import Placement
 from app.robot.reach import first_unreachable_sample
-from app.robot.trajectory import shared_model
 
 __all__ = ["Placing", "demo_reach", "yaw_of"]
 

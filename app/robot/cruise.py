@@ -55,7 +55,7 @@ def slowdowns(path, law: TimeLaw, speed: float, limits: PandaLimits = PANDA_LIMI
     """The cruise's slowdowns of a constant-speed law, each with the limit that binds there.
 
     Args:
-        path: the timed path (app.robot.trajectory's _Path: points, angular_rate, q_spline).
+        path: the timed path (app.robot.placed_path.PlacedPath: points, angular_rate, q_spline).
         law: the constant-speed law (before an export rate's stretch of less than a period).
         speed: the speed asked [m/s].
         limits: the limits the law keeps.
