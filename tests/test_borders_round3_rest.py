@@ -89,13 +89,15 @@ def test_an_irregular_stream_faster_than_an_semg_rate_is_refused_with_a_warning(
     """Timestamps 1 us apart (1 MHz) on an irregular stream: its samples are not used and the status says
     why, instead of an exception in the reader thread."""
     from app.lsl.inlet import LiveSemg
+    from app.lsl.screening import RateEstimate
 
     live = LiveSemg.__new__(LiveSemg)  # the rate check alone, without a stream
     live.config = LiveConfig(rate_estimate_s=1e-4)
     live.stream = types.SimpleNamespace(name="fast")
     live._pylsl = types.SimpleNamespace(local_clock=lambda: 1.0)
     live._lock = threading.Lock()
-    live._pending_x, live._pending_t, live._rate = [], [], None
+    live._rate = None
+    live._rate_estimate = RateEstimate("fast", live.config.rate_estimate_s, live.config.min_rate_hz)
     t = np.arange(500) * 1e-6
     x, kept = live._measure_rate(np.zeros((500, 2)), t)
     assert len(kept) == 0 and live._rate is None

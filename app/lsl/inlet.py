@@ -28,11 +28,11 @@ from app.lsl.discovery import StreamDescription, StreamSelector, resolve
 from app.lsl.errors import StreamError, StreamFormatError, StreamLostError
 from app.lsl.ring import SampleRing, SemgSegment
 from app.lsl.scope import lsl
+from app.lsl.screening import RateEstimate, screen_chunk
 from app.lsl.status import Gap, LiveStatus
 from app.semg import Calibration, EmgChain, EmgChainConfig
 from app.semg import stiffness_at as resample_stiffness
 from app.semg.calibration import stiffness as stiffness_eq1
-from app.semg.filters import MAX_SEMG_RATE_HZ
 
 __all__ = ["LiveSemg", "StiffnessListener"]
 
@@ -94,8 +94,7 @@ class LiveSemg:
         self._env_last: float | None = None
         self._arrival_last = pylsl.local_clock()
         self._time_correction: float | None = None
-        self._pending_t: list[np.ndarray] = []
-        self._pending_x: list[np.ndarray] = []
+        self._rate_estimate = RateEstimate(stream.name, self.config.rate_estimate_s, self.config.min_rate_hz)
         self._rate: float | None = stream.rate_hz if stream.rate_hz > 0 else None
         self._chain: EmgChain | None = None
         self._ring: SampleRing | None = None
@@ -321,27 +320,10 @@ class LiveSemg:
             self._arrival_last = self._pylsl.local_clock()
 
     def _ingest(self, x: np.ndarray, t: np.ndarray) -> None:
-        x = x[:, self._picks].astype(float)
-        notes = []
-        finite = np.isfinite(x).all(axis=1)
-        if not finite.all():
-            bad_row = int(np.argmax(~finite))
-            bad_channel = self._picks[int(np.argmax(~np.isfinite(x[bad_row])))] + 1
-            notes.append(
-                f"stream {self.stream.name!r} sent non-finite samples (NaN or inf, first on channel {bad_channel} "
-                f"at t = {t[bad_row]:.3f} s); {int((~finite).sum())} sample(s) dropped and recorded as a gap"
-            )
-            self._dropped += int((~finite).sum())
-            x, t = x[finite], t[finite]
         last = self._t_last if self._t_last is not None else -np.inf
-        increasing = t > np.maximum.accumulate(np.r_[last, t[:-1]])
-        if not increasing.all():
-            notes.append(
-                f"stream {self.stream.name!r} sent {int((~increasing).sum())} sample(s) with timestamps not after "
-                "the previous ones; they were dropped"
-            )
-            self._dropped += int((~increasing).sum())
-            x, t = x[increasing], t[increasing]
+        screened = screen_chunk(x, t, last, self._picks, self.stream.name)
+        x, t, notes = screened.x, screened.t, list(screened.notes)
+        self._dropped += screened.dropped
         if self._rate is None:
             x, t = self._measure_rate(x, t)
         if len(t) == 0:
@@ -379,32 +361,12 @@ class LiveSemg:
 
     def _measure_rate(self, x: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Irregular streams: hold samples until their timestamps span ``rate_estimate_s``, then fix the rate."""
-        self._pending_x.append(x)
-        self._pending_t.append(t)
-        t_all = np.concatenate(self._pending_t)
-        if len(t_all) < 3 or t_all[-1] - t_all[0] < self.config.rate_estimate_s:
-            return x[:0], t[:0]
-        step = float(np.median(np.diff(t_all)))
-        rate = 1.0 / step if step > 0 else np.inf
-        if not self.config.min_rate_hz <= rate <= MAX_SEMG_RATE_HZ:  # the chain's range, checked here
-            self._pending_t.clear()
-            self._pending_x.clear()
-            where = (
-                f"below the {self.config.min_rate_hz:g} Hz the sEMG chain needs"
-                if rate < self.config.min_rate_hz
-                else f"above the {MAX_SEMG_RATE_HZ:g} Hz an sEMG rate may have (are its timestamps in seconds?)"
-            )
+        x, t, rate, warning = self._rate_estimate.add(x, t)
+        if warning is not None:
             with self._lock:
-                self._warning_at = self._pylsl.local_clock()
-                self._warning = (
-                    f"stream {self.stream.name!r} sends samples at about {rate:.6g} Hz (irregular rate), {where}; "
-                    "its samples are not used"
-                )
-            return x[:0], t[:0]
-        with self._lock:
-            self._rate = rate
-            self._start_chain(rate)
-        x_all = np.concatenate(self._pending_x)
-        self._pending_t.clear()
-        self._pending_x.clear()
-        return x_all, t_all
+                self._warning, self._warning_at = warning, self._pylsl.local_clock()
+        if rate is not None:
+            with self._lock:
+                self._rate = rate
+                self._start_chain(rate)
+        return x, t
