@@ -18,7 +18,9 @@ from test_borders_round3 import _memory_budget
 
 import app.robot.placed_path as placed_path_module
 import app.robot.timed_path as timed_module
-import app.studio as studio_module
+import app.studio.admission as admission_module
+import app.studio.exports as exports_module
+import app.studio.parser as parser_module
 from app.api import create_app
 from app.cli import main
 from app.errors import BusyError, InvalidParameterError
@@ -118,7 +120,7 @@ def test_the_semg_rate_option_shows_and_checks_its_range(capsys):
 def test_a_large_csv_export_is_written_a_block_at_a_time(client, studio, recording, monkeypatch):
     """An export larger than what is kept whole goes out in blocks of rows: no sampling of more rows at once,
     and the file equals the one written whole; at most LARGE_EXPORTS of them are written at once."""
-    monkeypatch.setattr(studio_module, "EXPORT_KEPT_BYTES", 10_000)
+    monkeypatch.setattr(exports_module, "EXPORT_KEPT_BYTES", 10_000)
     monkeypatch.setattr(timed_module, "BLOCK_ROWS", 500)
     sizes = []
     real = timed_module.sample_path
@@ -135,13 +137,13 @@ def test_a_large_csv_export_is_written_a_block_at_a_time(client, studio, recordi
     from app.io import trajectory_csv
 
     assert response.text == trajectory_csv(whole.trajectory(250.0).columns)
-    taken = [studio._large_exports.acquire(blocking=False) for _ in range(studio_module.LARGE_EXPORTS)]
+    taken = [studio.exports.large._places.acquire(blocking=False) for _ in range(admission_module.LARGE_EXPORTS)]
     try:  # as many large exports as may be written at once are being written: the next one waits its turn
         busy = client.get(f"/api/recordings/{recording}/trajectory.csv", params={"result": result, "rate": 200})
         assert all(taken) and busy.status_code == 503 and "Retry-After" in busy.headers
     finally:
         for _ in taken:
-            studio._large_exports.release()
+            studio.exports.large._places.release()
 
 
 def test_the_limit_check_is_computed_a_block_at_a_time_with_the_same_ratios(studio, recording, monkeypatch):
@@ -203,12 +205,12 @@ def test_the_mcap_messages_are_mcap_ros2s_own_bytes(rows):
 
 def test_every_export_cache_is_bounded_in_bytes(studio, monkeypatch):
     """CSV files at many rates: what is kept stays within the byte bound, the oldest go first."""
-    monkeypatch.setattr(studio._files, "max_bytes", 600_000)
+    monkeypatch.setattr(studio.exports.files, "max_bytes", 600_000)
     entry = studio.add_recording(plain_demo())
     stored = studio.optimize(entry.id, OptimizationConfig(constraint="ball"))
     sizes = [len(studio.trajectory_csv(entry.id, rate, result_id=stored.result_id)) for rate in range(20, 140, 10)]
-    assert sum(sizes) > 2 * 600_000 and studio._files.size_bytes <= 600_000
-    assert studio._timed.size_bytes < 1_000_000 and studio._paths.size_bytes < 2_000_000
+    assert sum(sizes) > 2 * 600_000 and studio.exports.files.size_bytes <= 600_000
+    assert studio.exports.timed_paths.size_bytes < 1_000_000 and studio.exports.paths.size_bytes < 2_000_000
 
 
 # 3. An optimization answers as soon as the spline is solved -------------------------------------------
@@ -250,7 +252,7 @@ def test_an_export_waits_in_the_optimizations_admission(client, studio, recordin
     done = client.get(f"/api/recordings/{recording}/trajectory.csv", params={"result": result})
     assert done.status_code == 200
     taken = 0
-    while studio._admitted.acquire(blocking=False):
+    while studio.admission._admitted.acquire(blocking=False):
         taken += 1
     try:
         busy = client.get(
@@ -261,7 +263,7 @@ def test_an_export_waits_in_the_optimizations_admission(client, studio, recordin
         assert again.status_code == 200
     finally:
         for _ in range(taken):
-            studio._admitted.release()
+            studio.admission._admitted.release()
 
 
 # 4. A result lives as long as someone may ask for it ---------------------------------------------------
@@ -389,8 +391,10 @@ def test_discoveries_at_once_are_limited(studio, monkeypatch):
 def test_a_calibration_file_is_parsed_like_an_upload(studio, monkeypatch):
     """The calibration's parse goes through the same path as uploads (a child process for a large file)."""
     parsed = []
-    real = studio_module._parse
-    monkeypatch.setattr(studio_module, "_parse", lambda parse, text: parsed.append(len(text)) or real(parse, text))
+    real = parser_module.parse_in_child
+    monkeypatch.setattr(
+        parser_module, "parse_in_child", lambda parse, text: parsed.append(len(text)) or real(parse, text)
+    )
     text = (RECORDINGS / "mvc_calibration_synthetic_semg.csv").read_text()
     studio.set_calibration_from_semg(text, persist=False)
     assert parsed == [len(text)]
