@@ -2,7 +2,7 @@
 
 import sys
 
-from app.server import main
+from app.cli.serve import main
 
 if __name__ == "__main__":
     sys.exit(main())

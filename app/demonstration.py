@@ -13,6 +13,7 @@ from typing import Protocol
 import numpy as np
 
 from app.errors import DemonstrationError
+from app.tolerance_map import tolerance_from_stiffness
 
 __all__ = ["MAX_COORDINATE_M", "Demonstration", "ToleranceLimits"]
 
@@ -155,8 +156,6 @@ class Demonstration:
 
     def position_tolerance(self, config: ToleranceLimits) -> np.ndarray:
         """rho_j [m]: the given tolerance column, else mapped from stiffness (eq. 3)."""
-        from app.splines.constraints import tolerance_from_stiffness  # the splines package imports this module
-
         if self.stiffness is None and self.tolerance is not None:
             return self.tolerance
         if self.stiffness is None and self.tolerance is None and self.axis_tolerance is not None:

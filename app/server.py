@@ -1,11 +1,12 @@
 """Start the studio: the FastAPI app under uvicorn and the viser scene, in one process.
 
-Both bind to 127.0.0.1 unless told otherwise; binding elsewhere prints a warning, because the
-studio has no authentication. Both answer only requests addressed to the studio and accept
-changes only from its own pages (app/security.py). The bundled sample demonstration, its sEMG
-calibration and an optimized spline are loaded at start, so a new user sees a tube and a spline at
-once. What users record goes to their own folder (``--recordings``, by default outside the
-checkout); the bundled samples are read-only.
+Its command line (``python server.py --help``, ``python -m app serve``) is app.cli.serve; :func:`run`
+starts what the parsed options ask for. Both bind to 127.0.0.1 unless told otherwise; binding
+elsewhere prints a warning, because the studio has no authentication. Both answer only requests
+addressed to the studio and accept changes only from its own pages (app/security.py). The bundled
+sample demonstration, its sEMG calibration and an optimized spline are loaded at start, so a new
+user sees a tube and a spline at once. What users record goes to their own folder
+(``--recordings``, by default outside the checkout); the bundled samples are read-only.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ SAMPLES = ROOT / "recordings"
 SAMPLE = "obstacle_course_synthetic"
 SAMPLE_CALIBRATION = "mvc_calibration_synthetic_semg.csv"
 
-__all__ = ["build_parser", "default_recordings_folder", "main", "parse_args"]
+__all__ = ["SAMPLES", "default_recordings_folder", "run"]
 
 
 def default_recordings_folder() -> Path:
@@ -33,82 +34,12 @@ def default_recordings_folder() -> Path:
     return data / "emg-teaching-studio" / "recordings"
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The server's options (``python server.py --help``, ``python -m app serve --help``)."""
-    from app.cli.options import PORT, OneLineParser, add_parameter_option
+def run(args: argparse.Namespace) -> int:
+    """Start the studio as the parsed options of app.cli.serve ask; returns the exit status when it stops.
 
-    parser = OneLineParser(prog="python server.py", description="Start the teaching studio.")
-    parser.add_argument("--host", default="127.0.0.1", help="address to bind both servers to (127.0.0.1)")
-    add_parameter_option(parser, PORT, "HTTP port of the page and API", metavar="PORT", default=8000)
-    add_parameter_option(
-        parser, PORT, "port of the 3D scene", metavar="PORT", dest="viser_port", default=8080, flag="--viser-port"
-    )
-    parser.add_argument(
-        "--recordings",
-        default=str(default_recordings_folder()),
-        help=f"folder of your recordings and calibration ({default_recordings_folder()})",
-    )
-    parser.add_argument(
-        "--samples", default=str(SAMPLES), help="folder of the bundled, read-only samples (the project's recordings/)"
-    )
-    parser.add_argument("--no-samples", action="store_true", help="do not list the bundled samples")
-    parser.add_argument(
-        "--shared-files",
-        action="store_true",
-        help="write recordings readable by other users too (default: owner only; they are biometric data)",
-    )
-    parser.add_argument("--no-gui", action="store_true", help="serve the API and page without the 3D scene")
-    parser.add_argument(
-        "--lsl-scope",
-        default="machine",
-        metavar="SCOPE",
-        help="where live sEMG streams (LSL) are discovered: machine (default: this computer only), link, site, "
-        "organization, global, or the path of an lsl_api.cfg",
-    )
-    return parser
-
-
-def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    return build_parser().parse_args(argv)
-
-
-def _check_ports(args: argparse.Namespace) -> str | None:
-    for name, port in (("--port", args.port), ("--viser-port", args.viser_port)):
-        if not 1 <= port <= 65535:
-            return f"{name} must be a port number in 1-65535, got {port}"
-    if args.port == args.viser_port:
-        return "--port and --viser-port must differ"
-    return None
-
-
-def _warn_unused(argv: list[str], args: argparse.Namespace) -> None:
-    """Warn of the options that change nothing here: the scene's port without a scene, the samples' folder
-    without the samples."""
-    from app.cli.options import warn_no_effect
-
-    def given(flag: str) -> bool:
-        return any(a == flag or a.startswith(flag + "=") for a in argv)
-
-    if args.no_gui and given("--viser-port"):
-        warn_no_effect(f"--viser-port {args.viser_port}", "--no-gui starts no 3D scene", "leave out --no-gui")
-    if args.no_samples and given("--samples"):
-        warn_no_effect(f"--samples {args.samples}", "--no-samples lists no samples", "leave out --no-samples")
-
-
-def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    args = parse_args(argv)
-    _warn_unused(argv, args)
-    if args.host not in ("127.0.0.1", "localhost", "::1"):
-        print(
-            f"warning: binding to {args.host}: anyone who can reach this address can use the studio "
-            "and read and write its recordings (there is no authentication)",
-            file=sys.stderr,
-        )
-    problem = _check_ports(args)
-    if problem:
-        print(f"error: {problem}", file=sys.stderr)
-        return 2
+    Args:
+        args: host, port, viser_port, recordings, samples, no_samples, shared_files, no_gui, lsl_scope.
+    """
     from app.lsl import StreamScopeError, set_scope
 
     try:

@@ -7,7 +7,7 @@ import sys
 import time
 
 import app.io.atomic as atomic
-from app.server import main
+from app.cli.serve import main
 
 
 def _slow_write(handle, text: str) -> None:

@@ -129,7 +129,7 @@ class StudioProcess:
         gui: start the 3D scene too.
         args: more command-line arguments.
         env: more environment variables.
-        script: run this Python file instead of server.py (it must call app.server.main).
+        script: run this Python file instead of server.py (it must call app.cli.serve.main).
 
     Attributes:
         output: the server's output lines so far (read continuously, so a chatty server never

@@ -598,7 +598,7 @@ def test_semg_stream_refuses_a_slow_file_and_an_absurd_rate(tmp_path, capsys):
 
 def test_server_options_without_effect_say_so(capsys):
     """--viser-port with --no-gui, --samples with --no-samples: a warning each, not silence."""
-    from app.server import _warn_unused, parse_args
+    from app.cli.serve import _warn_unused, parse_args
 
     argv = ["--no-gui", "--viser-port", "9000", "--no-samples", "--samples", "/tmp"]
     _warn_unused(argv, parse_args(argv))

@@ -237,7 +237,7 @@ def test_stream_rate_check_of_the_library():
 
 
 def _parsers():
-    from app.server import build_parser as server_parser
+    from app.cli.serve import build_parser as server_parser
 
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     return {**{name: p for name, p in sub.choices.items() if name != "serve"}, "serve": server_parser()}

@@ -131,7 +131,7 @@ def test_concurrent_clients_optimize_and_download_without_errors(tmp_path):
 
 def test_binding_elsewhere_warns_and_defaults_are_loopback():
     """The servers bind to 127.0.0.1 by default; another address prints a warning."""
-    from app.server import parse_args
+    from app.cli.serve import parse_args
 
     assert parse_args([]).host == "127.0.0.1"
     proc = subprocess.run(

@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["serve"]:  # the server parses its own options (and its own --help)
-        from app.server import main as serve_main
+        from app.cli.serve import main as serve_main
 
         return serve_main(argv[1:])
     args = build_parser().parse_args(argv)

@@ -16,7 +16,7 @@ from app.gui import requests as ask
 from app.gui.worker import Outcome
 from app.robot import shared_model
 from app.robot.placement import Placement
-from app.robot.reach import first_unreachable_sample
+from app.robot.reach import first_unreachable_sample, samples_out_of_reach
 
 __all__ = ["Placing", "demo_reach", "yaw_of"]
 
@@ -39,8 +39,7 @@ def _optimized_reach(result, placement: Placement) -> int:
     columns = result.sample()
     positions = np.c_[columns["x"], columns["y"], columns["z"]]
     quaternions = np.c_[columns["qw"], columns["qx"], columns["qy"], columns["qz"]] if "qw" in columns else None
-    first = first_unreachable_sample(shared_model(), positions, quaternions, placement)
-    return 0 if first is None else len(positions) - first
+    return samples_out_of_reach(shared_model(), positions, quaternions, placement)
 
 
 class Placing:

@@ -16,7 +16,7 @@ from app.robot.ik import follow_path
 from app.robot.model import PANDA_HOME, PandaModel
 from app.robot.placement import Placement
 
-__all__ = ["MAX_REACH_POSES", "first_unreachable_sample"]
+__all__ = ["MAX_REACH_POSES", "first_unreachable_sample", "samples_out_of_reach"]
 
 MAX_REACH_POSES = 1500  # poses of the first pass (about 0.1 s); then the samples of one gap
 
@@ -54,3 +54,14 @@ def first_unreachable_sample(
     between = np.arange(grid[k - 1] + 1, grid[k] + 1)
     finer = follow_path(model, points[between], rotations[between], ik.q[k - 1])
     return int(between[finer.first_unreachable]) if finer.first_unreachable is not None else int(grid[k])
+
+
+def samples_out_of_reach(
+    model: PandaModel, positions: np.ndarray, quaternions: np.ndarray | None = None, placement: Placement | None = None
+) -> int:
+    """How many samples lie from the first one out of reach on (0 when the Panda reaches them all).
+
+    Args: as :func:`first_unreachable_sample`.
+    """
+    first = first_unreachable_sample(model, positions, quaternions, placement)
+    return 0 if first is None else len(positions) - first

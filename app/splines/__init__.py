@@ -12,7 +12,6 @@ from app.splines.constraints import (
     frames_from_tangents,
     never_moves,
     smooth_cylinder_frames,
-    tolerance_from_stiffness,
     violation_ratios,
 )
 from app.splines.minimal import MinimalResult, minimal_control_points
@@ -22,6 +21,7 @@ from app.splines.sampling import MAX_RATE_HZ, RATE, sample_times, sample_traject
 from app.splines.search import FitCache, SearchResult, minimum_control_points
 from app.splines.smoothing import SplineFitProblem, smoothing_spline
 from app.splines.solve import ConstrainedSolution, FeasibilityDecision, decide_feasibility, solve_constrained
+from app.tolerance_map import tolerance_from_stiffness
 
 __all__ = [
     "MAX_RATE_HZ",

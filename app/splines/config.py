@@ -8,7 +8,8 @@ import numpy as np
 
 from app.errors import InvalidParameterError
 from app.parameters import check_bounds, from_mapping, parameter
-from app.splines.constraints import ConstraintType, check_tolerance_limits, constraint_type
+from app.splines.constraints import ConstraintType, constraint_type
+from app.tolerance_map import check_tolerance_limits
 
 __all__ = ["OptimizationConfig"]
 

@@ -28,13 +28,13 @@ from app.splines.constraints import (
     SampleConstraints,
     cylinder_frames,
     smooth_cylinder_frames,
-    tolerance_from_stiffness,
 )
 from app.splines.minimal import minimal_control_points
 from app.splines.orientation import mean_quaternion, rotation_vectors
 from app.splines.result import OptimizationResult, OrientationSpline, SplineResult
 from app.splines.search import FitCache, fit_key, minimum_control_points
 from app.splines.solve import solve_constrained
+from app.tolerance_map import tolerance_from_stiffness
 
 __all__ = ["TrajectoryOptimizer", "optimize_demonstration"]
 
