@@ -208,7 +208,7 @@ def test_every_export_cache_is_bounded_in_bytes(studio, monkeypatch):
     monkeypatch.setattr(studio.exports.files, "max_bytes", 600_000)
     entry = studio.add_recording(plain_demo())
     stored = studio.optimize(entry.id, OptimizationConfig(constraint="ball"))
-    sizes = [len(studio.trajectory_csv(entry.id, rate, result_id=stored.result_id)) for rate in range(20, 140, 10)]
+    sizes = [len(studio.export(entry.id, stored.result_id, "csv", rate).content()) for rate in range(20, 140, 10)]
     assert sum(sizes) > 2 * 600_000 and studio.exports.files.size_bytes <= 600_000
     assert studio.exports.timed_paths.size_bytes < 1_000_000 and studio.exports.paths.size_bytes < 2_000_000
 

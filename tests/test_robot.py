@@ -166,7 +166,31 @@ def test_scripted_teaching_is_reproducible_and_recorded_at_its_rate(model):
     b = scripted_teaching("obstacle-course", duration=40.0, seed=3, model=model)
     np.testing.assert_array_equal(a.demonstration.position, b.demonstration.position)
     np.testing.assert_allclose(np.diff(a.demonstration.t), 0.01, atol=1e-9)
+    assert np.array_equal(a.demonstration.t, np.arange(a.demonstration.n_samples) / 100.0)
     assert np.max(np.linalg.norm(a.demonstration.position - a.hand_path, axis=1)) < 0.015
+
+
+@pytest.mark.parametrize("rate_hz", [100.0, 30.0])
+def test_a_long_scripted_take_is_stamped_exactly_k_over_rate(rate_hz):
+    """Five minutes of 1 kHz physics steps: sample k is stamped exactly k / rate (no drift from summing 1 / rate)
+    and taken at the first step at or after k / rate, as the studio's take recorder does."""
+    from app.robot import Recorder
+
+    timestep, steps = 0.001, 300_000
+    recorder = Recorder(rate_hz)
+    taken = []
+    pose, rotation = np.zeros(3), np.eye(3)
+    for k in range(steps + 1):
+        t = k * timestep
+        if recorder.due(t):
+            recorder.add(pose, rotation, 0.5)
+            taken.append(t)
+    n = len(recorder.t)
+    expected = np.arange(n) / rate_hz
+    assert n == int(steps * timestep * rate_hz + 1e-6) + 1
+    assert np.array_equal(np.array(recorder.t), expected)
+    # the step that took sample k is the first at or after k / rate (within the 1e-9 s of rounding due allows)
+    assert np.all(np.array(taken) >= expected - 1e-9) and np.all(np.array(taken) - timestep < expected - 1e-9)
 
 
 def test_simulated_human_tremor_band_and_calmer_when_stiff():

@@ -56,10 +56,8 @@ class Exports:
             if report.get("limits_exceeded") and not request.confirmed and fmt != "json":
                 return report, None, None
             name = result_file_name(stored, _SUFFIX[fmt], rate if fmt != "json" else None, export)
-            if fmt == "csv":
-                body = studio.trajectory_csv(rec, rate, True, result_id, export).encode()
-            elif fmt == "mcap":
-                body = studio.trajectory_mcap(rec, rate, result_id, export)
+            if fmt in ("csv", "mcap"):
+                body = studio.export(rec, result_id, fmt, rate, export).content()
             else:
                 body = json.dumps(report, indent=2).encode()
             return report, name, body

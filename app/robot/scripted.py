@@ -27,7 +27,11 @@ __all__ = ["Recorder", "TeachingRun", "scripted_teaching"]
 
 @dataclass
 class Recorder:
-    """Samples the tool pose and the stiffness at a fixed rate (default 100 Hz)."""
+    """Samples the tool pose and the stiffness at a fixed rate (default 100 Hz).
+
+    Sample k is taken at the first physics step at or after k / rate and stamped k / rate (as the
+    studio's take recorder, app.gui.recorder), so the stamps are exact and never drift over a long take.
+    """
 
     rate_hz: float = 100.0
 
@@ -38,18 +42,18 @@ class Recorder:
 
     def clear(self) -> None:
         self.t, self.position, self.quaternion, self.stiffness = [], [], [], []
-        self._next = 0.0
 
     def due(self, t: float) -> bool:
-        return t + 1e-9 >= self._next
+        """Whether the next sample is due at simulated time t [s]."""
+        return t + 1e-9 >= len(self.t) / self.rate_hz
 
-    def add(self, t: float, position: np.ndarray, rotation: np.ndarray, stiffness: float) -> None:
+    def add(self, position: np.ndarray, rotation: np.ndarray, stiffness: float) -> None:
+        """Record the next sample (stamped k / rate)."""
         xyzw = Rotation.from_matrix(rotation).as_quat()
-        self.t.append(t)
+        self.t.append(len(self.t) / self.rate_hz)
         self.position.append(np.array(position))
         self.quaternion.append(xyzw[[3, 0, 1, 2]])
         self.stiffness.append(float(stiffness))
-        self._next += 1.0 / self.rate_hz
 
     def demonstration(self, with_orientation: bool = True) -> Demonstration:
         """The recording in the demonstration format (docs/formats.md)."""
@@ -113,7 +117,7 @@ def scripted_teaching(
         sim.hand.rotation = rotations[k]
         if recorder.due(t):
             p, R = sim.tool_pose()
-            recorder.add(t, p, R, plan.stiffness[k])
+            recorder.add(p, R, plan.stiffness[k])
             hand_path.append(plan.ideal[k])
         sim.step()
         peak = np.maximum(peak, np.abs(sim.last_torque))

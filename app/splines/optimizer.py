@@ -90,7 +90,7 @@ class TrajectoryOptimizer:
         orientation = None
         if demo.quaternion is not None:
             reference = mean_quaternion(demo.quaternion)
-            vectors = self._rotation_vectors(demo, reference)
+            vectors = rotation_vectors(demo.quaternion, reference)
             rho_rot = tolerance_from_stiffness(
                 demo.sigma(config), config.rho_min_rot, config.rho_max_rot, config.mapping_shape
             )
@@ -100,9 +100,6 @@ class TrajectoryOptimizer:
             )
             orientation = OrientationSpline(result, reference)
         return OptimizationResult(demo, config, position, orientation)
-
-    def _rotation_vectors(self, demo: Demonstration, reference: np.ndarray) -> np.ndarray:
-        return rotation_vectors(demo.quaternion, reference)
 
     def _channel(self, u, points, weights, rho, kind, config, deadline, unit, key=None) -> SplineResult:
         cache = self._cache(u, points, weights, key)

@@ -33,11 +33,11 @@ from app.io.semg import MissingRateError
 from app.lsl import LiveLink
 from app.recordings import NotFoundError, Recording, RecordingStore
 from app.results import ORIGINS, ResultStore
-from app.robot import ExportConfig, Placement, RobotTrajectory
+from app.robot import ExportConfig, Placement
 from app.robot.timed_path import TimedPath
 from app.selection import SharedSelection
 from app.semg import Calibration, CalibrationResult, semg_stiffness_for_demonstration
-from app.splines import Demonstration, OptimizationConfig, OptimizationResult, TrajectoryOptimizer
+from app.splines import Demonstration, OptimizationConfig, TrajectoryOptimizer
 from app.studio import parser
 from app.studio.admission import Admission
 from app.studio.calibration import CalibrationState
@@ -302,10 +302,6 @@ class Studio:
             raise NotFoundError(f"recording {recording_id!r} has not been optimized yet: optimize it first")
         return stored
 
-    def latest(self, recording_id: str) -> OptimizationResult:
-        """The latest optimization's trajectory."""
-        return self.result(recording_id).result
-
     # Placement and robot-ready exports ---------------------------------------------------------
 
     def placement(self, recording_id: str) -> Placement:
@@ -360,46 +356,7 @@ class Studio:
         """:meth:`export` of a result already looked up (a request looks its result up once)."""
         return self.exports.export(stored, self._export_config(stored, export, rate_hz=rate_hz), kind)
 
-    def trajectory(
-        self, recording_id: str, result_id: str | None = None, export: ExportConfig | None = None
-    ) -> RobotTrajectory:
-        """The robot-ready trajectory of an optimization (default the latest): placement, time law,
-        joints and limit ratios (app.robot.robot_trajectory), sampled at the export's rate.
-
-        Args:
-            export: how to export; default: the time law and speed of the optimization, at the
-                recording's current placement.
-        """
-        stored = self.result(recording_id, result_id)
-        config = self._export_config(stored, export)
-        return self.timed(stored, config).trajectory(config.rate_hz)
-
     def report(self, recording_id: str, result_id: str | None = None, export: ExportConfig | None = None) -> dict:
         """The optimization report with the export's keys (time_law, duration_s, limit_ratios, ...)."""
         rate = export.rate_hz if export is not None else None
         return self.export(recording_id, result_id, "report", rate, export).report
-
-    def trajectory_csv(
-        self,
-        recording_id: str,
-        rate_hz: float | None = None,
-        joints: bool = True,
-        result_id: str | None = None,
-        export: ExportConfig | None = None,
-    ) -> str:
-        """The trajectory CSV of an optimization (default the latest), at the timing's samples or a rate."""
-        if not joints:
-            stored = self.result(recording_id, result_id)
-            export = self._export_config(stored, export, joints=False)
-        made = self.export(recording_id, result_id, "csv", rate_hz, export)
-        return (made.body if made.body is not None else b"".join(made.chunks)).decode("ascii")
-
-    def trajectory_mcap(
-        self,
-        recording_id: str,
-        rate_hz: float | None = None,
-        result_id: str | None = None,
-        export: ExportConfig | None = None,
-    ) -> bytes:
-        """The trajectory as ROS 2 MCAP (JointTrajectory and Path) of an optimization (default the latest)."""
-        return self.export(recording_id, result_id, "mcap", rate_hz, export).body

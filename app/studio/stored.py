@@ -85,3 +85,7 @@ class Export:
     report: dict
     body: bytes | None
     chunks: Iterator[bytes] | None
+
+    def content(self) -> bytes:
+        """The whole file (a large CSV's blocks joined; use ``chunks`` to send it a block at a time)."""
+        return self.body if self.body is not None else b"".join(self.chunks)
