@@ -15,8 +15,9 @@ import numpy as np
 from app.errors import DemonstrationError
 from app.tolerance_map import tolerance_from_stiffness
 
-__all__ = ["MAX_COORDINATE_M", "Demonstration", "ToleranceLimits"]
+__all__ = ["DEMONSTRATION_RATE_HZ", "MAX_COORDINATE_M", "Demonstration", "ToleranceLimits"]
 
+DEMONSTRATION_RATE_HZ = 100.0  # the rate a take is recorded at (paper 000: 100 Hz) [Hz]
 MAX_COORDINATE_M = 100.0  # a robot cell is a few metres; larger coordinates are a unit mistake
 
 

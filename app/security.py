@@ -17,7 +17,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["LOOPBACK_NAMES", "OriginPolicy"]
+__all__ = ["LOOPBACK_NAMES", "PAGE_PORT", "SCENE_PORT", "OriginPolicy"]
+
+PAGE_PORT = 8000  # the default port of the page and the API
+SCENE_PORT = 8080  # the default port of the 3D scene (viser)
 
 _OWN_SITE = ("same-origin", "none")  # the studio's own page, or the user at the address bar
 

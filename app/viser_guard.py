@@ -20,7 +20,7 @@ import websockets.asyncio.server
 from websockets.datastructures import Headers
 from websockets.http11 import Response
 
-from app.security import OriginPolicy
+from app.security import SCENE_PORT, OriginPolicy
 
 __all__ = ["frame_ancestors", "guarded_viser_server"]
 
@@ -98,5 +98,5 @@ def guarded_viser_server(policy: OriginPolicy, **kwargs):
 
     # ViserServer binds its socket (calling serve) before its constructor returns; it prints its
     # own banner even when not verbose, which would give the user a second address to open.
-    with _guarded_serve(policy, int(kwargs.get("port", 8080))), contextlib.redirect_stdout(io.StringIO()):
+    with _guarded_serve(policy, int(kwargs.get("port", SCENE_PORT))), contextlib.redirect_stdout(io.StringIO()):
         return viser.ViserServer(**kwargs)

@@ -12,7 +12,7 @@ from app.api.uploads import read_upload
 from app.io.semg import MissingRateError
 from app.parameters import ParameterSpec, parse_number
 from app.recordings import NotFoundError
-from app.semg.filters import MAINS_HZ, MAX_SEMG_RATE_HZ
+from app.semg.filters import DEFAULT_MAINS_HZ, MAINS_HZ, MAX_SEMG_RATE_HZ
 
 __all__ = ["router"]
 
@@ -22,7 +22,7 @@ RATE = ParameterSpec(
     name="rate", default=None, help="sampling rate of a file without a t column", unit="Hz", low=0.0, low_open=True,
     high=MAX_SEMG_RATE_HZ,
 )  # fmt: skip
-MAINS = ParameterSpec(name="mains", default=50.0, help="mains frequency to notch", unit="Hz",
+MAINS = ParameterSpec(name="mains", default=DEFAULT_MAINS_HZ, help="mains frequency to notch", unit="Hz",
                       choices=tuple(f"{m:g}" for m in MAINS_HZ))  # fmt: skip
 
 
@@ -47,9 +47,9 @@ async def post_calibration(
 
 
 def _mains(text: str | None) -> float:
-    """The mains frequency of the form (50 when absent), or the message naming 50 | 60."""
+    """The mains frequency of the form (DEFAULT_MAINS_HZ when absent), or the message naming 50 | 60."""
     if text is None:
-        return 50.0
+        return DEFAULT_MAINS_HZ
     try:
         value = parse_number(text)
     except ValueError:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 
-from app.security import OriginPolicy
+from app.security import PAGE_PORT, OriginPolicy
 
 __all__ = ["API_PREFIX", "FRAME_HEADERS", "BodyLimit", "FrameGuard", "HostOriginGuard"]
 
@@ -68,7 +68,7 @@ class HostOriginGuard:
         if not self.policy.host_allowed(_header(scope, b"host")):
             if scope["type"] == "websocket":
                 return await send({"type": "websocket.close", "code": 1008})
-            port = (scope.get("server") or ("", 8000))[1]
+            port = (scope.get("server") or ("", PAGE_PORT))[1]
             return await _send_json(
                 send, 421, f"this studio answers only to its own address: open it at http://127.0.0.1:{port}/"
             )

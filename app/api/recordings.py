@@ -8,13 +8,14 @@ from fastapi import APIRouter, File, Form, Query, Request, UploadFile
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
-from app.api.schema import HTTP_DEFAULT_BUDGET_S, OptimizeRequest
+from app.api.schema import OptimizeRequest
 from app.api.trajectories import ExportQuery, export_headers, make_export
 from app.api.uploads import read_upload
 from app.robot import ExportConfig, Placement
 from app.robot.export_size import check_export_size
 from app.selection import result_file_name
 from app.splines import OptimizationConfig
+from app.splines.config import HTTP_TIME_BUDGET_S
 
 __all__ = ["router"]
 
@@ -78,7 +79,7 @@ async def optimize(
     studio = _studio(request)
     values = body.config_values() if body is not None else {}
     if values.get("time_budget_s") is None:
-        values["time_budget_s"] = HTTP_DEFAULT_BUDGET_S
+        values["time_budget_s"] = HTTP_TIME_BUDGET_S
     config = OptimizationConfig.from_mapping(values)
     export = ExportConfig.from_mapping({k: v for k, v in values.items() if k != "place"})
     place = Placement.from_value(values["place"]) if values.get("place") is not None else None

@@ -10,11 +10,9 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, create_model
 from app.parameters import ParameterSpec, specs
 from app.robot import ExportConfig
 from app.splines import OptimizationConfig
+from app.splines.config import HTTP_TIME_BUDGET_S, TIME_BUDGET_S
 
-__all__ = ["MAX_HTTP_BUDGET_S", "PLACE_DESCRIPTION", "OptimizeRequest", "checked_number", "request_model"]
-
-MAX_HTTP_BUDGET_S = 60.0  # an HTTP caller waits at most this long
-HTTP_DEFAULT_BUDGET_S = 30.0
+__all__ = ["PLACE_DESCRIPTION", "OptimizeRequest", "checked_number", "request_model"]
 
 
 class _Body(BaseModel):
@@ -82,8 +80,8 @@ OptimizeRequest = create_model(
         "OptimizeBody",
         OptimizationConfig,
         ExportConfig,
-        overrides={"time_budget_s": HTTP_DEFAULT_BUDGET_S},
-        highs={"time_budget_s": MAX_HTTP_BUDGET_S},  # an HTTP caller waits at most this long
+        overrides={"time_budget_s": HTTP_TIME_BUDGET_S},
+        highs={"time_budget_s": TIME_BUDGET_S},  # an HTTP caller waits at most this long
     ),
     place=(list[float] | dict[str, float | list[float]] | str | None, Field(None, description=PLACE_DESCRIPTION)),
 )

@@ -11,6 +11,7 @@ import numpy as np
 
 from app.cli.options import warn_no_effect
 from app.errors import InvalidParameterError
+from app.semg.filters import DEFAULT_MAINS_HZ
 
 if TYPE_CHECKING:
     from app.semg import CalibrationResult
@@ -58,7 +59,9 @@ def _connect(args: argparse.Namespace, calibration=None, listeners=()):
     use_scope(args)
     from app.lsl import LiveConfig, LiveSemg, StreamSelector, parse_channels
 
-    config = LiveConfig(channels=parse_channels(args.channels), mains_hz=float(getattr(args, "mains", 50.0)))
+    config = LiveConfig(
+        channels=parse_channels(args.channels), mains_hz=float(getattr(args, "mains", DEFAULT_MAINS_HZ))
+    )
     live = LiveSemg(StreamSelector.parse(args.stream), calibration, config, listeners)
     print(f"connected to {live.stream.label()} on {live.stream.hostname}", file=sys.stderr, flush=True)
     return live

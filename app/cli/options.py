@@ -11,6 +11,7 @@ import sys
 
 from app.errors import InvalidParameterError
 from app.parameters import ParameterSpec, parse_number, specs
+from app.security import PAGE_PORT
 from app.semg.filters import MAX_SEMG_RATE_HZ
 
 __all__ = [
@@ -29,7 +30,7 @@ SEMG_RATE = ParameterSpec(
     name="semg_rate", default=None, help="rate of an sEMG file without a t column", unit="Hz", low=0.0, low_open=True,
     high=MAX_SEMG_RATE_HZ, flag="--semg-rate",
 )  # fmt: skip
-PORT = ParameterSpec(name="port", default=8000, help="a TCP port", low=1, high=65535)
+PORT = ParameterSpec(name="port", default=PAGE_PORT, help="a TCP port", low=1, high=65535)
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -9,6 +9,7 @@ import argparse
 import sys
 
 from app.cli.options import PORT, OneLineParser, add_parameter_option, warn_no_effect
+from app.security import PAGE_PORT, SCENE_PORT
 from app.server import SAMPLES, default_recordings_folder
 from app.server import run as start
 
@@ -33,9 +34,9 @@ def build_parser() -> argparse.ArgumentParser:
     """The server's options (``python server.py --help``, ``python -m app serve --help``)."""
     parser = OneLineParser(prog="python server.py", description="Start the teaching studio.")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind both servers to (127.0.0.1)")
-    add_parameter_option(parser, PORT, "HTTP port of the page and API", metavar="PORT", default=8000)
+    add_parameter_option(parser, PORT, "HTTP port of the page and API", metavar="PORT", default=PAGE_PORT)
     add_parameter_option(
-        parser, PORT, "port of the 3D scene", metavar="PORT", dest="viser_port", default=8080, flag="--viser-port"
+        parser, PORT, "port of the 3D scene", metavar="PORT", dest="viser_port", default=SCENE_PORT, flag="--viser-port"
     )
     parser.add_argument(
         "--recordings",

@@ -13,6 +13,7 @@ from dataclasses import replace
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from app.demonstration import DEMONSTRATION_RATE_HZ
 from app.errors import TeachingError
 from app.gui.guidance import GUIDE_LAWS, GuidanceSession
 from app.gui.plots import phase_plot
@@ -20,10 +21,9 @@ from app.gui.recorder import TakeRecorder
 from app.gui.worker import Outcome
 from app.robot import PandaModel, SimulatedHuman, TeachingSimulation
 
-__all__ = ["LIVE_SOURCE", "TAKE_RATE_HZ", "Motion"]
+__all__ = ["LIVE_SOURCE", "Motion"]
 
 LIVE_SOURCE = "live sEMG"
-TAKE_RATE_HZ = 100.0
 TRAIL_EVERY = 5  # ticks between redraws of the recording trail
 
 
@@ -63,7 +63,7 @@ class Motion:
         self.model: PandaModel = gui.model
         self.sim = TeachingSimulation(self.model)
         self.human = SimulatedHuman(seed=0)
-        self.recorder = TakeRecorder(TAKE_RATE_HZ)
+        self.recorder = TakeRecorder(DEMONSTRATION_RATE_HZ)
         self.q_display = self.sim.q
         self.guide: GuidanceSession | None = None
         self.executions: dict[str, dict] = {}

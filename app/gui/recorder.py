@@ -15,6 +15,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from app.demonstration import DEMONSTRATION_RATE_HZ
 from app.errors import InvalidParameterError
 from app.splines import Demonstration
 
@@ -38,7 +39,7 @@ class TakeRecorder:
         clock: the clock read once at the start of a take [s] (default: :func:`take_clock`).
     """
 
-    def __init__(self, rate_hz: float = 100.0, clock: Callable[[], float] | None = None) -> None:
+    def __init__(self, rate_hz: float = DEMONSTRATION_RATE_HZ, clock: Callable[[], float] | None = None) -> None:
         if not np.isfinite(rate_hz) or rate_hz <= 0:
             raise InvalidParameterError(f"the recording rate must be a finite number > 0 Hz, got {rate_hz}")
         self.rate_hz = float(rate_hz)

@@ -21,12 +21,12 @@ from app.gui.plots import PlotSet
 from app.gui.result_view import ResultView, frame_points
 from app.gui.worker import Outcome
 from app.splines import OptimizationConfig
+from app.splines.config import SCENE_TIME_BUDGET_S
 
-__all__ = ["GUI_TIME_BUDGET_S", "Loaded", "Results"]
+__all__ = ["Loaded", "Results"]
 
 log = logging.getLogger(__name__)
 
-GUI_TIME_BUDGET_S = 20.0
 _STIFFNESS_SOURCE = {
     "stiffness": "stiffness column",
     "tolerance": "tolerance column",
@@ -60,7 +60,7 @@ class Results:
         self.result = None
         self.stored = None  # the StoredResult drawn (its result_id names the exports)
         self.wanted: OptimizationConfig = panel_config(
-            panel_values(), OptimizationConfig(time_budget_s=GUI_TIME_BUDGET_S)
+            panel_values(), OptimizationConfig(time_budget_s=SCENE_TIME_BUDGET_S)
         )
         self.live = LiveOptimization()
         self.version = 0  # increments each time new splines are drawn
@@ -234,7 +234,7 @@ class Results:
             return
         self.live.drew_other()
         if self.result is not None:
-            self.wanted = replace(self.result.config, time_budget_s=GUI_TIME_BUDGET_S)
+            self.wanted = replace(self.result.config, time_budget_s=SCENE_TIME_BUDGET_S)
             for name, value in panel_values(self.wanted).items():
                 handle = self.gui.optimize.fields.get(name)
                 if handle is not None:
@@ -306,7 +306,7 @@ class Results:
             try:
                 self.wanted = replace(
                     OptimizationConfig.from_mapping(config_parameters(self.wanted) | selection.parameters),
-                    time_budget_s=GUI_TIME_BUDGET_S,
+                    time_budget_s=SCENE_TIME_BUDGET_S,
                 )
             except TeachingError as error:
                 self.gui.set_status(f"the page's parameters were refused: {error}")
@@ -317,7 +317,7 @@ class Results:
                 self.gui.set_status(f"{self.demo_id}: {error}")
                 return
             self.live.drew_other()
-            self.wanted = replace(stored.result.config, time_budget_s=GUI_TIME_BUDGET_S)
+            self.wanted = replace(stored.result.config, time_budget_s=SCENE_TIME_BUDGET_S)
             self.show_result(stored)
 
     def frame(self, client) -> None:

@@ -9,7 +9,7 @@ import numpy as np
 
 from app.errors import InvalidParameterError
 from app.semg.calibration import MAX_CHANNELS
-from app.semg.filters import MAINS_HZ
+from app.semg.filters import DEFAULT_MAINS_HZ, MAINS_HZ
 
 __all__ = ["MAX_CHANNEL_TEXT", "MIN_RATE_HZ", "LiveConfig", "parse_channels"]
 
@@ -38,7 +38,7 @@ class LiveConfig:
     """
 
     channels: tuple[int, ...] | None = None
-    mains_hz: float = 50.0
+    mains_hz: float = DEFAULT_MAINS_HZ
     min_rate_hz: float = MIN_RATE_HZ
     stale_s: float = 0.5
     buffer_s: float = 600.0

@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from app.demonstration import DEMONSTRATION_RATE_HZ
 from app.errors import InvalidParameterError, SignalError
 from app.lsl.config import MIN_RATE_HZ
 from app.lsl.scope import lsl
@@ -31,7 +32,7 @@ __all__ = [
     "stream_file",
 ]
 
-STIFFNESS_RATE_HZ = 100.0
+STIFFNESS_RATE_HZ = DEMONSTRATION_RATE_HZ  # the live stiffness is streamed at the demonstration rate
 MAX_STREAM_RATE_HZ = 20_000.0  # twice the fastest sEMG amplifiers' 10 kHz; more is a typing mistake
 STREAM_RATE = ParameterSpec(
     name="rate", default=None, help="stream at this rate instead of the file's", unit="Hz", low=MIN_RATE_HZ,

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from app.demonstration import Demonstration
+from app.demonstration import DEMONSTRATION_RATE_HZ, Demonstration
 from app.errors import InvalidParameterError
 from app.robot.kinematics import trajectory_ik
 from app.robot.model import PandaModel
@@ -27,13 +27,13 @@ __all__ = ["Recorder", "TeachingRun", "scripted_teaching"]
 
 @dataclass
 class Recorder:
-    """Samples the tool pose and the stiffness at a fixed rate (default 100 Hz).
+    """Samples the tool pose and the stiffness at a fixed rate (default DEMONSTRATION_RATE_HZ).
 
     Sample k is taken at the first physics step at or after k / rate and stamped k / rate (as the
     studio's take recorder, app.gui.recorder), so the stamps are exact and never drift over a long take.
     """
 
-    rate_hz: float = 100.0
+    rate_hz: float = DEMONSTRATION_RATE_HZ
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.rate_hz) or self.rate_hz <= 0:
@@ -77,7 +77,7 @@ class TeachingRun:
 def scripted_teaching(
     task: str = "obstacle-course",
     duration: float = 60.0,
-    rate_hz: float = 100.0,
+    rate_hz: float = DEMONSTRATION_RATE_HZ,
     seed: int = 0,
     model: PandaModel | None = None,
 ) -> TeachingRun:

@@ -16,7 +16,14 @@ import numpy as np
 
 from app.errors import InvalidParameterError, SignalError
 from app.parameters import ParameterSpec
-from app.semg.filters import MAINS_HZ, MAX_SEMG_RATE_HZ, EmgChainConfig, check_notch_rate, envelope
+from app.semg.filters import (
+    DEFAULT_MAINS_HZ,
+    MAINS_HZ,
+    MAX_SEMG_RATE_HZ,
+    EmgChainConfig,
+    check_notch_rate,
+    envelope,
+)
 
 __all__ = ["MAX_CHANNELS", "Calibration", "CalibrationResult", "calibrate", "stiffness", "stiffness_at"]
 
@@ -83,7 +90,7 @@ class Calibration:
     channels: int
     rate_hz: float
     windows: list[list[float]]
-    mains_hz: float = 50.0
+    mains_hz: float = DEFAULT_MAINS_HZ
 
     def __post_init__(self) -> None:
         for name, spec in _NUMBERS.items():
@@ -138,7 +145,7 @@ class Calibration:
                 channels=data["channels"],
                 rate_hz=data["rate_hz"],
                 windows=data.get("windows", []),
-                mains_hz=data.get("mains_hz", 50.0),
+                mains_hz=data.get("mains_hz", DEFAULT_MAINS_HZ),
             )
         except InvalidParameterError as error:
             raise InvalidParameterError(f"{where}: {error}") from None
@@ -183,7 +190,7 @@ def _check_signal(signal: np.ndarray, rate_hz: float) -> None:
             )
 
 
-def calibrate(signal: np.ndarray, rate_hz: float, mains_hz: float = 50.0) -> CalibrationResult:
+def calibrate(signal: np.ndarray, rate_hz: float, mains_hz: float = DEFAULT_MAINS_HZ) -> CalibrationResult:
     """MVC calibration from a recording in which the hand is stiffened (three times).
 
     Args:

@@ -21,6 +21,7 @@ import scipy.signal
 from app.errors import InvalidParameterError, SignalError
 
 __all__ = [
+    "DEFAULT_MAINS_HZ",
     "ALIGNMENTS",
     "MAINS_HZ",
     "MAX_SEMG_RATE_HZ",
@@ -33,6 +34,7 @@ __all__ = [
 
 ALIGNMENTS = ("centred", "causal")
 MAINS_HZ = (50.0, 60.0)  # the mains frequencies the notch is made for [Hz]
+DEFAULT_MAINS_HZ = MAINS_HZ[0]  # the mains notched unless told otherwise (Europe's 50 Hz) [Hz]
 MAX_SEMG_RATE_HZ = 100_000.0
 """[Hz], the highest sEMG rate: surface EMG amplifiers record at 1-10 kHz, intramuscular EMG up to
 about 50 kHz. A live chain keeps one RMS window (0.2 s) of samples per channel; this bounds it
@@ -64,7 +66,7 @@ class EmgChainConfig:
     """
 
     rate_hz: float = 1000.0
-    mains_hz: float = 50.0
+    mains_hz: float = DEFAULT_MAINS_HZ
     notch_q: float = 30.0
     highpass_hz: float = 20.0
     highpass_order: int = 4

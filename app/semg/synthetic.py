@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
+from app.semg.filters import DEFAULT_MAINS_HZ
+
 __all__ = ["SyntheticSemg", "calibration_recording", "semg_for_stiffness"]
 
 
@@ -39,7 +41,7 @@ def semg_for_stiffness(
     stiffness: np.ndarray,
     seed: int = 0,
     channels: int = 8,
-    mains_hz: float = 50.0,
+    mains_hz: float = DEFAULT_MAINS_HZ,
     artefacts_per_minute: float = 2.0,
 ) -> SyntheticSemg:
     """Raw sEMG whose co-contraction follows ``stiffness`` at the (uniform) times ``t``.

@@ -11,7 +11,11 @@ from app.parameters import check_bounds, from_mapping, parameter
 from app.splines.constraints import ConstraintType, constraint_type
 from app.tolerance_map import check_tolerance_limits
 
-__all__ = ["OptimizationConfig"]
+__all__ = ["HTTP_TIME_BUDGET_S", "SCENE_TIME_BUDGET_S", "TIME_BUDGET_S", "OptimizationConfig"]
+
+TIME_BUDGET_S = 60.0  # an optimization's default time budget (the command line's), the most an HTTP caller may ask [s]
+HTTP_TIME_BUDGET_S = 30.0  # an HTTP caller's default budget, and the longest an export waits for a free slot [s]
+SCENE_TIME_BUDGET_S = 20.0  # the budget of the 3D scene's own optimizations (each slider move) [s]
 
 _CONSTRAINTS = tuple(c.value for c in ConstraintType)
 _ROTATION_CONSTRAINTS = ("box", "ball")
@@ -81,7 +85,13 @@ class OptimizationConfig:
         0.0, "stiffness of every sample of a demonstration without stiffness, tolerance or sEMG", low=0.0, high=1.0
     )
     time_budget_s: float = parameter(
-        60.0, "give up after this many seconds", unit="s", low=0.0, low_open=True, high=3600.0, flag="--time-budget"
+        TIME_BUDGET_S,
+        "give up after this many seconds",
+        unit="s",
+        low=0.0,
+        low_open=True,
+        high=3600.0,
+        flag="--time-budget",
     )
     control_points: str = parameter(
         "paper",

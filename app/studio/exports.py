@@ -16,6 +16,7 @@ from app.robot import ExportConfig
 from app.robot.export_size import check_export_size
 from app.robot.placed_path import joint_path, path_bytes
 from app.robot.timed_path import TimedPath, timed_path
+from app.splines.config import HTTP_TIME_BUDGET_S
 from app.studio.admission import Admission, LargeExports
 from app.studio.stored import Export, StoredResult
 
@@ -24,7 +25,7 @@ __all__ = ["EXPORT_KEPT_BYTES", "EXPORT_WAIT_S", "LARGE_EXPORT_ROWS", "ExportCac
 TIMED_BYTES = 256 * 2**20  # joint paths (the IK per result) and timed paths (per time law) kept, each at most
 EXPORTS_BYTES = 256 * 2**20  # export files (CSV, MCAP) kept in memory
 EXPORT_KEPT_BYTES = 16 * 2**20  # a larger export is written on the fly, a block of rows at a time, never kept
-EXPORT_WAIT_S = 30.0  # an export waits at most this long for a free slot (the optimizations' slots)
+EXPORT_WAIT_S = HTTP_TIME_BUDGET_S  # an export waits at most this long for a free slot (the optimizations' slots)
 LARGE_EXPORT_ROWS = 200_000  # an MCAP of more rows (or a CSV written while it is sent) is a large export
 _CSV_ROW_BYTES = 20  # bytes per value of a trajectory CSV row (%.17g and a comma), for the size estimate
 

@@ -37,6 +37,7 @@ from app.robot import ExportConfig, Placement
 from app.robot.timed_path import TimedPath
 from app.selection import SharedSelection
 from app.semg import Calibration, CalibrationResult, semg_stiffness_for_demonstration
+from app.semg.filters import DEFAULT_MAINS_HZ
 from app.splines import Demonstration, OptimizationConfig, TrajectoryOptimizer
 from app.studio import parser
 from app.studio.admission import Admission
@@ -103,7 +104,7 @@ class Studio:
         return self.calibration_state.body()
 
     def set_calibration_from_semg(
-        self, text: str, rate_hz: float | None = None, mains_hz: float = 50.0, persist: bool = True
+        self, text: str, rate_hz: float | None = None, mains_hz: float = DEFAULT_MAINS_HZ, persist: bool = True
     ) -> CalibrationResult:
         """Calibrate from an MVC recording and make it the current calibration.
 
