@@ -43,7 +43,7 @@ from app.splines import (  # noqa: E402
     SampleConstraints,
     TrajectoryOptimizer,
     cylinder_frames,
-    minimum_control_points,
+    paper_control_points,
     solve_constrained,
     tolerance_from_stiffness,
 )
@@ -180,7 +180,7 @@ def main() -> None:
     header = f"{'n':>6} {'type':>9} {'N+1':>5} {'alg1 ms':>9} {'base':>8} {'x':>5} {'solve ms':>9} {'base':>8} {'x':>5}"
     print(header + f" {'max ratio':>12}")
     for n, demo, rho, kind, frames, constraints, cache in cases(args.sizes):
-        alg1, _, search = timed(lambda c=cache, k=constraints: minimum_control_points(c, k, str))
+        alg1, _, search = timed(lambda c=cache, k=constraints: paper_control_points(c, k, str))
         problem = cache.problem(search.n_control_points)
         _, solves, solution = timed(
             lambda p=problem, k=constraints, s=search: solve_constrained(
@@ -215,7 +215,7 @@ def main() -> None:
         f"{'ipopt warm s':>12} {'x':>6} {'ipopt build s':>13} {'obj rel diff':>12}"
     )
     for n, _demo, rho, kind, frames, constraints, cache in cases(s for s in args.sizes if s <= args.ipopt_max):
-        search = minimum_control_points(cache, constraints, str)
+        search = paper_control_points(cache, constraints, str)
         problem = cache.problem(search.n_control_points)
         first, _, solution = timed(
             lambda: solve_constrained(

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.interpolate
 
-from app.splines import ConstraintType, FitCache, SampleConstraints, clamped_uniform_knots, minimum_control_points
+from app.splines import ConstraintType, FitCache, SampleConstraints, clamped_uniform_knots, paper_control_points
 from app.splines.moments import BinnedMoments
 from tests.conftest import lsq_deviations, wavy_samples
 
@@ -76,7 +76,7 @@ def test_search_with_sample_constraints_equals_a_brute_force_scan(kind):
     for scale in (0.0045, 0.004, 0.0043):  # N + 1 from about 15 to about 130
         rho = scale * rng.uniform(0.9, 1.1, len(u))
         expected = _brute_force_n(u, q, rho, kind, frames)
-        found = minimum_control_points(cache, SampleConstraints(rho, kind, frames), str)
+        found = paper_control_points(cache, SampleConstraints(rho, kind, frames), str)
         assert found.n_control_points == expected
 
 

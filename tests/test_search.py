@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from app.errors import BudgetExceededError, InfeasibleError
-from app.splines import ConstraintType, FitCache, minimum_control_points, violation_ratios
+from app.splines import ConstraintType, FitCache, paper_control_points, violation_ratios
 from tests.conftest import lsq_deviations, wavy_samples
 
 
@@ -23,7 +23,7 @@ def test_search_returns_the_first_feasible_n_although_feasibility_is_not_monoton
     n, m = pairs[0]
     rho = np.full(len(u), 1.01 * deviations[n])
     cache = FitCache(u, q, np.ones(len(u)))
-    result = minimum_control_points(cache, lambda d: violation_ratios(d, rho, ConstraintType.BALL), str)
+    result = paper_control_points(cache, lambda d: violation_ratios(d, rho, ConstraintType.BALL), str)
     brute_force = min(k for k, v in deviations.items() if v <= rho[0])
     assert result.n_control_points == brute_force
     assert any(v > rho[0] for k, v in deviations.items() if k > brute_force), "a larger N is infeasible"
@@ -40,8 +40,8 @@ def test_cached_search_gives_the_same_answer():
         def ratios(d, rho=rho):
             return violation_ratios(d, rho, ConstraintType.BOX)
 
-        warm = minimum_control_points(cache, ratios, str)
-        cold = minimum_control_points(FitCache(u, q, np.ones(len(u))), ratios, str)
+        warm = paper_control_points(cache, ratios, str)
+        cold = paper_control_points(FitCache(u, q, np.ones(len(u))), ratios, str)
         assert warm.n_control_points == cold.n_control_points
         np.testing.assert_allclose(warm.control_points, cold.control_points)
 
@@ -53,9 +53,7 @@ def test_infeasible_everywhere_names_the_worst_sample():
     rho = np.full(6, 0.1)
     cache = FitCache(u, q, np.ones(6))
     with pytest.raises(InfeasibleError, match=r"sample [23] \(rho 0.1\)"):
-        minimum_control_points(
-            cache, lambda d: violation_ratios(d, rho, ConstraintType.BALL), lambda j: f"rho {rho[j]}"
-        )
+        paper_control_points(cache, lambda d: violation_ratios(d, rho, ConstraintType.BALL), lambda j: f"rho {rho[j]}")
 
 
 def test_deadline_stops_the_search_with_a_clear_message():
@@ -64,4 +62,4 @@ def test_deadline_stops_the_search_with_a_clear_message():
     rho = np.full(len(u), 1e-9)
     cache = FitCache(u, q, np.ones(len(u)))
     with pytest.raises(BudgetExceededError, match="time budget"):
-        minimum_control_points(cache, lambda d: violation_ratios(d, rho, ConstraintType.BALL), str, deadline=0.0)
+        paper_control_points(cache, lambda d: violation_ratios(d, rho, ConstraintType.BALL), str, deadline=0.0)

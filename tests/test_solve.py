@@ -14,7 +14,7 @@ from app.splines import (
     SplineFitProblem,
     clamped_uniform_knots,
     cylinder_frames,
-    minimum_control_points,
+    paper_control_points,
     solve_constrained,
     tolerance_from_stiffness,
     violation_ratios,
@@ -102,7 +102,7 @@ def test_constrained_solution_matches_clarabel_and_holds_everywhere(kind, warm_r
     u, q, rho = _fixture()
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
     cache = FitCache(u, q, np.ones(len(u)))
-    search = minimum_control_points(cache, lambda d: violation_ratios(d, rho, kind, frames), str)
+    search = paper_control_points(cache, lambda d: violation_ratios(d, rho, kind, frames), str)
     problem = cache.problem(search.n_control_points)
     warm = search.ratios if warm_ratios else None
     solution = solve_constrained(problem, LAM, rho, kind, frames, search.control_points, warm_ratios=warm)
@@ -165,7 +165,7 @@ def test_table_iii_orderings(kind, course_demo):
     rho = course_demo.position_tolerance(OptimizationConfig())
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
     cache = FitCache(u, q, np.ones(len(u)))
-    tight = minimum_control_points(cache, lambda d: violation_ratios(d, rho / 2, kind, frames), str)
+    tight = paper_control_points(cache, lambda d: violation_ratios(d, rho / 2, kind, frames), str)
     problem = cache.problem(tight.n_control_points)
     splines = [problem.solve(0.0)]
     splines += [_solve_at(problem, scale * rho, kind, frames, lam).control_points for scale in (0.5, 1.0, 2.0)]
@@ -181,7 +181,7 @@ def test_tightening_tolerances_never_lowers_roughness():
     u, q, rho = _fixture(seed=9)
     cache = FitCache(u, q, np.ones(len(u)))
     kind = ConstraintType.BALL
-    search = minimum_control_points(cache, lambda d: violation_ratios(d, 0.4 * rho, kind), str)
+    search = paper_control_points(cache, lambda d: violation_ratios(d, 0.4 * rho, kind), str)
     problem = cache.problem(search.n_control_points)
     j2 = [
         problem.roughness(_solve_at(problem, s * rho, kind, None).control_points)
@@ -204,7 +204,7 @@ def test_per_axis_box_tolerances_are_respected():
     u, q, rho = _fixture(seed=10)
     per_axis = np.c_[rho, 2 * rho, 0.5 * rho]
     cache = FitCache(u, q, np.ones(len(u)))
-    search = minimum_control_points(cache, lambda d: violation_ratios(d, per_axis, ConstraintType.BOX), str)
+    search = paper_control_points(cache, lambda d: violation_ratios(d, per_axis, ConstraintType.BOX), str)
     problem = cache.problem(search.n_control_points)
     solution = solve_constrained(problem, LAM, per_axis, ConstraintType.BOX, None, search.control_points)
     dev = np.abs(problem.deviations(solution.control_points))
@@ -289,7 +289,7 @@ def test_feasibility_decisions_match_clarabel_for_every_n(flipping_course, kind)
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
     constraints = SampleConstraints(rho, kind, frames)
     cache = FitCache(u, q, np.ones(len(u)))
-    paper = minimum_control_points(cache, constraints, str)
+    paper = paper_control_points(cache, constraints, str)
     margins = {n: _clarabel_margin(u, q, rho, n, kind, frames) for n in range(16, 31)}
     ours = {n: decide_feasibility(cache.problem(n), LAM, constraints) for n in margins}
     for n, margin in margins.items():
@@ -344,7 +344,7 @@ def test_cylinder_along_factor_scales_the_axial_limit_only(along):
     frames = cylinder_frames(q)
     constraints = SampleConstraints(rho, ConstraintType.CYLINDER, frames, along)
     cache = FitCache(u, q, np.ones(len(u)))
-    search = minimum_control_points(cache, constraints, str)
+    search = paper_control_points(cache, constraints, str)
     problem = cache.problem(search.n_control_points)
     solution = solve_constrained(problem, LAM, constraints, warm_start=search.control_points)
     e = problem.deviations(solution.control_points)
@@ -366,7 +366,7 @@ def test_a_polished_round_equals_piqp_on_the_same_rows(monkeypatch):
     rho = tolerance_from_stiffness(d.stiffness, 0.005, 0.025)
     constraints = SampleConstraints(rho, ConstraintType.CYLINDER, cylinder_frames(d.position))
     cache = FitCache(u, d.position, np.ones(len(u)))
-    search = minimum_control_points(cache, constraints, str)
+    search = paper_control_points(cache, constraints, str)
     problem = cache.problem(search.n_control_points)
     qp = WorkingSetQP(problem, 1e-5, constraints)
     control_points = qp.unconstrained()

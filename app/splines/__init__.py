@@ -18,7 +18,7 @@ from app.splines.minimal import MinimalResult, minimal_control_points
 from app.splines.optimizer import TrajectoryOptimizer, optimize_demonstration
 from app.splines.result import OptimizationResult, OrientationSpline, SplineResult
 from app.splines.sampling import MAX_RATE_HZ, RATE, sample_times, sample_trajectory
-from app.splines.search import FitCache, SearchResult, minimum_control_points
+from app.splines.search import FitCache, SearchResult, paper_control_points
 from app.splines.smoothing import SplineFitProblem, smoothing_spline
 from app.splines.solve import ConstrainedSolution, FeasibilityDecision, decide_feasibility, solve_constrained
 from app.tolerance_map import tolerance_from_stiffness
@@ -50,7 +50,7 @@ __all__ = [
     "decide_feasibility",
     "frames_from_tangents",
     "minimal_control_points",
-    "minimum_control_points",
+    "paper_control_points",
     "optimize_demonstration",
     "roughness_matrix",
     "sample_times",

@@ -32,7 +32,7 @@ from app.splines.constraints import (
 from app.splines.minimal import minimal_control_points
 from app.splines.orientation import mean_quaternion, rotation_vectors
 from app.splines.result import OptimizationResult, OrientationSpline, SplineResult
-from app.splines.search import FitCache, fit_key, minimum_control_points
+from app.splines.search import FitCache, fit_key, paper_control_points
 from app.splines.solve import solve_constrained
 from app.tolerance_map import tolerance_from_stiffness
 
@@ -115,7 +115,7 @@ class TrajectoryOptimizer:
         frames = _frames(cache, scalar_rho, config, describe, deadline) if kind is ConstraintType.CYLINDER else None
         along = config.cylinder_along if kind is ConstraintType.CYLINDER else 1.0
         constraints = SampleConstraints(rho, kind, frames, along)
-        search = minimum_control_points(cache, constraints, describe, config.n_start, deadline)
+        search = paper_control_points(cache, constraints, describe, config.n_start, deadline)
         problem = cache.problem(search.n_control_points)
         start = time.perf_counter()
         solution = solve_constrained(
@@ -160,7 +160,7 @@ def _frames(cache: FitCache, rho: np.ndarray, config: OptimizationConfig, descri
             cache.memo[key] = cylinder_frames(cache.points)
         return cache.memo[key]
     ball = SampleConstraints(rho, ConstraintType.BALL)
-    stage_one = minimum_control_points(cache, ball, describe, config.n_start, deadline)
+    stage_one = paper_control_points(cache, ball, describe, config.n_start, deadline)
     key = ("frames", "smooth", stage_one.n_control_points)
     if key not in cache.memo:
         for old in [k for k in cache.memo if k[:2] == ("frames", "smooth")]:

@@ -31,7 +31,7 @@ from app.splines.constraints import SampleConstraints
 from app.splines.moments import BinnedMoments
 from app.splines.smoothing import SplineFitProblem, basis_rows, combine_rows
 
-__all__ = ["FitCache", "SearchResult", "minimum_control_points"]
+__all__ = ["FitCache", "SearchResult", "paper_control_points"]
 
 _SINGULAR = object()
 _WITNESSES = 16  # samples kept per N: the fit's worst under the last constraints checked
@@ -216,14 +216,17 @@ class SearchResult:
     ratios: np.ndarray | None = None
 
 
-def minimum_control_points(
+def paper_control_points(
     cache: FitCache,
     ratios: SampleConstraints | Callable[[np.ndarray], np.ndarray],
     tolerance_of: Callable[[int], str],
     n_start: int = 3,
     deadline: float | None = None,
 ) -> SearchResult:
-    """Scan N = n_start, n_start + 1, ... until the approximating spline meets every constraint.
+    """Paper 000 Alg. 1's N: scan N = n_start, n_start + 1, ... until the approximating spline meets every constraint.
+
+    The first N whose least-squares fit is feasible (``control_points="paper"``); the smallest N for which
+    any spline is feasible, which may be lower, is app.splines.minimal.minimal_control_points.
 
     Args:
         cache: the least-squares fits of the samples.
