@@ -13,9 +13,11 @@ from typing import Protocol
 import numpy as np
 
 from app.errors import DemonstrationError
+from app.tolerance_map import tolerance_from_stiffness
 
-__all__ = ["MAX_COORDINATE_M", "Demonstration", "ToleranceLimits"]
+__all__ = ["DEMONSTRATION_RATE_HZ", "MAX_COORDINATE_M", "Demonstration", "ToleranceLimits"]
 
+DEMONSTRATION_RATE_HZ = 100.0  # the rate a take is recorded at (paper 000: 100 Hz) [Hz]
 MAX_COORDINATE_M = 100.0  # a robot cell is a few metres; larger coordinates are a unit mistake
 
 
@@ -155,8 +157,6 @@ class Demonstration:
 
     def position_tolerance(self, config: ToleranceLimits) -> np.ndarray:
         """rho_j [m]: the given tolerance column, else mapped from stiffness (eq. 3)."""
-        from app.splines.constraints import tolerance_from_stiffness  # the splines package imports this module
-
         if self.stiffness is None and self.tolerance is not None:
             return self.tolerance
         if self.stiffness is None and self.tolerance is None and self.axis_tolerance is not None:

@@ -16,8 +16,11 @@ from fastapi.testclient import TestClient
 from support import RECORDINGS, StudioProcess, multipart, own_client, plain_demo, wait_for
 from test_borders_round3 import _memory_budget
 
-import app.robot.trajectory as trajectory_module
-import app.studio as studio_module
+import app.robot.placed_path as placed_path_module
+import app.robot.timed_path as timed_module
+import app.studio.admission as admission_module
+import app.studio.exports as exports_module
+import app.studio.parser as parser_module
 from app.api import create_app
 from app.cli import main
 from app.errors import BusyError, InvalidParameterError
@@ -50,13 +53,13 @@ def recording(client) -> str:
 def ik_calls(monkeypatch):
     """How often the inverse kinematics ran (every export's costly part)."""
     calls = []
-    real = trajectory_module.follow_path
+    real = placed_path_module.follow_path
 
     def counted(*args, **kwargs):
         calls.append(len(args[1]))
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(trajectory_module, "follow_path", counted)
+    monkeypatch.setattr(placed_path_module, "follow_path", counted)
     return calls
 
 
@@ -88,13 +91,15 @@ def test_an_irregular_stream_faster_than_an_semg_rate_is_refused_with_a_warning(
     """Timestamps 1 us apart (1 MHz) on an irregular stream: its samples are not used and the status says
     why, instead of an exception in the reader thread."""
     from app.lsl.inlet import LiveSemg
+    from app.lsl.screening import RateEstimate
 
     live = LiveSemg.__new__(LiveSemg)  # the rate check alone, without a stream
     live.config = LiveConfig(rate_estimate_s=1e-4)
     live.stream = types.SimpleNamespace(name="fast")
     live._pylsl = types.SimpleNamespace(local_clock=lambda: 1.0)
     live._lock = threading.Lock()
-    live._pending_x, live._pending_t, live._rate = [], [], None
+    live._rate = None
+    live._rate_estimate = RateEstimate("fast", live.config.rate_estimate_s, live.config.min_rate_hz)
     t = np.arange(500) * 1e-6
     x, kept = live._measure_rate(np.zeros((500, 2)), t)
     assert len(kept) == 0 and live._rate is None
@@ -115,12 +120,12 @@ def test_the_semg_rate_option_shows_and_checks_its_range(capsys):
 def test_a_large_csv_export_is_written_a_block_at_a_time(client, studio, recording, monkeypatch):
     """An export larger than what is kept whole goes out in blocks of rows: no sampling of more rows at once,
     and the file equals the one written whole; at most LARGE_EXPORTS of them are written at once."""
-    monkeypatch.setattr(studio_module, "EXPORT_KEPT_BYTES", 10_000)
-    monkeypatch.setattr(trajectory_module, "BLOCK_ROWS", 500)
+    monkeypatch.setattr(exports_module, "EXPORT_KEPT_BYTES", 10_000)
+    monkeypatch.setattr(timed_module, "BLOCK_ROWS", 500)
     sizes = []
-    real = trajectory_module._sample
-    monkeypatch.setattr(trajectory_module, "CHECK_BLOCK", 497)  # the limit check's blocks: 497 + the 3 of a jerk
-    monkeypatch.setattr(trajectory_module, "_sample", lambda path, law, t: sizes.append(len(t)) or real(path, law, t))
+    real = timed_module.sample_path
+    monkeypatch.setattr(timed_module, "CHECK_BLOCK", 497)  # the limit check's blocks: 497 + the 3 of a jerk
+    monkeypatch.setattr(timed_module, "sample_path", lambda path, law, t: sizes.append(len(t)) or real(path, law, t))
     result = client.post(f"/api/recordings/{recording}/optimize", json={"constraint": "ball"}).json()["result_id"]
     response = client.get(f"/api/recordings/{recording}/trajectory.csv", params={"result": result, "rate": 250})
     assert response.status_code == 200 and response.headers["X-Result-Id"] == result
@@ -132,13 +137,13 @@ def test_a_large_csv_export_is_written_a_block_at_a_time(client, studio, recordi
     from app.io import trajectory_csv
 
     assert response.text == trajectory_csv(whole.trajectory(250.0).columns)
-    taken = [studio._large_exports.acquire(blocking=False) for _ in range(studio_module.LARGE_EXPORTS)]
+    taken = [studio.exports.large._places.acquire(blocking=False) for _ in range(admission_module.LARGE_EXPORTS)]
     try:  # as many large exports as may be written at once are being written: the next one waits its turn
         busy = client.get(f"/api/recordings/{recording}/trajectory.csv", params={"result": result, "rate": 200})
         assert all(taken) and busy.status_code == 503 and "Retry-After" in busy.headers
     finally:
         for _ in taken:
-            studio._large_exports.release()
+            studio.exports.large._places.release()
 
 
 def test_the_limit_check_is_computed_a_block_at_a_time_with_the_same_ratios(studio, recording, monkeypatch):
@@ -146,12 +151,12 @@ def test_the_limit_check_is_computed_a_block_at_a_time_with_the_same_ratios(stud
     97 samples it gives exactly the ratios of one block, and never holds more samples."""
     stored = studio.optimize(recording, OptimizationConfig(constraint="ball"))
     timed = studio.timed(stored, studio._export_config(stored, None))
-    whole = trajectory_module._check(timed.path, timed.law, 1000.0)
+    whole = timed_module._check(timed.path, timed.law, 1000.0)
     sizes = []
-    real = trajectory_module.sampled_ratios
-    monkeypatch.setattr(trajectory_module, "sampled_ratios", lambda t, *a: sizes.append(len(t)) or real(t, *a))
-    monkeypatch.setattr(trajectory_module, "CHECK_BLOCK", 97)
-    blocks = trajectory_module._check(timed.path, timed.law, 1000.0)
+    real = timed_module.sampled_ratios
+    monkeypatch.setattr(timed_module, "sampled_ratios", lambda t, *a: sizes.append(len(t)) or real(t, *a))
+    monkeypatch.setattr(timed_module, "CHECK_BLOCK", 97)
+    blocks = timed_module._check(timed.path, timed.law, 1000.0)
     assert blocks.values == whole.values and np.array_equal(blocks.per_joint, whole.per_joint)
     assert max(sizes) == 100 and sum(sizes) > 20_000
 
@@ -200,12 +205,12 @@ def test_the_mcap_messages_are_mcap_ros2s_own_bytes(rows):
 
 def test_every_export_cache_is_bounded_in_bytes(studio, monkeypatch):
     """CSV files at many rates: what is kept stays within the byte bound, the oldest go first."""
-    monkeypatch.setattr(studio._files, "max_bytes", 600_000)
+    monkeypatch.setattr(studio.exports.files, "max_bytes", 600_000)
     entry = studio.add_recording(plain_demo())
     stored = studio.optimize(entry.id, OptimizationConfig(constraint="ball"))
-    sizes = [len(studio.trajectory_csv(entry.id, rate, result_id=stored.result_id)) for rate in range(20, 140, 10)]
-    assert sum(sizes) > 2 * 600_000 and studio._files.size_bytes <= 600_000
-    assert studio._timed.size_bytes < 1_000_000 and studio._paths.size_bytes < 2_000_000
+    sizes = [len(studio.export(entry.id, stored.result_id, "csv", rate).content()) for rate in range(20, 140, 10)]
+    assert sum(sizes) > 2 * 600_000 and studio.exports.files.size_bytes <= 600_000
+    assert studio.exports.timed_paths.size_bytes < 1_000_000 and studio.exports.paths.size_bytes < 2_000_000
 
 
 # 3. An optimization answers as soon as the spline is solved -------------------------------------------
@@ -225,8 +230,8 @@ def test_optimize_answers_before_any_inverse_kinematics(client, recording, ik_ca
 def test_the_robot_part_is_computed_once_per_result_whatever_the_rate(client, recording, ik_calls, monkeypatch):
     """CSV at three rates, MCAP, the report, and a second time law: one IK; one time law table per law."""
     laws = []
-    real = trajectory_module._time_law
-    monkeypatch.setattr(trajectory_module, "_time_law", lambda *a: laws.append(a[1].time_law) or real(*a))
+    real = timed_module._time_law
+    monkeypatch.setattr(timed_module, "_time_law", lambda *a: laws.append(a[1].time_law) or real(*a))
     result = client.post(f"/api/recordings/{recording}/optimize", json={"constraint": "ball"}).json()["result_id"]
     for rate in (20, 50, 200):
         csv = client.get(f"/api/recordings/{recording}/trajectory.csv", params={"result": result, "rate": rate})
@@ -247,7 +252,7 @@ def test_an_export_waits_in_the_optimizations_admission(client, studio, recordin
     done = client.get(f"/api/recordings/{recording}/trajectory.csv", params={"result": result})
     assert done.status_code == 200
     taken = 0
-    while studio._admitted.acquire(blocking=False):
+    while studio.admission._admitted.acquire(blocking=False):
         taken += 1
     try:
         busy = client.get(
@@ -258,7 +263,7 @@ def test_an_export_waits_in_the_optimizations_admission(client, studio, recordin
         assert again.status_code == 200
     finally:
         for _ in range(taken):
-            studio._admitted.release()
+            studio.admission._admitted.release()
 
 
 # 4. A result lives as long as someone may ask for it ---------------------------------------------------
@@ -386,8 +391,10 @@ def test_discoveries_at_once_are_limited(studio, monkeypatch):
 def test_a_calibration_file_is_parsed_like_an_upload(studio, monkeypatch):
     """The calibration's parse goes through the same path as uploads (a child process for a large file)."""
     parsed = []
-    real = studio_module._parse
-    monkeypatch.setattr(studio_module, "_parse", lambda parse, text: parsed.append(len(text)) or real(parse, text))
+    real = parser_module.parse_in_child
+    monkeypatch.setattr(
+        parser_module, "parse_in_child", lambda parse, text: parsed.append(len(text)) or real(parse, text)
+    )
     text = (RECORDINGS / "mvc_calibration_synthetic_semg.csv").read_text()
     studio.set_calibration_from_semg(text, persist=False)
     assert parsed == [len(text)]
@@ -591,7 +598,7 @@ def test_semg_stream_refuses_a_slow_file_and_an_absurd_rate(tmp_path, capsys):
 
 def test_server_options_without_effect_say_so(capsys):
     """--viser-port with --no-gui, --samples with --no-samples: a warning each, not silence."""
-    from app.server import _warn_unused, parse_args
+    from app.cli.serve import _warn_unused, parse_args
 
     argv = ["--no-gui", "--viser-port", "9000", "--no-samples", "--samples", "/tmp"]
     _warn_unused(argv, parse_args(argv))

@@ -14,7 +14,7 @@ from app.splines import (
     SplineFitProblem,
     clamped_uniform_knots,
     cylinder_frames,
-    minimum_control_points,
+    paper_control_points,
     solve_constrained,
     tolerance_from_stiffness,
     violation_ratios,
@@ -102,7 +102,7 @@ def test_constrained_solution_matches_clarabel_and_holds_everywhere(kind, warm_r
     u, q, rho = _fixture()
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
     cache = FitCache(u, q, np.ones(len(u)))
-    search = minimum_control_points(cache, lambda d: violation_ratios(d, rho, kind, frames), str)
+    search = paper_control_points(cache, lambda d: violation_ratios(d, rho, kind, frames), str)
     problem = cache.problem(search.n_control_points)
     warm = search.ratios if warm_ratios else None
     solution = solve_constrained(problem, LAM, rho, kind, frames, search.control_points, warm_ratios=warm)
@@ -121,7 +121,7 @@ def test_constrained_solution_matches_clarabel_and_holds_everywhere(kind, warm_r
 def test_screened_ratios_bound_the_true_ones_and_are_exact_where_they_matter(kind):
     """updated_ratios: never below the true ratio, and equal to it wherever the true one exceeds 0.95
     (there the working set needs it), for moves of the spline from tiny to large."""
-    from app.splines.solve import _NEAR, _WorkingSetQP
+    from app.splines.working_set import NEAR, WorkingSetQP
 
     u, q, rho = _fixture()
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
@@ -129,7 +129,7 @@ def test_screened_ratios_bound_the_true_ones_and_are_exact_where_they_matter(kin
     ball = kind is ConstraintType.BALL
     constraints = SampleConstraints(rho * (1.5 if ball else 1.0), kind, frames, 1.5 if frames is not None else 1.0)
     problem = SplineFitProblem(u, q, np.ones(len(u)), 30)
-    qp = _WorkingSetQP(problem, LAM, constraints)
+    qp = WorkingSetQP(problem, LAM, constraints)
     start = problem.solve(0.0)
     known = qp.ratios(start)
     rng = np.random.default_rng(3)
@@ -141,7 +141,7 @@ def test_screened_ratios_bound_the_true_ones_and_are_exact_where_they_matter(kin
         exacts.append(exact)
         truth = qp.ratios(moved)
         assert np.all(screened >= truth - 1e-12)
-        near = truth > _NEAR
+        near = truth > NEAR
         np.testing.assert_allclose(screened[near], truth[near], rtol=1e-12)
         if exact:
             np.testing.assert_allclose(screened, truth, rtol=1e-12)
@@ -165,7 +165,7 @@ def test_table_iii_orderings(kind, course_demo):
     rho = course_demo.position_tolerance(OptimizationConfig())
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
     cache = FitCache(u, q, np.ones(len(u)))
-    tight = minimum_control_points(cache, lambda d: violation_ratios(d, rho / 2, kind, frames), str)
+    tight = paper_control_points(cache, lambda d: violation_ratios(d, rho / 2, kind, frames), str)
     problem = cache.problem(tight.n_control_points)
     splines = [problem.solve(0.0)]
     splines += [_solve_at(problem, scale * rho, kind, frames, lam).control_points for scale in (0.5, 1.0, 2.0)]
@@ -181,7 +181,7 @@ def test_tightening_tolerances_never_lowers_roughness():
     u, q, rho = _fixture(seed=9)
     cache = FitCache(u, q, np.ones(len(u)))
     kind = ConstraintType.BALL
-    search = minimum_control_points(cache, lambda d: violation_ratios(d, 0.4 * rho, kind), str)
+    search = paper_control_points(cache, lambda d: violation_ratios(d, 0.4 * rho, kind), str)
     problem = cache.problem(search.n_control_points)
     j2 = [
         problem.roughness(_solve_at(problem, s * rho, kind, None).control_points)
@@ -204,7 +204,7 @@ def test_per_axis_box_tolerances_are_respected():
     u, q, rho = _fixture(seed=10)
     per_axis = np.c_[rho, 2 * rho, 0.5 * rho]
     cache = FitCache(u, q, np.ones(len(u)))
-    search = minimum_control_points(cache, lambda d: violation_ratios(d, per_axis, ConstraintType.BOX), str)
+    search = paper_control_points(cache, lambda d: violation_ratios(d, per_axis, ConstraintType.BOX), str)
     problem = cache.problem(search.n_control_points)
     solution = solve_constrained(problem, LAM, per_axis, ConstraintType.BOX, None, search.control_points)
     dev = np.abs(problem.deviations(solution.control_points))
@@ -289,7 +289,7 @@ def test_feasibility_decisions_match_clarabel_for_every_n(flipping_course, kind)
     frames = cylinder_frames(q) if kind is ConstraintType.CYLINDER else None
     constraints = SampleConstraints(rho, kind, frames)
     cache = FitCache(u, q, np.ones(len(u)))
-    paper = minimum_control_points(cache, constraints, str)
+    paper = paper_control_points(cache, constraints, str)
     margins = {n: _clarabel_margin(u, q, rho, n, kind, frames) for n in range(16, 31)}
     ours = {n: decide_feasibility(cache.problem(n), LAM, constraints) for n in margins}
     for n, margin in margins.items():
@@ -344,7 +344,7 @@ def test_cylinder_along_factor_scales_the_axial_limit_only(along):
     frames = cylinder_frames(q)
     constraints = SampleConstraints(rho, ConstraintType.CYLINDER, frames, along)
     cache = FitCache(u, q, np.ones(len(u)))
-    search = minimum_control_points(cache, constraints, str)
+    search = paper_control_points(cache, constraints, str)
     problem = cache.problem(search.n_control_points)
     solution = solve_constrained(problem, LAM, constraints, warm_start=search.control_points)
     e = problem.deviations(solution.control_points)
@@ -358,7 +358,7 @@ def test_a_polished_round_equals_piqp_on_the_same_rows(monkeypatch):
     """At the paper's size the cylinder's later rounds only refine a few cuts; the polish (one
     equality-constrained solve on the last active rows, KKT checked) must then give PIQP's optimum
     of the same working set, and the whole solve must stay within every tolerance."""
-    from app.splines.solve import _WorkingSetQP
+    from app.splines.working_set import WorkingSetQP
     from app.synthetic import obstacle_course
 
     d = obstacle_course(n_samples=57_000, duration=57.45, seed=0)
@@ -366,9 +366,9 @@ def test_a_polished_round_equals_piqp_on_the_same_rows(monkeypatch):
     rho = tolerance_from_stiffness(d.stiffness, 0.005, 0.025)
     constraints = SampleConstraints(rho, ConstraintType.CYLINDER, cylinder_frames(d.position))
     cache = FitCache(u, d.position, np.ones(len(u)))
-    search = minimum_control_points(cache, constraints, str)
+    search = paper_control_points(cache, constraints, str)
     problem = cache.problem(search.n_control_points)
-    qp = _WorkingSetQP(problem, 1e-5, constraints)
+    qp = WorkingSetQP(problem, 1e-5, constraints)
     control_points = qp.unconstrained()
     ratios = qp.ratios(control_points)
     compared = 0
@@ -395,8 +395,8 @@ def test_a_polished_round_equals_piqp_on_the_same_rows(monkeypatch):
         exact.append(all_evaluated)
         return ratios, all_evaluated
 
-    updated_ratios = _WorkingSetQP.updated_ratios
-    monkeypatch.setattr(_WorkingSetQP, "updated_ratios", spied)
+    updated_ratios = WorkingSetQP.updated_ratios
+    monkeypatch.setattr(WorkingSetQP, "updated_ratios", spied)
     solution = solve_constrained(
         problem, 1e-5, constraints, warm_start=search.control_points, warm_ratios=search.ratios
     )

@@ -28,13 +28,13 @@ from app.splines.constraints import (
     SampleConstraints,
     cylinder_frames,
     smooth_cylinder_frames,
-    tolerance_from_stiffness,
 )
 from app.splines.minimal import minimal_control_points
 from app.splines.orientation import mean_quaternion, rotation_vectors
 from app.splines.result import OptimizationResult, OrientationSpline, SplineResult
-from app.splines.search import FitCache, fit_key, minimum_control_points
+from app.splines.search import FitCache, fit_key, paper_control_points
 from app.splines.solve import solve_constrained
+from app.tolerance_map import tolerance_from_stiffness
 
 __all__ = ["TrajectoryOptimizer", "optimize_demonstration"]
 
@@ -90,7 +90,7 @@ class TrajectoryOptimizer:
         orientation = None
         if demo.quaternion is not None:
             reference = mean_quaternion(demo.quaternion)
-            vectors = self._rotation_vectors(demo, reference)
+            vectors = rotation_vectors(demo.quaternion, reference)
             rho_rot = tolerance_from_stiffness(
                 demo.sigma(config), config.rho_min_rot, config.rho_max_rot, config.mapping_shape
             )
@@ -100,9 +100,6 @@ class TrajectoryOptimizer:
             )
             orientation = OrientationSpline(result, reference)
         return OptimizationResult(demo, config, position, orientation)
-
-    def _rotation_vectors(self, demo: Demonstration, reference: np.ndarray) -> np.ndarray:
-        return rotation_vectors(demo.quaternion, reference)
 
     def _channel(self, u, points, weights, rho, kind, config, deadline, unit, key=None) -> SplineResult:
         cache = self._cache(u, points, weights, key)
@@ -118,7 +115,7 @@ class TrajectoryOptimizer:
         frames = _frames(cache, scalar_rho, config, describe, deadline) if kind is ConstraintType.CYLINDER else None
         along = config.cylinder_along if kind is ConstraintType.CYLINDER else 1.0
         constraints = SampleConstraints(rho, kind, frames, along)
-        search = minimum_control_points(cache, constraints, describe, config.n_start, deadline)
+        search = paper_control_points(cache, constraints, describe, config.n_start, deadline)
         problem = cache.problem(search.n_control_points)
         start = time.perf_counter()
         solution = solve_constrained(
@@ -163,7 +160,7 @@ def _frames(cache: FitCache, rho: np.ndarray, config: OptimizationConfig, descri
             cache.memo[key] = cylinder_frames(cache.points)
         return cache.memo[key]
     ball = SampleConstraints(rho, ConstraintType.BALL)
-    stage_one = minimum_control_points(cache, ball, describe, config.n_start, deadline)
+    stage_one = paper_control_points(cache, ball, describe, config.n_start, deadline)
     key = ("frames", "smooth", stage_one.n_control_points)
     if key not in cache.memo:
         for old in [k for k in cache.memo if k[:2] == ("frames", "smooth")]:
