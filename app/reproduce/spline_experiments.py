@@ -16,7 +16,7 @@ from app.splines import (
     OptimizationConfig,
     SampleConstraints,
     TrajectoryOptimizer,
-    minimum_control_points,
+    paper_control_points,
     solve_constrained,
 )
 
@@ -65,7 +65,7 @@ def pick_and_place() -> tuple[dict, dict]:
     u, points, tolerance = pick_and_place_input()
     cache = FitCache(u, points, np.ones(len(u)))
     constraints = SampleConstraints(tolerance, ConstraintType.BALL)
-    search = minimum_control_points(cache, constraints, lambda j: f"sample {j}, rho {tolerance[j]:.3g} m", 3)
+    search = paper_control_points(cache, constraints, lambda j: f"sample {j}, rho {tolerance[j]:.3g} m", 3)
     problem = cache.problem(search.n_control_points)
     solution = solve_constrained(problem, PICK_LAMBDA, constraints, warm_start=search.control_points)
     splines = {
