@@ -24,6 +24,7 @@ __all__ = [
     "js_number",
     "parameter",
     "parse_number",
+    "spec_of",
     "specs",
 ]
 
@@ -73,7 +74,8 @@ class ParameterSpec:
         unit: the SI unit ("" for none).
         low, high: the valid closed range (None: unbounded on that side).
         low_open: True when ``low`` itself is not valid (> instead of >=).
-        choices: the valid values of a named choice, else None.
+        choices: the valid values of a named choice, else None; for a number (mains 50 | 60 Hz), the
+            valid numbers as JavaScript writes them (``js_number``).
         key: the name in HTTP bodies and on the page (default: ``name``).
         flag: the command line option (default: ``--`` + name with dashes).
         display_scale: factor from SI to the unit sliders show (1000 for mm), and display_unit.
@@ -103,6 +105,17 @@ class ParameterSpec:
     def check(self, value: Any) -> None:
         """Raise InvalidParameterError unless value is valid; the message names the valid range."""
         if self.choices is not None:
+            if self.numeric:  # a number among a few (mains 50 | 60 Hz): 50, 50.0 and "50" alike
+                try:
+                    number = parse_number(value)
+                    shown = js_number(number)
+                except (TypeError, ValueError):
+                    number, shown = math.nan, repr(value[:40]) if isinstance(value, str) else str(value)[:40]
+                if not (math.isfinite(number) and js_number(number) in self.choices):
+                    raise InvalidParameterError(
+                        f"{self.key} must be one of {' | '.join(self.choices)}{self._unit()}, got {shown}"
+                    )
+                return
             if str(value) not in self.choices:
                 raise InvalidParameterError(
                     f"{self.key} must be one of {' | '.join(self.choices)}, got {str(value)[:40]!r}"
@@ -125,6 +138,11 @@ class ParameterSpec:
         too_high = self.high is not None and number > self.high
         if too_low or too_high:
             raise InvalidParameterError(f"{self.key} must be {valid}, got {number:g}{self._unit()}")
+
+    @property
+    def numeric(self) -> bool:
+        """The value is a number (an int or float default; not a bool, not a named choice's text)."""
+        return isinstance(self.default, int | float) and not isinstance(self.default, bool)
 
     @property
     def whole(self) -> bool:
@@ -231,6 +249,14 @@ def specs(cls: type) -> list[ParameterSpec]:
         spec.setdefault("flag", "--" + spec["key"].replace("_", "-"))
         out.append(ParameterSpec(name=f.name, default=default, help=help_text, **spec))
     return out
+
+
+def spec_of(cls: type, name: str) -> ParameterSpec:
+    """The declared parameter ``name`` of cls (a face that exposes one field, e.g. ``--mains``)."""
+    for spec in specs(cls):
+        if spec.name == name:
+            return spec
+    raise KeyError(f"{cls.__name__} declares no parameter {name!r}")
 
 
 def describe(cls: type) -> list[dict]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Annotated
 
 from fastapi import APIRouter, File, Form, Request, UploadFile
@@ -10,9 +11,9 @@ from fastapi.concurrency import run_in_threadpool
 from app.api.schema import checked_number
 from app.api.uploads import read_upload
 from app.io.semg import MissingRateError
-from app.parameters import ParameterSpec, parse_number
+from app.parameters import ParameterSpec, js_number, parse_number, spec_of
 from app.recordings import NotFoundError
-from app.semg.filters import DEFAULT_MAINS_HZ, MAINS_HZ, MAX_SEMG_RATE_HZ
+from app.semg.filters import MAX_SEMG_RATE_HZ, EmgChainConfig
 
 __all__ = ["router"]
 
@@ -22,8 +23,7 @@ RATE = ParameterSpec(
     name="rate", default=None, help="sampling rate of a file without a t column", unit="Hz", low=0.0, low_open=True,
     high=MAX_SEMG_RATE_HZ,
 )  # fmt: skip
-MAINS = ParameterSpec(name="mains", default=DEFAULT_MAINS_HZ, help="mains frequency to notch", unit="Hz",
-                      choices=tuple(f"{m:g}" for m in MAINS_HZ))  # fmt: skip
+MAINS = dataclasses.replace(spec_of(EmgChainConfig, "mains_hz"), key="mains")  # the notch's declared choices
 
 
 @router.post("")
@@ -31,7 +31,13 @@ async def post_calibration(
     request: Request,
     file: Annotated[UploadFile, File(description="sEMG CSV of an MVC calibration")],
     rate: Annotated[checked_number(RATE), Form()] = None,
-    mains: Annotated[str | None, Form(max_length=10, description="50 or 60 Hz (default 50)")] = None,
+    mains: Annotated[
+        str | None,
+        Form(
+            max_length=10,
+            description=f"{MAINS.help}: {' or '.join(MAINS.choices)} {MAINS.unit} (default {js_number(MAINS.default)})",
+        ),
+    ] = None,
 ) -> dict:
     """Calibrate from three maximum contractions; saved atomically as the current calibration.
 
@@ -47,15 +53,11 @@ async def post_calibration(
 
 
 def _mains(text: str | None) -> float:
-    """The mains frequency of the form (DEFAULT_MAINS_HZ when absent), or the message naming 50 | 60."""
+    """The mains frequency of the form (the declared default when absent), or the message naming 50 | 60."""
     if text is None:
-        return DEFAULT_MAINS_HZ
-    try:
-        value = parse_number(text)
-    except ValueError:
-        value = None
-    MAINS.check(f"{value:g}" if value in MAINS_HZ else text)
-    return float(value)
+        return float(MAINS.default)
+    MAINS.check(text)
+    return float(parse_number(text))
 
 
 @router.get("")

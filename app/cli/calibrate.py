@@ -6,8 +6,7 @@ import argparse
 import sys
 
 from app.cli._live import add_stream_options, calibrate_from_stream, check_source
-from app.cli.options import SEMG_RATE, add_parameter_option
-from app.semg.filters import DEFAULT_MAINS_HZ, MAINS_HZ
+from app.cli.options import MAINS, SEMG_RATE, add_parameter_option
 
 __all__ = ["register"]
 
@@ -25,13 +24,7 @@ def register(sub) -> None:
     )
     cal.add_argument("--out", required=True, metavar="CAL.json", help="write the calibration JSON here")
     add_parameter_option(cal, SEMG_RATE, metavar="HZ")
-    cal.add_argument(
-        "--mains",
-        type=float,
-        choices=MAINS_HZ,
-        default=DEFAULT_MAINS_HZ,
-        help=f"mains frequency to notch ({DEFAULT_MAINS_HZ:g})",
-    )
+    add_parameter_option(cal, MAINS, dest="mains", default=MAINS.default)
     add_stream_options(cal)
     cal.set_defaults(handler=run)
 

@@ -7,14 +7,16 @@ names the valid range and a bad value is refused with the same message as over H
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 
 from app.errors import InvalidParameterError
-from app.parameters import ParameterSpec, parse_number, specs
+from app.parameters import ParameterSpec, parse_number, spec_of, specs
 from app.security import PAGE_PORT
-from app.semg.filters import MAX_SEMG_RATE_HZ
+from app.semg.filters import MAX_SEMG_RATE_HZ, EmgChainConfig
 
 __all__ = [
+    "MAINS",
     "PORT",
     "OneLineParser",
     "SEMG_RATE",
@@ -30,6 +32,7 @@ SEMG_RATE = ParameterSpec(
     name="semg_rate", default=None, help="rate of an sEMG file without a t column", unit="Hz", low=0.0, low_open=True,
     high=MAX_SEMG_RATE_HZ, flag="--semg-rate",
 )  # fmt: skip
+MAINS = dataclasses.replace(spec_of(EmgChainConfig, "mains_hz"), key="mains", flag="--mains")  # the notch's
 PORT = ParameterSpec(name="port", default=PAGE_PORT, help="a TCP port", low=1, high=65535)
 
 
@@ -44,7 +47,7 @@ def checked(spec: ParameterSpec):
     """The argparse type of a declared parameter: its value, or its message (with the valid range)."""
 
     def convert(text: str):
-        if spec.choices is not None:
+        if spec.choices is not None and not spec.numeric:
             value = text
         else:
             try:
@@ -55,7 +58,7 @@ def checked(spec: ParameterSpec):
             spec.check(value)
         except InvalidParameterError as error:
             raise argparse.ArgumentTypeError(str(error)) from None
-        return int(value) if spec.whole else value
+        return int(value) if spec.whole else float(value) if spec.numeric else value
 
     convert.__name__ = spec.key  # argparse names the type in its messages
     convert.spec = spec  # what --help shows, and what the tests check it shows
@@ -70,6 +73,8 @@ def _help(spec: ParameterSpec, text: str | None, default, default_text: str | No
         default_text = f"{default:g}" if isinstance(default, float) else str(default)
     shown = [default_text] if default_text else []
     shown += [spec.range_text()] if spec.choices is None and spec.range_text() else []
+    if spec.numeric and spec.choices:
+        shown.append(f"one of {' | '.join(spec.choices)}{f' {spec.unit}' if spec.unit else ''}")
     return f"{text or spec.help}{unit}" + (f" ({'; '.join(shown)})" if shown else "")
 
 
@@ -93,8 +98,10 @@ def add_parameter_option(
         flag: the option's name (default: the spec's flag).
     """
     kwargs = {"dest": dest or spec.name, "default": default, "help": _help(spec, help, default, default_text)}
-    if spec.choices is not None:  # checked by the dataclass, whose message lists the valid names
+    if spec.choices is not None and not spec.numeric:  # checked by the dataclass, whose message lists the names
         kwargs |= {"metavar": metavar or "|".join(spec.choices)}
+    elif spec.choices is not None:  # a number among a few (mains 50 | 60 Hz): checked here, stored as a float
+        kwargs |= {"type": checked(spec), "metavar": metavar or "|".join(spec.choices)}
     else:
         kwargs |= {"type": checked(spec), "metavar": metavar or (spec.unit or "VALUE").upper()}
     parser.add_argument(flag or spec.flag, **kwargs)

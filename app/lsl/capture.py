@@ -13,7 +13,6 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from app.errors import InvalidParameterError
 from app.lsl.errors import StreamError
 from app.lsl.inlet import LiveSemg
 from app.lsl.ring import SemgSegment
@@ -32,7 +31,7 @@ class CaptureProtocol:
         lead_in_s: rest before the first contraction, for the resting level [s].
         contract_s: each contraction [s] (the detection needs >= 0.5 s; 1-3 s is comfortable).
         relax_s: rest after each contraction [s].
-        countdown_s: the last seconds of each rest are counted down.
+        countdown_s: the last seconds of each rest are counted down [s].
         stall_s: the capture fails when no data arrives for this long [s].
     """
 
@@ -40,16 +39,18 @@ class CaptureProtocol:
     lead_in_s: float = parameter(4.0, "rest before the first contraction", unit="s", low=0.0, low_open=True, high=60.0)
     contract_s: float = parameter(3.0, "each contraction", unit="s", low=0.5, high=30.0)
     relax_s: float = parameter(4.0, "rest after each contraction", unit="s", low=0.0, low_open=True, high=60.0)
-    countdown_s: float = 3.0
-    stall_s: float = 2.0
+    countdown_s: float = parameter(
+        3.0, "the last seconds of each rest are counted down", unit="s", low=0.0, low_open=True, high=60.0
+    )
+    stall_s: float = parameter(
+        2.0, "the capture fails when no data arrives for this long", unit="s", low=0.0, low_open=True, high=60.0
+    )
 
     def __post_init__(self) -> None:
         check_bounds(self)  # NaN, inf, text and out-of-range values, each with the field's range
         object.__setattr__(self, "contractions", int(self.contractions))
-        for name in ("countdown_s", "stall_s"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
-                raise InvalidParameterError(f"{name} must be a finite number > 0 s, got {str(value)[:40]}")
+        for name in ("lead_in_s", "contract_s", "relax_s", "countdown_s", "stall_s"):
+            object.__setattr__(self, name, float(getattr(self, name)))
 
     @property
     def total_s(self) -> float:

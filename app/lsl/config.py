@@ -8,8 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import InvalidParameterError
+from app.parameters import check_bounds, parameter, specs
 from app.semg.calibration import MAX_CHANNELS
-from app.semg.filters import DEFAULT_MAINS_HZ, MAINS_HZ
+from app.semg.filters import DEFAULT_MAINS_HZ, MAINS_CHOICES
 
 __all__ = ["MAX_CHANNEL_TEXT", "MIN_RATE_HZ", "LiveConfig", "parse_channels"]
 
@@ -23,6 +24,7 @@ class LiveConfig:
     Attributes:
         channels: channel numbers to use, 1 = the first (as ``ch1`` of an sEMG CSV); all when None.
         mains_hz: mains frequency of the notch, 50 or 60 [Hz] (a calibration's own value wins).
+        (Every field but ``channels`` is a declared parameter, app.parameters.)
         min_rate_hz: lowest accepted sampling rate [Hz] (the 20 Hz high-pass and the 200 ms RMS
             window of Sec. IV-A need the sEMG band, which reaches a few hundred Hz).
         stale_s: the stream is stale after this long without data [s].
@@ -38,15 +40,24 @@ class LiveConfig:
     """
 
     channels: tuple[int, ...] | None = None
-    mains_hz: float = DEFAULT_MAINS_HZ
-    min_rate_hz: float = MIN_RATE_HZ
-    stale_s: float = 0.5
-    buffer_s: float = 600.0
-    gap_factor: float = 1.5
-    reconnect_every_s: float = 0.5
-    resolve_wait_s: float = 0.5
-    connect_wait_s: float = 2.0
-    rate_estimate_s: float = 0.25
+    mains_hz: float = parameter(
+        DEFAULT_MAINS_HZ, "mains frequency of the notch (a calibration's own value wins)", unit="Hz",
+        choices=MAINS_CHOICES,
+    )  # fmt: skip
+    min_rate_hz: float = parameter(MIN_RATE_HZ, "lowest accepted sampling rate", unit="Hz", low=0.0, low_open=True)
+    stale_s: float = parameter(0.5, "stale after this long without data", unit="s", low=0.0, low_open=True)
+    buffer_s: float = parameter(600.0, "raw history kept for recordings", unit="s", low=0.0, low_open=True)
+    gap_factor: float = parameter(1.5, "a step longer than this many sample periods is a gap", low=1.0, low_open=True)
+    reconnect_every_s: float = parameter(0.5, "how often a lost stream is looked for", unit="s", low=0.0, low_open=True)
+    resolve_wait_s: float = parameter(
+        0.5, "how long each look for a lost stream waits for answers", unit="s", low=0.0, low_open=True
+    )
+    connect_wait_s: float = parameter(
+        2.0, "how long connecting waits for the stream to answer", unit="s", low=0.0, low_open=True
+    )
+    rate_estimate_s: float = parameter(
+        0.25, "span of timestamps an irregular stream's rate is measured on", unit="s", low=0.0, low_open=True
+    )
 
     def __post_init__(self) -> None:
         if self.channels is not None:
@@ -63,15 +74,9 @@ class LiveConfig:
                     f"{len(channels)} of them from {min(channels)} to {max(channels)}"
                 )
             object.__setattr__(self, "channels", channels)
-        if self.mains_hz not in MAINS_HZ:
-            raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
-        positive = ("min_rate_hz", "stale_s", "buffer_s", "reconnect_every_s", "resolve_wait_s", "connect_wait_s")
-        for name in (*positive, "rate_estimate_s"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value <= 0:
-                raise InvalidParameterError(f"{name} must be a finite number > 0, got {value}")
-        if not self.gap_factor > 1:
-            raise InvalidParameterError(f"gap_factor must be > 1 sample period, got {self.gap_factor}")
+        check_bounds(self)  # NaN, inf, text and out-of-range values, each with the field's range
+        for spec in specs(LiveConfig):
+            object.__setattr__(self, spec.name, float(getattr(self, spec.name)))
 
 
 MAX_CHANNEL_TEXT = 1000  # characters of a channel list (1024 channels fit as ranges; longer text is refused unread)

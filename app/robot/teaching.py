@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.errors import InvalidParameterError
+from app.parameters import check_bounds, parameter, specs
 from app.robot.kinematics import orientation_error
 from app.robot.model import PANDA_HOME, PandaModel
 
@@ -45,23 +46,33 @@ class TeachingConfig:
         posture_stiffness, posture_damping: null-space posture [N m/rad], [N m s/rad].
     """
 
-    alpha: float = 2.0
-    lock_orientation: bool = True
-    damping_linear: float = 20.0
-    stiffness_rotation: float = 300.0
-    damping_rotation: float = 8.0
-    damping_rotation_free: float = 1.0
-    hand_stiffness: float = 1000.0
-    hand_damping: float = 30.0
-    hand_rotation_stiffness: float = 20.0
-    hand_rotation_damping: float = 0.6
-    posture_stiffness: float = 10.0
-    posture_damping: float = 2.0
+    alpha: float = parameter(2.0, "feedforward gain of the measured human wrench (eq. 17)", low=0.0)
+    lock_orientation: bool = parameter(True, "keep the tool orientation (False: the hand turns it)")
+    damping_linear: float = parameter(20.0, "K_d on the free translations", unit="N s/m", low=0.0)
+    stiffness_rotation: float = parameter(300.0, "K_p on a locked orientation", unit="N m/rad", low=0.0)
+    damping_rotation: float = parameter(8.0, "K_d on a locked orientation", unit="N m s/rad", low=0.0)
+    damping_rotation_free: float = parameter(1.0, "K_d on a free orientation", unit="N m s/rad", low=0.0)
+    hand_stiffness: float = parameter(1000.0, "the virtual hand's coupling stiffness", unit="N/m", low=0.0)
+    hand_damping: float = parameter(30.0, "the virtual hand's coupling damping", unit="N s/m", low=0.0)
+    hand_rotation_stiffness: float = parameter(
+        20.0, "the virtual hand's rotational stiffness (free orientation)", unit="N m/rad", low=0.0
+    )
+    hand_rotation_damping: float = parameter(
+        0.6, "the virtual hand's rotational damping (free orientation)", unit="N m s/rad", low=0.0
+    )
+    posture_stiffness: float = parameter(10.0, "null-space posture stiffness", unit="N m/rad", low=0.0)
+    posture_damping: float = parameter(2.0, "null-space posture damping", unit="N m s/rad", low=0.0)
 
     def __post_init__(self) -> None:
-        for name, value in self.__dict__.items():
-            if name != "lock_orientation" and (not np.isfinite(value) or value < 0):
-                raise InvalidParameterError(f"{name} must be a finite number >= 0, got {value}")
+        check_bounds(self)  # NaN, inf, text and negative gains, each with the field's range
+        if not isinstance(self.lock_orientation, bool | np.bool_):
+            shown = str(self.lock_orientation)[:40]
+            raise InvalidParameterError(f"lock_orientation must be true or false, got {shown}")
+        for spec in specs(TeachingConfig):
+            if spec.numeric:
+                object.__setattr__(self, spec.name, float(getattr(self, spec.name)))
+            else:
+                object.__setattr__(self, spec.name, bool(getattr(self, spec.name)))
 
 
 @dataclass

@@ -19,10 +19,12 @@ import numpy as np
 import scipy.signal
 
 from app.errors import InvalidParameterError, SignalError
+from app.parameters import check_bounds, js_number, parameter
 
 __all__ = [
     "DEFAULT_MAINS_HZ",
     "ALIGNMENTS",
+    "MAINS_CHOICES",
     "MAINS_HZ",
     "MAX_SEMG_RATE_HZ",
     "EmgChain",
@@ -35,6 +37,7 @@ __all__ = [
 ALIGNMENTS = ("centred", "causal")
 MAINS_HZ = (50.0, 60.0)  # the mains frequencies the notch is made for [Hz]
 DEFAULT_MAINS_HZ = MAINS_HZ[0]  # the mains notched unless told otherwise (Europe's 50 Hz) [Hz]
+MAINS_CHOICES = tuple(js_number(m) for m in MAINS_HZ)  # the declared choices ("50", "60"), as every face words them
 MAX_SEMG_RATE_HZ = 100_000.0
 """[Hz], the highest sEMG rate: surface EMG amplifiers record at 1-10 kHz, intramuscular EMG up to
 about 50 kHz. A live chain keeps one RMS window (0.2 s) of samples per channel; this bounds it
@@ -57,34 +60,43 @@ class EmgChainConfig:
     """Parameters of the processing chain.
 
     Attributes:
-        rate_hz: sampling rate of the raw signal [Hz].
+        rate_hz: sampling rate of the raw signal [Hz], above 2.1 mains_hz (the notch needs it).
         mains_hz: mains frequency to notch out, 50 or 60 [Hz].
         notch_q: quality factor of the notch (bandwidth = mains_hz / notch_q).
-        highpass_hz: cut-off of the high-pass [Hz].
+        highpass_hz: cut-off of the high-pass [Hz], below the Nyquist frequency rate_hz / 2.
         highpass_order: order of the Butterworth high-pass.
-        window_s: length of the RMS window [s].
+        window_s: length of the RMS window [s] (at least one sample at rate_hz).
     """
 
-    rate_hz: float = 1000.0
-    mains_hz: float = DEFAULT_MAINS_HZ
-    notch_q: float = 30.0
-    highpass_hz: float = 20.0
-    highpass_order: int = 4
-    window_s: float = 0.2
+    rate_hz: float = parameter(
+        1000.0, "sampling rate of the raw sEMG", unit="Hz", low=0.0, low_open=True, high=MAX_SEMG_RATE_HZ
+    )
+    mains_hz: float = parameter(DEFAULT_MAINS_HZ, "mains frequency to notch", unit="Hz", choices=MAINS_CHOICES)
+    notch_q: float = parameter(
+        30.0, "quality factor of the notch (bandwidth = mains / Q)", low=0.0, low_open=True, high=1000.0
+    )
+    highpass_hz: float = parameter(20.0, "cut-off of the high-pass", unit="Hz", low=0.0, low_open=True)
+    highpass_order: int = parameter(4, "order of the Butterworth high-pass", low=1, high=16)
+    window_s: float = parameter(0.2, "length of the RMS window", unit="s", low=0.0, low_open=True, high=10.0)
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.rate_hz) or not 0 < self.rate_hz <= MAX_SEMG_RATE_HZ:
-            raise InvalidParameterError(
-                f"the sEMG rate must be a finite number in (0, {MAX_SEMG_RATE_HZ:g}] Hz, got {self.rate_hz:g} Hz"
-            )
-        if self.mains_hz not in MAINS_HZ:
-            raise InvalidParameterError(f"mains_hz must be 50 or 60, got {self.mains_hz}")
+        check_bounds(self)  # NaN, inf, text and out-of-range values, each with the field's range
+        for name in ("rate_hz", "mains_hz", "notch_q", "highpass_hz", "window_s"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        object.__setattr__(self, "highpass_order", int(self.highpass_order))
+        # What one field's bounds cannot say: the notch and the high-pass must fit under Nyquist.
         check_notch_rate(self.rate_hz, self.mains_hz)
         nyquist = self.rate_hz / 2
-        if not 0 < self.highpass_hz < nyquist:
-            raise InvalidParameterError(f"highpass_hz must be in (0, {nyquist:g}) Hz, got {self.highpass_hz}")
+        if not self.highpass_hz < nyquist:
+            raise InvalidParameterError(
+                f"highpass_hz must be in (0, {nyquist:g}) Hz (below half the rate of {self.rate_hz:g} Hz), "
+                f"got {self.highpass_hz:g} Hz"
+            )
         if self.window_samples < 1:
-            raise InvalidParameterError(f"the RMS window of {self.window_s} s holds no sample at {self.rate_hz:g} Hz")
+            raise InvalidParameterError(
+                f"the RMS window of {self.window_s:g} s holds no sample at {self.rate_hz:g} Hz; "
+                f"it must be at least {1 / self.rate_hz:g} s"
+            )
 
     @property
     def window_samples(self) -> int:
