@@ -112,9 +112,7 @@ class ParameterSpec:
                 except (TypeError, ValueError):
                     number, shown = math.nan, repr(value[:40]) if isinstance(value, str) else str(value)[:40]
                 if not (math.isfinite(number) and js_number(number) in self.choices):
-                    raise InvalidParameterError(
-                        f"{self.key} must be one of {' | '.join(self.choices)}{self._unit()}, got {shown}"
-                    )
+                    raise InvalidParameterError(f"{self.key} must be {self.range_text()}, got {shown}")
                 return
             if str(value) not in self.choices:
                 raise InvalidParameterError(
@@ -185,7 +183,9 @@ class ParameterSpec:
         return f"{self.key} must be {valid}{unit}, got {js_number(value)}{unit}"
 
     def range_text(self) -> str:
-        """'in (0, 1] m', '>= 0', ... ."""
+        """'in (0, 1] m', '>= 0', 'one of 50 | 60 Hz' (a number among a few), ... ."""
+        if self.choices is not None and self.numeric:
+            return f"one of {' | '.join(self.choices)}{self._unit()}"
         if self.low is not None and self.high is not None:
             return f"in {'(' if self.low_open else '['}{self.low:g}, {self.high:g}]{self._unit()}"
         if self.low is not None:
@@ -197,6 +197,8 @@ class ParameterSpec:
     def json_schema(self) -> dict:
         """The declared bounds as JSON Schema keywords (minimum / exclusiveMinimum, maximum)."""
         out: dict = {}
+        if self.choices is not None and self.numeric:
+            out["enum"] = [float(c) for c in self.choices]
         if self.low is not None:
             out["exclusiveMinimum" if self.low_open else "minimum"] = self.low
         if self.high is not None:

@@ -43,12 +43,15 @@ def tolerance_from_stiffness(stiffness: np.ndarray, rho_min: float, rho_max: flo
     return rho_max - (rho_max - rho_min) * sigma
 
 
-def check_tolerance_limits(rho_min: float, rho_max: float, unit: str = "m") -> None:
-    """Raise a clear error unless 0 < rho_min <= rho_max, both finite."""
-    for name, value in (("rho_min", rho_min), ("rho_max", rho_max)):
+def check_tolerance_limits(
+    rho_min: float, rho_max: float, unit: str = "m", names: tuple[str, str] = ("rho_min", "rho_max")
+) -> None:
+    """Raise a clear error unless 0 < rho_min <= rho_max, both finite; ``names`` are the fields' own."""
+    low_name, high_name = names
+    for name, value in ((low_name, rho_min), (high_name, rho_max)):
         if not np.isfinite(value) or value <= 0:
             raise InvalidParameterError(f"{name} must be a finite number > 0 {unit}, got {value}")
     if rho_min > rho_max:
         raise InvalidParameterError(
-            f"rho_min ({rho_min:g} {unit}) must not be larger than rho_max ({rho_max:g} {unit})"
+            f"{low_name} ({rho_min:g} {unit}) must not be larger than {high_name} ({rho_max:g} {unit})"
         )

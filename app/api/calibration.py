@@ -34,7 +34,7 @@ async def post_calibration(
     mains: Annotated[
         str | None,
         Form(
-            max_length=10,
+            max_length=100,  # a number's longest text (parse_number); longer is refused unread
             description=f"{MAINS.help}: {' or '.join(MAINS.choices)} {MAINS.unit} (default {js_number(MAINS.default)})",
         ),
     ] = None,

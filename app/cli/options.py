@@ -72,9 +72,7 @@ def _help(spec: ParameterSpec, text: str | None, default, default_text: str | No
     if default_text is None and default is not None:
         default_text = f"{default:g}" if isinstance(default, float) else str(default)
     shown = [default_text] if default_text else []
-    shown += [spec.range_text()] if spec.choices is None and spec.range_text() else []
-    if spec.numeric and spec.choices:
-        shown.append(f"one of {' | '.join(spec.choices)}{f' {spec.unit}' if spec.unit else ''}")
+    shown += [spec.range_text()] if (spec.choices is None or spec.numeric) and spec.range_text() else []
     return f"{text or spec.help}{unit}" + (f" ({'; '.join(shown)})" if shown else "")
 
 

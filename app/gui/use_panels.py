@@ -13,7 +13,7 @@ from app.gui import requests as ask
 from app.gui.guidance import GUIDE_LAWS
 from app.gui.panels import from_user
 from app.gui.state import Intents
-from app.parameters import specs
+from app.parameters import parse_number, specs
 from app.robot import TIME_LAWS, ExportConfig
 from app.splines import RATE
 
@@ -142,12 +142,8 @@ def checked_speed(text) -> float | None:
     """The constant-speed law's speed of the panel's field (None for empty: the default)."""
     if text is None or str(text).strip() == "":
         return None
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"speed must be a number in {SPEED.range_text()}, got {str(text)[:20]!r}") from None
-    SPEED.check(value)
-    return value
+    SPEED.check(text)  # strict, as the command line and HTTP read it ("1_0" and " 1 " are not numbers there either)
+    return parse_number(text)
 
 
 def limits_html(report: dict) -> str:

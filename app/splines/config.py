@@ -120,7 +120,13 @@ class OptimizationConfig:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "constraint", constraint_type(self.constraint))
-        rotation = constraint_type(self.rotation_constraint)
+        try:
+            rotation = constraint_type(self.rotation_constraint)
+        except InvalidParameterError:
+            raise InvalidParameterError(
+                f"unknown rotation_constraint {str(self.rotation_constraint)[:40]!r}; valid rotation constraints are: "
+                f"{', '.join(_ROTATION_CONSTRAINTS)}"
+            ) from None
         if rotation is ConstraintType.CYLINDER:
             raise InvalidParameterError(
                 "the cylinder constraint applies to positions only; use box or ball for orientation"
@@ -128,4 +134,4 @@ class OptimizationConfig:
         object.__setattr__(self, "rotation_constraint", rotation)
         check_bounds(self)
         check_tolerance_limits(self.rho_min, self.rho_max, "m")
-        check_tolerance_limits(self.rho_min_rot, self.rho_max_rot, "rad")
+        check_tolerance_limits(self.rho_min_rot, self.rho_max_rot, "rad", ("rho_min_rot", "rho_max_rot"))
