@@ -64,7 +64,7 @@ class _Studio:
         raise NotFoundError("stand-in studio: no recordings")
 
     def set_calibration_from_semg(self, text, rate_hz, mains_hz, persist=True):
-        self.seen = mains_hz
+        self.seen = (rate_hz, mains_hz)
         raise NotFoundError("stand-in studio: no calibration")
 
     def _capture(self, protocol):
@@ -292,6 +292,7 @@ def _check_mains(value) -> None:
     expected = declared(EmgChainConfig, "mains_hz", value)
     on_cli, cli_out = cli(["calibrate", "mvc.csv", "--out", "cal.json", f"--mains={_text(value)}"], lambda a: a.mains)
     on_http, http_out = http("/api/calibration", files={"file": ("mvc.csv", b"1,2\n")}, data={spec.key: _text(value)})
+    http_out = http_out[1] if on_http else http_out
     assert on_cli == expected, (value, cli_out)
     if value == "":  # a form sends every field: an empty one is one left out, so the default
         assert (on_http, http_out) == (True, MAINS.default)
@@ -319,7 +320,42 @@ def test_the_mains_defaults_are_the_declaration():
     """Absent, every face notches the declared default."""
     spec = next(s for s in specs(EmgChainConfig) if s.name == "mains_hz")
     assert PARSER.parse_args(["calibrate", "x.csv", "--out", "c.json"]).mains == spec.default
-    assert http("/api/calibration", files={"file": ("mvc.csv", b"1,2\n")}) == (True, spec.default)
+    assert http("/api/calibration", files={"file": ("mvc.csv", b"1,2\n")}) == (True, (None, spec.default))
+    assert PARSER.parse_args(["calibrate", "x.csv", "--out", "c.json"]).semg_rate is None
+
+
+# -- the rate of an sEMG file without a t column: calibrate --semg-rate and the calibration form's rate -----
+
+
+def _check_semg_rate(value) -> None:
+    spec = next(s for s in specs(EmgChainConfig) if s.name == "rate_hz")
+    try:  # the chain's declared range (the notch's least rate is checked when calibrating, as for a t column)
+        spec.check(value)
+        expected = True
+    except TeachingError:
+        expected = False
+    on_cli, cli_out = cli(["calibrate", "mvc.csv", "--out", "c.json", f"--semg-rate={_text(value)}"], vars)
+    on_http, http_out = http("/api/calibration", files={"file": ("mvc.csv", b"1,2\n")}, data={"rate": _text(value)})
+    if value == "":  # an empty form field is one left out
+        assert (on_http, http_out) == (True, (None, MAINS.default))
+        return
+    assert on_cli == expected, (value, cli_out)
+    assert on_http == expected, (value, http_out)
+    if expected:
+        assert _same(cli_out["semg_rate"], http_out[0]), (cli_out["semg_rate"], http_out)
+
+
+def test_the_rate_of_a_file_has_the_same_verdict_on_every_face():
+    spec = next(s for s in specs(EmgChainConfig) if s.name == "rate_hz")
+    for value in [*edges(spec), "1000", "1_000", " 500", "1e3", ""]:
+        _check_semg_rate(value)
+
+    @FAST
+    @given(value=drawn(spec))
+    def check(value):
+        _check_semg_rate(value)
+
+    check()
 
 
 # -- the guided capture's protocol: HTTP against its declaration --------------------------------------------

@@ -11,17 +11,17 @@ from fastapi.concurrency import run_in_threadpool
 from app.api.schema import checked_number
 from app.api.uploads import read_upload
 from app.io.semg import MissingRateError
-from app.parameters import ParameterSpec, js_number, parse_number, spec_of
+from app.parameters import js_number, parse_number, spec_of
 from app.recordings import NotFoundError
-from app.semg.filters import MAX_SEMG_RATE_HZ, EmgChainConfig
+from app.semg.filters import EmgChainConfig
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/api/calibration", tags=["calibration"])
 
-RATE = ParameterSpec(
-    name="rate", default=None, help="sampling rate of a file without a t column", unit="Hz", low=0.0, low_open=True,
-    high=MAX_SEMG_RATE_HZ,
+RATE = dataclasses.replace(  # the chain's declared rate range, for a file that does not carry its times
+    spec_of(EmgChainConfig, "rate_hz"), name="rate", key="rate", default=None,
+    help="sampling rate of a file without a t column", flag="--rate",
 )  # fmt: skip
 MAINS = dataclasses.replace(spec_of(EmgChainConfig, "mains_hz"), key="mains")  # the notch's declared choices
 

@@ -13,7 +13,7 @@ import sys
 from app.errors import InvalidParameterError
 from app.parameters import ParameterSpec, parse_number, spec_of, specs
 from app.security import PAGE_PORT
-from app.semg.filters import MAX_SEMG_RATE_HZ, EmgChainConfig
+from app.semg.filters import EmgChainConfig
 
 __all__ = [
     "MAINS",
@@ -28,9 +28,9 @@ __all__ = [
     "warn_no_effect",
 ]
 
-SEMG_RATE = ParameterSpec(
-    name="semg_rate", default=None, help="rate of an sEMG file without a t column", unit="Hz", low=0.0, low_open=True,
-    high=MAX_SEMG_RATE_HZ, flag="--semg-rate",
+SEMG_RATE = dataclasses.replace(  # the chain's declared rate range, for a file that does not carry its times
+    spec_of(EmgChainConfig, "rate_hz"), name="semg_rate", key="semg_rate", default=None,
+    help="rate of an sEMG file without a t column", flag="--semg-rate",
 )  # fmt: skip
 MAINS = dataclasses.replace(spec_of(EmgChainConfig, "mains_hz"), key="mains", flag="--mains")  # the notch's
 PORT = ParameterSpec(name="port", default=PAGE_PORT, help="a TCP port", low=1, high=65535)
