@@ -169,22 +169,58 @@ _OPT = {spec.name: spec for spec in specs(OptimizationConfig)}
 _EXPORT = {spec.name: spec for spec in specs(ExportConfig)}
 
 
+def _partners() -> dict[str, tuple[str, float]]:
+    """For each field of a (smaller, larger) pair, its partner at the far end of its range (as the panel
+    writes it), so that the field's own bounds decide and not the pair's order."""
+    out = {}
+    for low, high in (("rho_min", "rho_max"), ("rho_min_rot", "rho_max_rot")):
+        far_high = PANEL_BY_NAME[high].to_panel(_OPT[high].high * (1 - 1e-12))
+        far_low = PANEL_BY_NAME[low].to_panel(_OPT[low].low * (1 + 1e-12))
+        out[low] = (high, PANEL_BY_NAME[high].to_config(far_high))
+        out[high] = (low, PANEL_BY_NAME[low].to_config(far_low))
+    return out
+
+
+PARTNER = _partners()
+
+
 def _cli_optimize(spec: ParameterSpec, value):
     argv = ["optimize", "demo.csv", f"{spec.flag}={_text(value)}"]
+    if spec.name in PARTNER:
+        partner, far = PARTNER[spec.name]
+        argv.append(f"{_OPT[partner].flag}={far!r}")
     return cli(argv, lambda a: (OptimizationConfig.from_mapping(vars(a)), ExportConfig.from_mapping(vars(a))))
 
 
 def _http_optimize(spec: ParameterSpec, value):
-    body = json.dumps({spec.key: value})  # NaN and Infinity as Python's json writes and reads them
-    return http("/api/recordings/r1/optimize", content=body, headers={"Content-Type": "application/json"})
+    body = {spec.key: value}
+    if spec.name in PARTNER:
+        partner, far = PARTNER[spec.name]
+        body[_OPT[partner].key] = far
+    content = json.dumps(body)  # NaN and Infinity as Python's json writes and reads them
+    return http("/api/recordings/r1/optimize", content=content, headers={"Content-Type": "application/json"})
 
 
 def _panel_optimize(name: str, panel_value):
     values = panel_values() | {name: panel_value}
+    if name in PARTNER:
+        partner, far = PARTNER[name]
+        values[partner] = PANEL_BY_NAME[partner].to_panel(far)
     try:
         return True, panel_config(values)
     except ParameterError as error:
         return False, str(error)
+
+
+def _declared_optimize(name: str, value) -> bool:
+    if name not in PARTNER:
+        return declared(OptimizationConfig, name, value)
+    partner, far = PARTNER[name]
+    try:
+        OptimizationConfig(**{name: parse_number(value) if isinstance(value, str) else value, partner: far})
+    except (TypeError, ValueError, TeachingError):
+        return False
+    return True
 
 
 def _check_optimize(name: str, value) -> None:
@@ -196,7 +232,7 @@ def _check_optimize(name: str, value) -> None:
         shown = panel.to_panel(value) if not panel.log or value > 0 else None
         if shown is not None and not math.isnan(value):
             value = panel.to_config(shown)
-    expected = declared(OptimizationConfig, name, value)
+    expected = _declared_optimize(name, value)
     on_cli, cli_out = _cli_optimize(spec, value)
     on_http, http_out = _http_optimize(spec, value)
     http_expected = expected and not (name == "time_budget_s" and float(value) > TIME_BUDGET_S)
