@@ -11,7 +11,6 @@ import numpy as np
 
 from app.cli.options import warn_no_effect
 from app.errors import InvalidParameterError
-from app.semg.filters import DEFAULT_MAINS_HZ
 
 if TYPE_CHECKING:
     from app.semg import CalibrationResult
@@ -59,9 +58,8 @@ def _connect(args: argparse.Namespace, calibration=None, listeners=()):
     use_scope(args)
     from app.lsl import LiveConfig, LiveSemg, StreamSelector, parse_channels
 
-    config = LiveConfig(
-        channels=parse_channels(args.channels), mains_hz=float(getattr(args, "mains", DEFAULT_MAINS_HZ))
-    )
+    mains = {"mains_hz": args.mains} if getattr(args, "mains", None) is not None else {}  # else the declared default
+    config = LiveConfig(channels=parse_channels(args.channels), **mains)
     live = LiveSemg(StreamSelector.parse(args.stream), calibration, config, listeners)
     print(f"connected to {live.stream.label()} on {live.stream.hostname}", file=sys.stderr, flush=True)
     return live

@@ -94,8 +94,8 @@ class EmgChainConfig:
             )
         if self.window_samples < 1:
             raise InvalidParameterError(
-                f"the RMS window of {self.window_s:g} s holds no sample at {self.rate_hz:g} Hz; "
-                f"it must be at least {1 / self.rate_hz:g} s"
+                f"window_s, the RMS window, must hold at least one sample ({1 / self.rate_hz:g} s at "
+                f"{self.rate_hz:g} Hz), got {self.window_s:g} s"
             )
 
     @property
