@@ -6,7 +6,8 @@ them, the open bound itself, text that is not a number, names that are not choic
 it runs for a user, in this process and without sockets:
 
 - the command line: the real parser (``app.cli.build_parser``) and the configuration its handler builds
-  from the parsed options (``from_mapping(vars(args))``, as ``optimize`` and ``calibrate`` do);
+  from the parsed options (``from_mapping(vars(args))`` as ``optimize`` does, ``capture_protocol`` as
+  ``calibrate --stream`` does);
 - the HTTP API: the real application (FastAPI's TestClient, in-process) over a stand-in studio that
   records the configuration a route hands it and then answers "not found" (so nothing is optimized);
 - the panel: its own conversion (``app.gui.parameters.panel_config`` in the panel's units, mm, deg and
@@ -36,6 +37,7 @@ set_scope("machine")  # before any LSL use in this process: nothing leaves the m
 
 from app.api import create_app  # noqa: E402
 from app.cli import build_parser  # noqa: E402
+from app.cli._live import capture_protocol  # noqa: E402
 from app.cli.options import MAINS  # noqa: E402
 from app.errors import TeachingError  # noqa: E402
 from app.gui.parameters import PANEL_BY_NAME, ParameterError, panel_config, panel_values  # noqa: E402
@@ -394,7 +396,7 @@ def test_the_rate_of_a_file_has_the_same_verdict_on_every_face():
     check()
 
 
-# -- the guided capture's protocol: HTTP against its declaration --------------------------------------------
+# -- the guided capture's protocol: calibrate --stream's options and POST /api/stream/calibration ---------
 
 _CAPTURE = {spec.name: spec for spec in specs(CaptureProtocol)}
 
@@ -402,15 +404,19 @@ _CAPTURE = {spec.name: spec for spec in specs(CaptureProtocol)}
 def _check_capture(name: str, value) -> None:
     spec = _CAPTURE[name]
     expected = declared(CaptureProtocol, name, value)
+    argv = ["calibrate", "--stream", "type=EMG", "--out", "c.json", f"{spec.flag}={_text(value)}"]
+    on_cli, cli_out = cli(argv, capture_protocol)  # what the handler builds before it connects
     body = json.dumps({spec.key: value})
     on_http, http_out = http("/api/stream/calibration", content=body, headers={"Content-Type": "application/json"})
+    assert on_cli == expected, (name, value, cli_out)
     assert on_http == expected, (name, value, http_out)
     if expected:
-        assert _same(getattr(http_out, name), getattr(CaptureProtocol(**{name: value}), name))
+        assert _same(getattr(http_out, name), getattr(cli_out, name)), (name, value)
+        assert http_out == cli_out
 
 
 @pytest.mark.parametrize("name", list(_CAPTURE))
-def test_every_capture_field_has_the_same_verdict_over_http_as_declared(name):
+def test_every_capture_field_has_the_same_verdict_on_every_face(name):
     for value in edges(_CAPTURE[name]):
         _check_capture(name, value)
 

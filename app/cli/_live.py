@@ -19,6 +19,7 @@ __all__ = [
     "add_scope_option",
     "add_stream_options",
     "calibrate_from_stream",
+    "capture_protocol",
     "check_source",
     "stiffness_from_stream",
     "use_scope",
@@ -69,6 +70,7 @@ def calibrate_from_stream(args: argparse.Namespace) -> CalibrationResult:
     """``calibrate --stream``: the guided capture, prompted in the terminal."""
     from app.lsl import MvcCapture
 
+    protocol = capture_protocol(args)  # refused before connecting
     live = _connect(args)
     try:
 
@@ -76,9 +78,17 @@ def calibrate_from_stream(args: argparse.Namespace) -> CalibrationResult:
             end = "\n" if prompt.phase == "done" or prompt.seconds_left <= 1 else ""
             print(f"\r{prompt.message:<60}", end=end, file=sys.stderr, flush=True)
 
-        return MvcCapture(live, on_prompt=show).run()
+        return MvcCapture(live, protocol, on_prompt=show).run()
     finally:
         live.close()
+
+
+def capture_protocol(args: argparse.Namespace):
+    """The guided capture's timing from ``--contractions``, ``--lead-in-s``, ... (each absent: its default)."""
+    from app.lsl.capture import CaptureProtocol
+    from app.parameters import from_mapping
+
+    return from_mapping(CaptureProtocol, vars(args))
 
 
 def stiffness_from_stream(args: argparse.Namespace, calibration, write_text, table_csv) -> None:
@@ -141,6 +151,12 @@ def _warn_unused_source_options(args: argparse.Namespace, source: str) -> None:
                 f"it says how long to record a live --stream, and the recording {args.semg} is used whole",
                 use_stream,
             )
+        from app.lsl.capture import CaptureProtocol
+        from app.parameters import specs
+
+        capture = [s.flag for s in specs(CaptureProtocol) if getattr(args, s.name, None) is not None]
+        if capture:
+            warn_no_effect(capture, "they time the guided capture of a live --stream", use_stream)
         if args.lsl_scope is not None:
             warn_no_effect(
                 f"--lsl-scope {args.lsl_scope}",

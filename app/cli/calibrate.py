@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from app.cli._live import add_stream_options, calibrate_from_stream, check_source
-from app.cli.options import MAINS, SEMG_RATE, add_parameter_option
+from app.cli.options import MAINS, SEMG_RATE, add_config_options, add_parameter_option
 
 __all__ = ["register"]
 
@@ -26,6 +26,10 @@ def register(sub) -> None:
     add_parameter_option(cal, SEMG_RATE, metavar="HZ")
     add_parameter_option(cal, MAINS, dest="mains", default=MAINS.default)
     add_stream_options(cal)
+    from app.lsl.capture import CaptureProtocol  # its declaration only; LSL is not touched before --lsl-scope
+
+    capture = cal.add_argument_group("the guided capture (with --stream)")
+    add_config_options(capture, CaptureProtocol)
     cal.set_defaults(handler=run)
 
 
