@@ -32,7 +32,7 @@ SEMG_RATE = dataclasses.replace(  # the chain's declared rate range, for a file 
     spec_of(EmgChainConfig, "rate_hz"), name="semg_rate", key="semg_rate", default=None,
     help="rate of an sEMG file without a t column", flag="--semg-rate",
 )  # fmt: skip
-MAINS = dataclasses.replace(spec_of(EmgChainConfig, "mains_hz"), key="mains", flag="--mains")  # the notch's
+MAINS = dataclasses.replace(spec_of(EmgChainConfig, "mains_hz"), key="mains", flag="--mains")  # 50 | 60 Hz
 PORT = ParameterSpec(name="port", default=PAGE_PORT, help="a TCP port", low=1, high=65535)
 
 

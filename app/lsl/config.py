@@ -19,12 +19,11 @@ MIN_RATE_HZ = 500.0  # the lowest sEMG rate a live stream may have (LiveConfig.m
 
 @dataclass(frozen=True)
 class LiveConfig:
-    """How a live stream is used.
+    """How a live stream is used; every field but ``channels`` is a declared parameter (app.parameters).
 
     Attributes:
         channels: channel numbers to use, 1 = the first (as ``ch1`` of an sEMG CSV); all when None.
         mains_hz: mains frequency of the notch, 50 or 60 [Hz] (a calibration's own value wins).
-        (Every field but ``channels`` is a declared parameter, app.parameters.)
         min_rate_hz: lowest accepted sampling rate [Hz] (the 20 Hz high-pass and the 200 ms RMS
             window of Sec. IV-A need the sEMG band, which reaches a few hundred Hz).
         stale_s: the stream is stale after this long without data [s].
