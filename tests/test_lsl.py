@@ -512,7 +512,7 @@ def test_link_owns_one_connection_and_calibrates_from_the_stream(mvc, course, op
 
 # ------------------------------------------------------------------- a take recorded in the studio
 def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path):
-    """A take saved with its raw sEMG (a gap inside) replays with the stiffness seen live, to 1e-9."""
+    """A take saved with its raw sEMG (a gap inside) replays with the stiffness seen live, to 1e-8."""
     from app.io import parse_semg_csv, semg_csv
     from app.semg import semg_stiffness_for_demonstration
     from app.splines import Demonstration
@@ -544,7 +544,10 @@ def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path)
     offline = semg_stiffness_for_demonstration(stored, saved_semg, studio.calibration, "causal")
     np.testing.assert_allclose(stored.stiffness, offline.stiffness, rtol=0, atol=1e-12)
     np.testing.assert_allclose(replayed.stiffness, offline.stiffness, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(offline.stiffness, seen_live, rtol=0, atol=1e-9)
+    # Live, both sides sit on the LSL clock (seconds since boot): after hours of uptime a float64 stamp
+    # carries ~1e-11 s, which the stiffness' slope turns into ~1e-9 (it passed at 1e-9 with a young
+    # clock and failed after 8.7 h); 1e-8 is still eight orders below the stiffness itself.
+    np.testing.assert_allclose(offline.stiffness, seen_live, rtol=0, atol=1e-8)
     np.testing.assert_allclose(stored.t, t_demo - t_demo[0], atol=1e-9)
     # the gap is in the saved sEMG as a jump in t, with no sample invented
     steps = np.diff(saved_semg.t)
