@@ -10,7 +10,7 @@ Beside each LQT line, the baseline in the same process: the dense eq. (16) step 
 iteration), timed from the same states, with the largest difference of the two command sequences
 relative to their size. That difference is rounding in e = x - mu(s): where the run's phase tracks
 the hand closely, |e| is small beside |mu| and the commands are conditioned accordingly (from
-random states both solves agree to ~1e-15, tests/test_lqt.py).
+random states both solves agree to ~1e-15, tests/unit/test_lqt.py).
 Last, the numba kernel's first-call cost: compiled in a fresh process with an empty cache, and
 loaded from the cache. Figures are printed, never asserted.
 """

@@ -20,6 +20,7 @@ __all__ = [
     "CHROMIUM_FLAGS",
     "RECORDINGS",
     "ROOT",
+    "ShiftedClock",
     "StudioProcess",
     "demonstration_file",
     "free_port",
@@ -109,6 +110,24 @@ def push_once_started(out, signal, t, started, chunk: int = 500, timeout: float 
     assert wait_for(started, timeout), "the capture never showed its first prompt"
     for k in range(1, len(signal), chunk):
         out.push_chunk(signal[k : k + chunk], list(t[k : k + chunk]))
+
+
+class ShiftedClock:
+    """A stand-in for the pylsl module whose ``local_clock`` runs ``ahead`` seconds ahead (an injected clock).
+
+    ``inlet._pylsl = ShiftedClock(inlet._pylsl)``; then ``clock.ahead = 1.3`` makes 1.3 s pass at once for
+    the inlet (its staleness and its arrival stamps alike), with no sleep.
+    """
+
+    def __init__(self, module) -> None:
+        self._module = module
+        self.ahead = 0.0
+
+    def local_clock(self) -> float:
+        return self._module.local_clock() + self.ahead
+
+    def __getattr__(self, name: str):
+        return getattr(self._module, name)
 
 
 def multipart(fields: dict[str, tuple[str, bytes]]) -> tuple[bytes, str]:

@@ -98,7 +98,7 @@ class PanelParameter:
         if not math.isfinite(value):
             return f'{self.spec.key} must be a number, got "{js_number(value)}"'
         if self.log:
-            lam = 10.0**value if value < 400 else math.inf
+            lam = self.to_config(value)
             refusal = self.spec.display_refusal(lam)
             return None if refusal is None else f"{refusal} (log10 lambda = {js_number(value)})"
         return self.spec.display_refusal(value)

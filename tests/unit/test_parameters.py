@@ -2,25 +2,29 @@
 
 from __future__ import annotations
 
+import json
 import math
+import sys
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from app.errors import InvalidParameterError
-from app.parameters import describe, specs
+from app.parameters import describe, from_mapping, specs
 from app.splines import OptimizationConfig
 
 
-def test_every_default_is_valid_and_the_config_reports_it():
-    """A default configuration carries exactly the declared defaults (one source for each)."""
-    config = OptimizationConfig()
+def test_every_default_is_valid_and_the_papers_where_the_paper_fixes_it():
+    """Each declared default passes its own bounds, and the defaults paper 000 fixes are its values:
+    lambda = 1e-5 (its Sec. on the smoothing B-spline), orientation tolerances 0.1 and 1 degree."""
     for spec in specs(OptimizationConfig):
-        value = getattr(config, spec.name)
-        value = value.value if hasattr(value, "value") else value
-        assert value == spec.default, spec.name
         spec.check(spec.default)
+    config = OptimizationConfig()
+    assert config.lam == 1e-5
+    assert math.isclose(config.rho_min_rot, math.radians(0.1))
+    assert math.isclose(config.rho_max_rot, math.radians(1.0))
+    assert config.rho_min < config.rho_max and config.rho_min_rot < config.rho_max_rot
 
 
 @pytest.mark.parametrize("spec", specs(OptimizationConfig), ids=lambda s: s.name)
@@ -41,12 +45,19 @@ def test_values_just_outside_the_declared_range_are_refused(spec):
             OptimizationConfig(**{spec.name: value})
 
 
-def test_the_description_served_to_the_page_matches_the_specs():
-    """GET /api/config's parameter list is the dataclass declaration, key by key."""
-    described = {d["key"]: d for d in describe(OptimizationConfig)}
-    assert described["lambda"]["default"] == OptimizationConfig().lam
-    assert described["rho_max"]["display"]["unit"] == "mm"
-    assert described["constraint"]["choices"] == ["box", "ball", "cylinder"]
+def test_the_description_served_to_the_page_builds_the_default_config():
+    """GET /api/config's parameter list, read back as the page reads it (JSON, by HTTP key), gives the
+    default configuration; a changed value reaches the field its key names; display ranges are SI x scale."""
+    described = json.loads(json.dumps(describe(OptimizationConfig)))
+    defaults = {d["key"]: d["default"] for d in described}
+    assert "lambda" in defaults and "lam" not in defaults  # the HTTP key, not the field name
+    assert from_mapping(OptimizationConfig, defaults) == OptimizationConfig()
+    assert from_mapping(OptimizationConfig, defaults | {"lambda": 3e-4}).lam == 3e-4
+    by_key = {d["key"]: d for d in described}
+    assert by_key["rho_max"]["display"]["unit"] == "mm"
+    assert by_key["rho_max"]["display"]["min"] == pytest.approx(1e3 * by_key["rho_max"]["min"])
+    assert by_key["rho_max_rot"]["display"]["max"] == pytest.approx(180.0)  # pi rad in degrees
+    assert by_key["constraint"]["choices"] == ["box", "ball", "cylinder"]
 
 
 def _api_accepts(name: str, si_value: float) -> bool:
@@ -74,7 +85,11 @@ def test_the_panel_accepts_exactly_what_the_api_accepts(data):
             st.sampled_from([low, high, p.low, p.high, 0.0, -0.0]),
         )
     )
-    accepted = _api_accepts(p.name, p.to_config(value) if value < 400 or not p.log else math.inf)
+    if not p.log:
+        si = value / p.spec.display_scale
+    else:  # a log10 beyond a float's range is an infinite lambda (refused)
+        si = 10.0**value if value < math.log10(sys.float_info.max) else math.inf
+    accepted = _api_accepts(p.name, si)
     try:
         panel_config(panel_values() | {p.name: value})
     except ParameterError as error:

@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import errno
-import json
 import logging
 import stat
 import threading
-import urllib.request
 
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
-from support import RECORDINGS, StudioProcess, multipart, plain_demo, wait_for
+from support import RECORDINGS, plain_demo
 
 import app.recordings as recordings_module
 from app.api import create_app
@@ -238,34 +236,6 @@ def test_a_full_pool_answers_503_with_retry_after(folders, monkeypatch):
         release.set()
         worker.join(30)
     assert len(studio.history(entry.id)) == 1
-
-
-def test_health_answers_while_a_two_million_row_upload_is_parsed(tmp_path):
-    """The event loop stays free: /api/health answers while the upload request is still being handled."""
-    server = StudioProcess(tmp_path / "user", args=("--no-samples",))
-    try:
-        rows = "".join(f"{k * 1e-3:.3f},0.4,0.0,0.3,0.5\n" for k in range(2_000_000))
-        body, content_type = multipart({"file": ("big.csv", ("t,x,y,z,stiffness\n" + rows).encode())})
-        done = threading.Event()
-        result = {}
-
-        def upload():
-            request = urllib.request.Request(f"{server.base}/api/recordings", body, {"Content-Type": content_type})
-            with urllib.request.urlopen(request, timeout=300) as response:
-                result["entry"] = json.loads(response.read())
-            done.set()
-
-        threading.Thread(target=upload, daemon=True).start()
-        answered_during = 0
-        while not done.is_set():
-            with urllib.request.urlopen(f"{server.base}/api/health", timeout=30) as response:
-                if not done.is_set() and response.status == 200:
-                    answered_during += 1
-        assert wait_for(lambda: "entry" in result, timeout=300)
-        assert result["entry"]["n_samples"] == 2_000_000
-        assert answered_during >= 3, "health did not answer while the upload was parsed"
-    finally:
-        server.stop()
 
 
 # 6. Limits that cannot be bypassed ---------------------------------------------------------------

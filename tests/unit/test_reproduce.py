@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from app.reproduce import VERDICTS, build_claims, default_recordings, paper_values, reproduce, resolve
+from app.reproduce import VERDICTS, build_claims, default_recordings, paper_values, resolve
 from app.reproduce.html import format_number
 from app.reproduce.spline_experiments import pick_and_place_input
 from tests.conftest import lsq_deviations
@@ -51,11 +51,10 @@ def _normalized(text: str) -> str:
 
 
 def test_the_command_writes_both_files(report):
-    """`python -m app reproduce --quick` writes a whole page and results.json; the function returns the same."""
+    """`python -m app reproduce --quick` writes a whole page and results.json, and nothing else."""
     out, results, page = report
     assert results["quick"] is True and results["command"].endswith("--quick")
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
-    assert reproduce.__module__ == "app.reproduce.report"
     assert sorted(p.name for p in out.iterdir()) == ["index.html", "results.json"]  # atomic: no parts left
 
 

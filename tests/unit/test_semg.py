@@ -25,7 +25,7 @@ from app.semg import (
 from app.semg.calibration import stiffness as stiffness_of_envelope
 
 RATE = 1000.0
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 
 
 def _settled_gain(freq: float, amplitude: float = 1.0, seconds: float = 6.0, config=None) -> float:
@@ -343,16 +343,20 @@ def test_a_good_calibration_reads_with_normalized_values(tmp_path):
     assert isinstance(calibration.channels, int)
 
 
-def test_stiffness_with_a_wrong_calibration_fails_in_one_line(tmp_path):
+def test_stiffness_with_a_wrong_calibration_fails_in_one_line(tmp_path, capsys):
     """`stiffness --calibration` with channels "eight": exit 2, one line naming the file and the field."""
-    from support import run_app
+    from app.cli import main
 
     path = tmp_path / "cal.json"
     path.write_text(_GOOD_CALIBRATION.replace('"channels": 8', '"channels": "eight"'))
-    proc = run_app("stiffness", str(RECORDINGS / "obstacle_course_synthetic_semg.csv"), "--calibration", str(path),
-                   "--out", str(tmp_path / "s.csv"))  # fmt: skip
-    assert proc.returncode == 2
-    assert proc.stderr == f'error: {path}: channels must be a whole number in [1, 1024], got the string "eight"\n'
+    code = main(["stiffness", str(RECORDINGS / "obstacle_course_synthetic_semg.csv"), "--calibration", str(path),
+                 "--out", str(tmp_path / "s.csv")])  # fmt: skip
+    assert code == 2
+    assert (
+        capsys.readouterr().err
+        == f'error: {path}: channels must be a whole number in [1, 1024], got the string "eight"\n'
+    )
+    assert not (tmp_path / "s.csv").exists()
 
 
 def test_low_rates_cannot_carry_the_notch():

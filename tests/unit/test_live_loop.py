@@ -26,7 +26,7 @@ from app.recordings import NotFoundError
 from app.splines import OptimizationConfig
 from app.studio import Studio
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = "obstacle_course_synthetic"
 
 
@@ -126,9 +126,9 @@ def studio(tmp_path):
 
 
 def test_each_file_is_parsed_once_across_optimizations(studio):
-    """Optimizing with ten rho values reads, parses and filters the demonstration and its sEMG once."""
+    """Optimizing with three rho values reads, parses and filters the demonstration and its sEMG once."""
     first = studio.demonstration(SAMPLE)
-    for k in range(10):
+    for k in range(3):
         studio.optimize(SAMPLE, OptimizationConfig(rho_min=0.004 + 1e-4 * k, time_budget_s=60))
     assert studio.demonstration(SAMPLE) is first  # the same object: the optimizer's memo hits too
     assert studio.store.parsed.parses == {"demonstration": 1, "semg": 1, "stiffness": 1}

@@ -15,7 +15,7 @@ from app.lsl import set_scope
 
 SCOPE_FILE = set_scope("machine")  # before any LSL use in this process: nothing leaves the machine
 
-from support import push_once_started, until_found  # noqa: E402
+from support import ShiftedClock, push_once_started, until_found  # noqa: E402
 
 from app.errors import InvalidParameterError, SignalError  # noqa: E402
 from app.io import read_semg  # noqa: E402
@@ -36,7 +36,7 @@ from app.lsl import (  # noqa: E402
 )
 from app.semg import calibrate, stiffness_at, stiffness_from_semg  # noqa: E402
 
-RECORDINGS = Path(__file__).resolve().parent.parent / "recordings"
+RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 # Quick discovery, same behaviour; never stale while a test looks (a loaded machine may run it late).
 FAST = LiveConfig(resolve_wait_s=0.2, reconnect_every_s=0.1, stale_s=30.0)
 
@@ -250,10 +250,11 @@ def test_stream_goes_stale_without_data_and_fresh_with_it(course, opened):
     t = clock() + np.arange(100) / 1000.0
     push(out, course[:100], t)
     drain(live, t[-1])
-    threading.Event().wait(1.3)
+    live._pylsl = clock_of_live = ShiftedClock(live._pylsl)  # injected: 1.3 s pass at once, no sleep
+    clock_of_live.ahead = 1.3
     status = live.status()
     assert status.state == "stale" and status.stale and "no data" in status.message
-    t2 = max(clock(), t[-1]) + np.arange(1, 101) / 1000.0
+    t2 = max(clock(), t[-1]) + np.arange(1, 101) / 1000.0  # stamps on the stream's own clock
     push(out, course[100:200], t2)
     drain(live, t2[-1])
     assert live.status().state == "connected"

@@ -25,8 +25,8 @@ from app.studio import Studio
 SAMPLE = ROOT / "recordings" / "obstacle_course_synthetic.csv"
 
 
-def _start(folder: Path, script: Path | None = None) -> StudioProcess:
-    return StudioProcess(folder, script=script)
+def _start(folder: Path, script: Path | None = None, env: dict | None = None) -> StudioProcess:
+    return StudioProcess(folder, script=script, env=env)
 
 
 def _post_recording(base: str, name: str, data: bytes, timeout: float = 30) -> dict:
@@ -45,10 +45,13 @@ def test_sigkill_in_the_middle_of_a_save_loses_nothing(tmp_path):
     """Kill -9 during a save: earlier recordings are intact, no half file is listed, restart lists them all."""
     folder = tmp_path / "recordings"
     data = SAMPLE.read_bytes()
-    server = _start(folder, script=ROOT / "tests" / "slow_save_server.py")  # every write pauses 3 s half-way
+    hold = tmp_path / "hold-writes"  # while it exists, the server's writes stop half-way
+    env = {"STUDIO_TEST_HOLD_WRITES": str(hold)}
+    server = _start(folder, script=ROOT / "tests" / "integration" / "slow_save_server.py", env=env)
     try:
         kept = [_post_recording(server.base, f"kept-{k}", data) for k in range(2)]
         snapshot = {p.name: p.read_bytes() for p in folder.iterdir()}
+        hold.touch()
         pool = concurrent.futures.ThreadPoolExecutor(1)
         pool.submit(_post_recording, server.base, "interrupted", data)
         assert wait_for(lambda: list(folder.glob(".*.part")), timeout=20), "the save never started"
@@ -71,22 +74,25 @@ def test_sigkill_in_the_middle_of_a_save_loses_nothing(tmp_path):
             assert entry["n_samples"] == 6001
 
 
+ROUNDS = 3  # optimizations (each followed by its download) a client asks for
+
+
 def test_concurrent_clients_optimize_and_download_without_errors(tmp_path):
-    """8 concurrent clients optimizing and downloading for 6 s: no error, files intact."""
+    """8 concurrent clients, each optimizing and downloading its result 3 times: no error, files intact."""
     folder = tmp_path / "recordings"
     server = _start(folder)
     base = server.base
     try:
         entry = _post_recording(base, "shared", SAMPLE.read_bytes())
         before = (folder / f"{entry['id']}.csv").read_bytes()
-        stop = time.time() + 6
         rng = np.random.default_rng(0)
         busy: list[int] = []
 
         def client(seed: int) -> list[int]:
             local = np.random.default_rng(seed)
             statuses = []
-            while time.time() < stop:
+            rounds = 0
+            while rounds < ROUNDS:
                 payload = json.dumps(
                     {
                         "rho_min": float(local.uniform(0.004, 0.008)),
@@ -105,6 +111,7 @@ def test_concurrent_clients_optimize_and_download_without_errors(tmp_path):
                     busy.append(1)
                     time.sleep(0.05)
                     continue
+                rounds += 1
                 url = f"{base}/api/recordings/{entry['id']}/trajectory.csv?rate=20&result={result_id}"
                 for _ in range(200):  # an export waits in the optimizations' pool: a full pool answers 503
                     try:
@@ -123,7 +130,7 @@ def test_concurrent_clients_optimize_and_download_without_errors(tmp_path):
         with concurrent.futures.ThreadPoolExecutor(8) as pool:
             results = list(pool.map(client, rng.integers(0, 1000, 8)))
         statuses = [s for r in results for s in r]
-        assert statuses and all(s == 200 for s in statuses)
+        assert len(statuses) == 8 * ROUNDS * 2 and all(s == 200 for s in statuses)  # every optimize and download
         assert (folder / f"{entry['id']}.csv").read_bytes() == before
     finally:
         server.stop()

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from paths import SHAPES, random_demonstration
 from scipy.spatial.transform import Rotation
 
 from app.io import trajectory_csv
 from app.robot import PANDA_LIMITS, ExportConfig, PandaModel, robot_trajectory
 from app.robot.timing import LIMIT_SHARE
 from app.splines import optimize_demonstration
-from tests.paths import SHAPES, random_demonstration
 
 DT = 1e-3
 RETIMED = ("scaled", "time-optimal", "constant-speed")

@@ -21,7 +21,7 @@ from app.splines import (
     violation_ratios,
 )
 
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 
 
 def test_stiffer_hand_gives_tighter_tube():

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 from support import RECORDINGS, StudioProcess, multipart, own_client, plain_demo, wait_for
-from test_borders_round3 import _memory_budget
 
 import app.robot.placed_path as placed_path_module
 import app.robot.timed_path as timed_module
@@ -29,6 +28,7 @@ from app.lsl import LiveConfig, StreamSelector
 from app.results import HISTORY_LENGTH, ResultStore, result_bytes
 from app.splines import OptimizationConfig
 from app.studio import Studio
+from tests.unit.test_borders_round3 import _memory_budget
 
 PORT, SCENE_PORT = 8000, 8080
 OWN = f"http://127.0.0.1:{PORT}"

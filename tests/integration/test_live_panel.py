@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import socket
-import threading
 import types
 import uuid
 from pathlib import Path
 
 import numpy as np
 import pytest
+from support import ShiftedClock
 
 from app.lsl import set_scope
 
@@ -20,7 +20,7 @@ from app.io import read_semg  # noqa: E402
 from app.lsl import LiveConfig, LiveLink, lsl  # noqa: E402
 from app.semg import calibrate  # noqa: E402
 
-RECORDINGS = Path(__file__).resolve().parent.parent / "recordings"
+RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 
 
 def _free_port() -> int:
@@ -70,7 +70,8 @@ def test_panel_lists_connects_and_the_gauge_follows_the_stiffness(panel):
     sigma = live.status().sigma
     assert 0 < sigma and panel.gauge.value == pytest.approx(100.0 * sigma)
     assert "live" in panel.state_text.content and name in panel.state_text.content
-    threading.Event().wait(1.3)  # no data for longer than the 1 s stale limit
+    live._pylsl = clock_of_live = ShiftedClock(live._pylsl)  # an injected clock: 1.3 s without data, no sleep
+    clock_of_live.ahead = 1.3  # longer than the 1 s stale limit
     panel.refresh()
     assert "stale" in panel.state_text.content and panel.gauge.value == 0.0
     panel.disconnect()

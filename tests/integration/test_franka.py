@@ -7,6 +7,8 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from paths import random_demonstration
+from support import demonstration_file, run_app
 
 from app.demonstration import Demonstration
 from app.robot import PANDA_HOME, PANDA_LIMITS, PandaModel
@@ -20,8 +22,10 @@ from app.robot.robot_sim import (
     panda_mjcf,
     panda_urdf_for_libfranka,
 )
-from tests.paths import random_demonstration
-from tests.support import demonstration_file, run_app
+
+# franka-sim listens on the fixed port 1337: all of this module runs on one xdist worker (--dist loadscope
+# in pyproject.toml sends a module to one worker; the group holds under --dist loadgroup too).
+pytestmark = pytest.mark.xdist_group("franka-sim")
 
 
 @pytest.fixture(scope="module")

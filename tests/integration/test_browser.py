@@ -14,20 +14,19 @@ import io
 import json
 import os
 import re
-import time
 import urllib.request
 from pathlib import Path
 
 import numpy as np
 import pytest
 from playwright.sync_api import sync_playwright  # the test extra installs it; a missing browser suite must fail
-from support import CHROMIUM, CHROMIUM_FLAGS, StudioProcess, serve_page, wait_for
+from support import CHROMIUM, CHROMIUM_FLAGS, StudioProcess, multipart, serve_page, wait_for
 
 from app.guide import GUIDE_STEPS
 from app.parameters import specs
 from app.robot import ExportConfig
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 SAMPLE = "obstacle_course_synthetic"
 SCREENSHOTS = os.environ.get("UPDATE_SCREENSHOT") == "1"
@@ -74,7 +73,10 @@ def page(studio):
         frame = page.frame_locator("#viser")
         frame.locator("canvas").first.wait_for(timeout=60_000)
         page.guide_was_open = page.locator("#guide[open]").count() == 1
-        time.sleep(6)  # software WebGL: let the scene and its meshes arrive and render
+        page.wait_for_function("document.querySelector('#recordings li.selected')", timeout=30_000)
+        page.first_selected = page.evaluate("document.querySelector('#recordings li.selected').dataset.id")
+        page.first_scene = _get(f"{process.base}/api/scene")["recording"]
+        _until_rendered(page)  # software WebGL: the scene and its meshes arrive and render
         if SCREENSHOTS and page.guide_was_open:
             page.screenshot(path=str(DOCS / "studio-guide.png"))
         if page.guide_was_open:
@@ -112,9 +114,29 @@ def _press(page, name: str) -> None:
     _frame(page).get_by_role("button", name=name, exact=True).first.dispatch_event("click")
 
 
+# Every element's box in the panel's frame: the same in two looks in a row once a folder's animation has ended.
+_PANEL_GEOMETRY = (
+    "(body) => JSON.stringify([...body.querySelectorAll('*')].map((e) => {"
+    " const r = e.getBoundingClientRect(); return [r.x, r.y, r.width, r.height]; }))"
+)
+
+
+def _until_still(look, same, timeout: float, what: str) -> None:
+    """Wait until ``look()`` gives an answer (not None) that ``same`` finds equal to the one before."""
+    seen: list = []
+
+    def settled() -> bool:
+        seen.append(look())
+        return len(seen) > 1 and seen[-1] is not None and seen[-2] is not None and same(seen[-2], seen[-1])
+
+    _until(settled, timeout, what)
+
+
 def _open_folder(page, name: str) -> None:
+    """Open or close a panel folder and wait for its animation to end (the panel's geometry holds still)."""
     _frame(page).get_by_text(name, exact=True).first.click()
-    time.sleep(0.5)
+    body = _frame(page).locator("body")
+    _until_still(lambda: body.evaluate(_PANEL_GEOMETRY), str.__eq__, 20, f"the {name} folder to open or close")
 
 
 def _canvas_pixels(page) -> np.ndarray:
@@ -122,6 +144,20 @@ def _canvas_pixels(page) -> np.ndarray:
 
     shot = _frame(page).locator("canvas").first.screenshot()
     return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=float)
+
+
+def _until_rendered(page, timeout: float = 60) -> None:
+    """Wait until the canvas shows a picture (not blank) and holds still: two shots in a row differ in under
+    0.05 % of their pixels (the meshes have arrived and rendered)."""
+
+    def picture():
+        pixels = _canvas_pixels(page)
+        return pixels if pixels.std() > 5 else None
+
+    def still(a, b) -> bool:
+        return a.shape == b.shape and (np.abs(a - b).sum(axis=2) > 30).mean() < 0.0005
+
+    _until_still(picture, still, timeout, "the scene to render and hold still")
 
 
 def test_first_run_guide_favicon_and_the_sample(page, studio):
@@ -134,8 +170,7 @@ def test_first_run_guide_favicon_and_the_sample(page, studio):
     shown = " ".join(page.locator("#guide-steps").text_content().split())
     for title, text in GUIDE_STEPS:  # the one guide: the panel's Help shows the same text (app/guide.py)
         assert f"{title} {text}".replace("**", "").replace("*", "") in shown
-    page.wait_for_function(f"document.querySelector('#recordings li.selected')?.dataset.id === '{SAMPLE}'")
-    assert _scene(studio)["recording"] == SAMPLE
+    assert page.first_selected == SAMPLE and page.first_scene == SAMPLE  # at the first visit, whatever ran since
 
 
 def test_canvas_renders_the_robot_beside_the_panel(page):
@@ -156,7 +191,7 @@ def test_canvas_renders_the_robot_beside_the_panel(page):
     canvas = _frame(page).locator("canvas").first.bounding_box()
     assert canvas["width"] >= 300  # at 1280 px the scene keeps a usable width next to both panels
     if SCREENSHOTS:
-        time.sleep(3)
+        _until_rendered(page)
         page.screenshot(path=str(DOCS / "studio.png"))
 
 
@@ -173,6 +208,7 @@ def _drag(page, slider, fraction: float, frame=None) -> None:
 
 def test_dragging_the_panel_slider_re_optimizes_and_the_page_follows(page, studio):
     """Dragging rho_min in the 3D panel (no Enter) re-optimizes while it moves; the page's form shows the value."""
+    _select_sample(page, studio)
     before = _scene(studio)
     target = _frame(page).locator("label", has_text="rho_min [mm]").first.get_attribute("for")
     track = _frame(page).locator(f"[id='{target}']")  # the Mantine slider's root (its track)
@@ -191,6 +227,7 @@ def test_dragging_the_panel_slider_re_optimizes_and_the_page_follows(page, studi
 
 def test_dragging_the_page_slider_moves_the_scene(page, studio):
     """The page's rho_max slider applies while it is dragged: the scene re-optimizes with the value it ends at."""
+    _select_sample(page, studio)
     before = _scene(studio)
     slider = page.locator("[data-slider=rho_max]")
     _drag(page, slider, 0.6)
@@ -204,6 +241,7 @@ def test_dragging_the_page_slider_moves_the_scene(page, studio):
 
 def test_page_value_moves_the_scene(page, studio):
     """A value typed in the page (applied on Enter) reaches the scene, which re-optimizes with it, once."""
+    _select_sample(page, studio)
     history = f"{studio[0].base}/api/recordings/{SAMPLE}/history"
     before = {row["result_id"] for row in _get(history)}
     field = page.locator("[data-key=rho_max]")
@@ -212,7 +250,8 @@ def test_page_value_moves_the_scene(page, studio):
     _until(lambda: abs(_scene(studio)["rho_max"] - 0.030) < 1e-9, 60, "the scene's rho_max of 30 mm")
     summary = page.locator("#optimize-summary")
     _until(lambda: _scene(studio)["result_id"] in summary.inner_text(), 30, "the page to show the scene's result")
-    time.sleep(1.0)
+    ticks = _scene(studio)["scene_updates"]  # a second optimization would have been asked by now: 30 ticks on
+    _until(lambda: _scene(studio)["scene_updates"] >= ticks + 30 and not _scene(studio)["optimizing"], 30, "30 ticks")
     new = [row for row in _get(history) if row["result_id"] not in before]
     assert len(new) == 1 and new[0]["rho_max"] == pytest.approx(0.030)  # Enter applied the value: optimized once
 
@@ -220,6 +259,7 @@ def test_page_value_moves_the_scene(page, studio):
 def test_a_refused_value_reads_alike_on_both_faces_and_is_never_clamped(page, studio):
     """rho_min = 0 mm is refused in the same words by the page and the panel; the panel's box keeps the 0 when
     it loses focus (no clamp to the slider's end); 0.4 mm, below the slider's drawn range, is valid and applies."""
+    _select_sample(page, studio)
     field = page.locator("[data-key=rho_min]")
     field.fill("0")
     field.press("Enter")
@@ -258,12 +298,30 @@ def test_failed_upload_does_not_act_on_the_previous_recording(page, studio, tmp_
     page.wait_for_function("!document.getElementById('optimize-button').disabled", timeout=20_000)
 
 
+def _far_csv() -> str:
+    """A recording beyond the Panda's reach; 3000 s long: at 2000 Hz its export would be 6 million rows."""
+    t = np.linspace(0, 3000, 7)
+    rows = ["t,x,y,z,stiffness"] + [f"{v:.1f},{1.4 + 0.00005 * v:.4f},{0.05 * np.sin(v):.4f},0.3,0.5" for v in t]
+    return "\n".join(rows) + "\n"
+
+
+def _far_away(page, studio) -> dict:
+    """The far-away recording, uploaded through the API if no test has uploaded it yet; listed on the page."""
+    listed = [e for e in _get(f"{studio[0].base}/api/recordings") if e["id"].startswith("far-away")]
+    if not listed:
+        body, content_type = multipart({"file": ("far.csv", _far_csv().encode()), "name": ("", b"far away")})
+        request = urllib.request.Request(f"{studio[0].base}/api/recordings", body, {"Content-Type": content_type})
+        with urllib.request.urlopen(request, timeout=30) as response:
+            listed = [json.loads(response.read())]
+    page.locator("#recordings li", has_text=listed[0]["name"]).first.wait_for(timeout=30_000)
+    return listed[0]
+
+
 def test_out_of_reach_path_is_named_and_a_refused_download_is_shown(page, studio, tmp_path):
     """A path beyond the Panda's reach is named in the scene's status; a download the server refuses is shown."""
-    t = np.linspace(0, 3000, 7)  # 3000 s: at 2000 Hz the export would be 6 million rows, over the export bound
-    rows = ["t,x,y,z,stiffness"] + [f"{v:.1f},{1.4 + 0.00005 * v:.4f},{0.05 * np.sin(v):.4f},0.3,0.5" for v in t]
+    _select_sample(page, studio)
     far = tmp_path / "far.csv"
-    far.write_text("\n".join(rows) + "\n")
+    far.write_text(_far_csv())
     page.set_input_files("#upload-form input[name=file]", str(far))
     page.fill("#upload-form input[name=name]", "far away")
     page.click("#upload-form button[type=submit]")
@@ -316,7 +374,9 @@ def test_a_late_answer_never_undoes_the_newer_selection(page, studio):
     until the scene has optimized it and the page has heard so; then the late answer arrives. The page
     keeps the newest selection: Download stays on, for the result the scene shows.
     """
-    far = next(e for e in _get(f"{studio[0].base}/api/recordings") if e["id"].startswith("far-away"))
+    far = _far_away(page, studio)  # uploaded by the test above, or here when it has not run (any order)
+    _select_sample(page, studio)  # so that choosing the far-away recording changes the selection
+    page.wait_for_function(f"document.querySelector('#recordings li.selected')?.dataset.id === '{SAMPLE}'")
     held = []
 
     def hold(route):  # runs inside the Playwright calls below
@@ -399,7 +459,7 @@ def test_legend_is_in_the_panel(page):
     assert "smoothing (unconstrained)" in text and "out of the Panda's reach" in text
     if SCREENSHOTS:
         legend.scroll_into_view_if_needed()
-        time.sleep(1)
+        _until_rendered(page)
         page.screenshot(path=str(DOCS / "studio-legend.png"))
 
 
@@ -453,7 +513,7 @@ def test_the_face_walkthrough_every_control_does_what_it_says(page, studio):
     shown values runs nothing; lambda reads as a number on both faces; the time law and the limit ratios are on
     the page, and a download over a limit asks first; the panel's Download is one click; name fields hold
     placeholders, not values."""
-    _until(lambda: _scene(studio)["recording"] == SAMPLE and _scene(studio)["result_id"], 60, "the sample's result")
+    _select_sample(page, studio)
     # 2. Every Show toggle of a layer drawn on the sample hides it and shows it again.
     _open_folder(page, "Show")
     for label in ("demonstration", "tube", "approximating (lambda = 0)", "smoothing (unconstrained)",

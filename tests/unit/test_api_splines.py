@@ -8,7 +8,7 @@ from fastapi.testclient import TestClient
 from app.api import create_app
 from app.studio import Studio
 
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 
 
 @pytest.fixture()

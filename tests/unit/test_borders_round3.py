@@ -5,13 +5,11 @@ from __future__ import annotations
 
 import contextlib
 import resource
-import urllib.error
-import urllib.request
 
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
-from support import free_port, own_client
+from support import own_client
 
 import app.robot.placed_path as placed_path_module
 from app.api import create_app
@@ -318,30 +316,6 @@ def test_every_api_answer_forbids_framing_by_other_sites(client, studio):
     for answer in answers:
         assert answer.headers["Content-Security-Policy"] == "frame-ancestors 'self'"
         assert answer.headers["X-Frame-Options"] == "SAMEORIGIN"
-
-
-def test_the_scene_may_be_framed_only_by_the_studios_page():
-    """The viser scene's HTTP answers name the page's origins in frame-ancestors (no X-Frame-Options:
-    it cannot name another origin), refusals included."""
-    from app.viser_guard import guarded_viser_server
-
-    page_port, scene_port = free_port(), free_port()
-    policy = OriginPolicy.for_server("127.0.0.1", (page_port, scene_port))
-    server = guarded_viser_server(policy, host="127.0.0.1", port=scene_port, verbose=False)
-    try:
-        assert server.get_port() == scene_port
-        expected = f"frame-ancestors http://127.0.0.1:{page_port} http://localhost:{page_port}"
-        with urllib.request.urlopen(f"http://127.0.0.1:{scene_port}/", timeout=30) as answer:
-            assert answer.status == 200 and b"<html" in answer.read(4096).lower()
-            assert answer.headers.get_all("Content-Security-Policy") == [expected]
-            assert answer.headers.get("X-Frame-Options") is None
-        foreign = urllib.request.Request(f"http://127.0.0.1:{scene_port}/", headers={"Origin": "http://evil.example"})
-        with pytest.raises(urllib.error.HTTPError) as refused:
-            urllib.request.urlopen(foreign, timeout=30)
-        assert refused.value.code == 403
-        assert refused.value.headers.get_all("Content-Security-Policy") == [expected]
-    finally:
-        server.stop()
 
 
 def test_the_page_still_embeds_the_scene_it_names():

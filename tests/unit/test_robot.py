@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from support import RECORDINGS
 
 from app.io import read_demonstration
 from app.robot import (
@@ -18,7 +19,6 @@ from app.robot import (
     trajectory_ik,
 )
 from app.splines import optimize_demonstration
-from tests.test_semg import RECORDINGS
 
 
 @pytest.fixture(scope="module")

@@ -98,7 +98,7 @@ def test_a_path_through_the_table_reports_its_first_colliding_sample(model):
 def test_the_first_unreachable_sample_is_where_a_second_solver_first_fails(model):
     """A line from in front of the robot out to 1.3 m: the sample named is unreachable for scipy's bounded
     least squares from 13 starts (an independent solver), and the sample before it is reachable."""
-    from tests.test_robot_trajectory import _reachable_by_bounded_least_squares
+    from tests.unit.test_robot_trajectory import _reachable_by_bounded_least_squares
 
     position = np.c_[np.linspace(0.4, 1.3, 400), np.zeros(400), np.full(400, 0.4)]
     down = model.tool_pose(PANDA_HOME)[1]

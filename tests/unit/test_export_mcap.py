@@ -5,12 +5,12 @@ import json
 
 import numpy as np
 import pytest
+from support import RECORDINGS
 
 from app.io import read_demonstration
 from app.io.mcap import JOINT_TRAJECTORY_TOPIC, PATH_TOPIC, read_trajectory_mcap, trajectory_mcap
 from app.robot import ExportConfig, Placement, robot_trajectory
 from app.splines import optimize_demonstration
-from tests.test_semg import RECORDINGS
 
 
 @pytest.fixture(scope="module")

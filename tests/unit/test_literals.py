@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 # concept -> (the declaring module, the constants declared there, the patterns of a literal default)
 _NUMBER = r"(?:\.0*)?\b"

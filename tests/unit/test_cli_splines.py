@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from support import demonstration_file, run_app
+from support import demonstration_file
 
 from app.cli import main
 
@@ -49,11 +49,15 @@ def test_tangent_and_cylinder_along_reach_the_report(demo_file, tmp_path):
         (["--semg-alignment", "ahead"], "centred | causal"),
     ],
 )
-def test_bad_spline_options_exit_nonzero_with_one_line(demo_file, args, message):
-    """A bad value: non-zero exit status and one line naming the valid ones."""
-    proc = run_app("optimize", str(demo_file), *args)
-    assert proc.returncode != 0
-    assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+def test_bad_spline_options_exit_nonzero_with_one_line(demo_file, args, message, capsys):
+    """A bad value: non-zero exit status and one line naming the valid ones (in process: argparse exits)."""
+    try:
+        code = main(["optimize", str(demo_file), *args])
+    except SystemExit as exit_:
+        code = exit_.code
+    assert code not in (0, None)
+    stderr = capsys.readouterr().err
+    assert message in stderr and len(stderr.strip().splitlines()) == 1, stderr
 
 
 def test_semg_alignment_is_accepted(demo_file, tmp_path):

@@ -24,7 +24,7 @@ from app.gui import requests as ask
 from app.gui.parameters import panel_values
 from app.studio import Studio
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = "obstacle_course_synthetic"
 FILES = (f"{SAMPLE}.csv", f"{SAMPLE}_semg.csv", "mvc_calibration_synthetic_semg.csv")
 
@@ -108,6 +108,7 @@ def studio_gui(tmp_path_factory):
     server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
     gui = StudioGui(server, studio, initial=SAMPLE)
     wait_for(lambda: gui.version >= 1, what="the sample to be optimized")
+    gui.first_snapshot = gui.snapshot()  # what the scene showed at start, whatever the tests do after
     yield gui, port
     gui.stop()
     server.stop()
@@ -120,7 +121,7 @@ def gui(studio_gui):
 
 def test_sample_is_optimized_and_drawn_at_start(gui):
     """The sample is selected, optimized with the config's defaults and feasible."""
-    snapshot = gui.snapshot()
+    snapshot = gui.first_snapshot
     assert snapshot["recording"] == SAMPLE
     assert snapshot["rho_min"] == pytest.approx(0.005) and snapshot["rho_max"] == pytest.approx(0.025)
     assert snapshot["max_violation_ratio"] <= 1 + 1e-6
@@ -194,7 +195,23 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
 
 
 def test_execution_shows_both_runs_side_by_side(gui):
-    """Run demonstration and Run optimized (of the short take): one table with both PAV columns for J1-J7."""
+    """Run demonstration and Run optimized (of a short take): one table with both PAV columns for J1-J7."""
+    from app.demonstration import Demonstration
+
+    start, _ = gui.sim.tool_pose()
+    t = np.arange(150) * 0.01  # 1.5 s from the arm's pose, 3 cm sideways
+    path = start + np.outer(np.sin(np.pi * t / 3.0) ** 2, [0.0, 0.03, 0.0])
+    take = gui.studio.save_demonstration(Demonstration(t, path, stiffness=np.full(150, 0.7)), "short take")
+    try:
+        wait_for(lambda: gui.snapshot()["recording"] == take.id and gui.snapshot()["result_id"], what="its result")
+        _execute_both(gui)
+    finally:
+        gui.studio.delete_recording(take.id)
+        gui.intents.request(ask.Select(SAMPLE))
+        wait_for(lambda: gui.snapshot()["recording"] == SAMPLE and gui.snapshot()["result_id"], what="the sample")
+
+
+def _execute_both(gui) -> None:
     gui.intents.request(ask.Execute("raw"))
     wait_for(lambda: "J7" in gui.execute.figures.content, timeout=90, what="the raw execution's figures")
     wait_for(
@@ -277,7 +294,8 @@ def test_websocket_values_are_validated_and_every_tab_keeps_working(studio_gui):
             }
         )
         wait_for(lambda: "hand orientation" in gui.status, what="the refusal of a zero quaternion")
-        time.sleep(0.5)
+        ticks = gui.updates  # an optimization asked by the messages above would have started by now
+        wait_for(lambda: gui.updates >= ticks + 30 and not gui.snapshot()["optimizing"], what="30 more ticks")
         assert gui.version == version and gui.result.config.lam == lam  # nothing was optimized with lambda = 1e400
         assert np.all(np.isfinite(gui.sim.q))
         start, _ = gui.sim.tool_pose()

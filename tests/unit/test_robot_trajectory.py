@@ -5,6 +5,7 @@ import io
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+from support import RECORDINGS
 
 from app.errors import InvalidParameterError
 from app.io import read_demonstration, trajectory_csv
@@ -23,7 +24,6 @@ from app.robot import (
     start_configuration,
 )
 from app.splines import optimize_demonstration
-from tests.test_semg import RECORDINGS
 
 SAMPLES = ["obstacle_course_synthetic", "tilted_welding_synthetic"]
 RETIMED = ["scaled", "time-optimal", "constant-speed"]
