@@ -35,14 +35,14 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
-def wait_for(condition, timeout: float = 30.0, what: str = "condition") -> None:
-    """Wait until condition() is true; fail the test (saying what) if it never becomes true."""
+def wait_for(condition, timeout: float = 30.0, what: str = "condition", detail=None) -> None:
+    """Wait until condition() is true; fail the test (saying what, and detail() if given) if it never becomes true."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if condition():
             return
         time.sleep(0.02)
-    pytest.fail(f"timed out after {timeout} s waiting for {what}")
+    pytest.fail(f"timed out after {timeout} s waiting for {what}" + (f": {detail()}" if detail else ""))
 
 
 class RawClient:
@@ -211,11 +211,15 @@ def test_execution_shows_both_runs_side_by_side(gui):
         wait_for(lambda: gui.snapshot()["recording"] == SAMPLE and gui.snapshot()["result_id"], what="the sample")
 
 
+# The status while a run plays is "<recording>: playing the <raw | optimized> execution" (app/gui/motion.py);
+# a sEMG replay's "replaying the sEMG of ..." is not a run.
+
+
 def _execute_both(gui) -> None:
     gui.intents.request(ask.Execute("raw"))
     wait_for(lambda: "J7" in gui.execute.figures.content, timeout=90, what="the raw execution's figures")
     wait_for(
-        lambda: gui.snapshot()["mode"] == "teach" and "playing" not in gui.status,
+        lambda: gui.snapshot()["mode"] == "teach" and ": playing the " not in gui.status,
         timeout=90,
         what="the playback to end",
     )
@@ -231,12 +235,19 @@ def _execute_both(gui) -> None:
     )
     rows = [line for line in gui.execute.figures.content.splitlines() if line.startswith("| J")]
     assert [row.split("|")[1].strip() for row in rows] == [f"J{k}" for k in range(1, 8)]
+    wait_for(  # the take is deleted after this: its playback ends first
+        lambda: gui.snapshot()["mode"] == "teach" and ": playing the " not in gui.status,
+        timeout=90,
+        what="the second playback to end",
+    )
 
 
 def test_guidance_follows_switches_law_and_leaves_no_leftovers(studio_gui):
     """Guidance: the reference follows the hand, the law switches while guiding, leaving removes its markers."""
     gui, port = studio_gui
-    wait_for(lambda: "playing" not in gui.status, timeout=120, what="the playback to end")
+    wait_for(
+        lambda: ": playing the " not in gui.status, timeout=120, what="the playback to end", detail=lambda: gui.status
+    )
     client = RawClient(port)
     try:
         client.receive(1.0)
@@ -392,7 +403,7 @@ def test_dragging_the_rho_min_slider_re_optimizes_without_enter(studio_gui):
     """Slider moves sent as a browser sends them (no Enter, no form submit) redraw the spline with the newest value;
     the demonstration is not sent again, and a drag never runs more than one optimization per value."""
     gui, port = studio_gui
-    wait_for(lambda: "playing" not in gui.status, timeout=120, what="a playback to end")
+    wait_for(lambda: ": playing the " not in gui.status, timeout=120, what="a playback to end")
     client = RawClient(port)
     try:
         client.receive(1.5)
@@ -406,7 +417,11 @@ def test_dragging_the_rho_min_slider_re_optimizes_without_enter(studio_gui):
                     "updates": {"value": value},
                 }
             )
-        wait_for(lambda: "Refused" not in gui.optimize.message.content, what="the fields to be valid")
+        wait_for(
+            lambda: "Refused" not in gui.optimize.message.content,
+            what="the fields to be valid",
+            detail=lambda: gui.optimize.message.content,
+        )
         version, submitted, backlog = gui.version, gui.results.live.submitted, len(client.messages)
         start = gui.result
         client.send({"type": "GuiUpdateMessage", "uuid": slider, "updates": {"value": 3.5}})
