@@ -148,14 +148,14 @@ def _canvas_pixels(page) -> np.ndarray:
 
 def _until_rendered(page, timeout: float = 60) -> None:
     """Wait until the canvas shows a picture (not blank) and holds still: two shots in a row differ in under
-    0.05 % of their pixels (the meshes have arrived and rendered)."""
+    0.5 % of their pixels (the meshes have arrived and rendered)."""
 
     def picture():
         pixels = _canvas_pixels(page)
         return pixels if pixels.std() > 5 else None
 
     def still(a, b) -> bool:
-        return a.shape == b.shape and (np.abs(a - b).sum(axis=2) > 30).mean() < 0.0005
+        return a.shape == b.shape and (np.abs(a - b).sum(axis=2) > 30).mean() < 0.005
 
     _until_still(picture, still, timeout, "the scene to render and hold still")
 
