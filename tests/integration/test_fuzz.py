@@ -25,7 +25,6 @@ def sent():
     """The requests one operation's fuzz run sent, checked after it (in the same test, whatever the order)."""
     count = {"requests": 0}
     yield count
-    print(f"FUZZCOUNT {count}")
     assert count["requests"] >= MINIMUM_PER_OPERATION, f"only {count['requests']} requests were sent"
 
 
