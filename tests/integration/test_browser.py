@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 from playwright.sync_api import sync_playwright  # the test extra installs it; a missing browser suite must fail
 from support import CHROMIUM, CHROMIUM_FLAGS, StudioProcess, multipart, serve_page, wait_for
 
@@ -76,14 +77,15 @@ def page(studio):
         page.wait_for_function("document.querySelector('#recordings li.selected')", timeout=30_000)
         page.first_selected = page.evaluate("document.querySelector('#recordings li.selected').dataset.id")
         page.first_scene = _get(f"{process.base}/api/scene")["recording"]
-        _until_rendered(page)  # software WebGL: the scene and its meshes arrive and render
         if SCREENSHOTS and page.guide_was_open:
+            _until_rendered(page)
             page.screenshot(path=str(DOCS / "studio-guide.png"))
         if page.guide_was_open:
             page.locator("#guide-close").dispatch_event("click")  # a DOM click: a busy renderer delays real ones
         toast = frame.locator(".mantine-Notification-closeButton")  # "software WebGL", expected here
         if toast.count():
             toast.first.dispatch_event("click")  # a DOM click: the busy software renderer may delay a real one
+        _until_rendered(page)  # software WebGL: the scene and its meshes arrive and render
         yield page
         browser.close()
 
@@ -146,12 +148,15 @@ def _canvas_pixels(page) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=float)
 
 
-def _until_rendered(page, timeout: float = 60) -> None:
+def _until_rendered(page, timeout: float = 120) -> None:
     """Wait until the canvas shows a picture (not blank) and holds still: two shots in a row differ in under
     0.5 % of their pixels (the meshes have arrived and rendered)."""
 
     def picture():
-        pixels = _canvas_pixels(page)
+        try:
+            pixels = _canvas_pixels(page)
+        except PlaywrightTimeout:  # the canvas was still moving (the layout settles after the first frames)
+            return None
         return pixels if pixels.std() > 5 else None
 
     def still(a, b) -> bool:
