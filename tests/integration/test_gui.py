@@ -24,7 +24,7 @@ from app.gui import requests as ask
 from app.gui.parameters import panel_values
 from app.studio import Studio
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = "obstacle_course_synthetic"
 FILES = (f"{SAMPLE}.csv", f"{SAMPLE}_semg.csv", "mvc_calibration_synthetic_semg.csv")
 
@@ -35,14 +35,14 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
-def wait_for(condition, timeout: float = 30.0, what: str = "condition") -> None:
-    """Wait until condition() is true; fail the test (saying what) if it never becomes true."""
+def wait_for(condition, timeout: float = 30.0, what: str = "condition", detail=None) -> None:
+    """Wait until condition() is true; fail the test (saying what, and detail() if given) if it never becomes true."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if condition():
             return
         time.sleep(0.02)
-    pytest.fail(f"timed out after {timeout} s waiting for {what}")
+    pytest.fail(f"timed out after {timeout} s waiting for {what}" + (f": {detail()}" if detail else ""))
 
 
 class RawClient:
@@ -108,6 +108,7 @@ def studio_gui(tmp_path_factory):
     server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
     gui = StudioGui(server, studio, initial=SAMPLE)
     wait_for(lambda: gui.version >= 1, what="the sample to be optimized")
+    gui.first_snapshot = gui.snapshot()  # what the scene showed at start, whatever the tests do after
     yield gui, port
     gui.stop()
     server.stop()
@@ -120,7 +121,7 @@ def gui(studio_gui):
 
 def test_sample_is_optimized_and_drawn_at_start(gui):
     """The sample is selected, optimized with the config's defaults and feasible."""
-    snapshot = gui.snapshot()
+    snapshot = gui.first_snapshot
     assert snapshot["recording"] == SAMPLE
     assert snapshot["rho_min"] == pytest.approx(0.005) and snapshot["rho_max"] == pytest.approx(0.025)
     assert snapshot["max_violation_ratio"] <= 1 + 1e-6
@@ -194,11 +195,31 @@ def test_take_is_sampled_at_100_hz_after_the_studio_ran_a_while(gui):
 
 
 def test_execution_shows_both_runs_side_by_side(gui):
-    """Run demonstration and Run optimized (of the short take): one table with both PAV columns for J1-J7."""
+    """Run demonstration and Run optimized (of a short take): one table with both PAV columns for J1-J7."""
+    from app.demonstration import Demonstration
+
+    start, _ = gui.sim.tool_pose()
+    t = np.arange(150) * 0.01  # 1.5 s from the arm's pose, 3 cm sideways
+    path = start + np.outer(np.sin(np.pi * t / 3.0) ** 2, [0.0, 0.03, 0.0])
+    take = gui.studio.save_demonstration(Demonstration(t, path, stiffness=np.full(150, 0.7)), "short take")
+    try:
+        wait_for(lambda: gui.snapshot()["recording"] == take.id and gui.snapshot()["result_id"], what="its result")
+        _execute_both(gui)
+    finally:
+        gui.studio.delete_recording(take.id)
+        gui.intents.request(ask.Select(SAMPLE))
+        wait_for(lambda: gui.snapshot()["recording"] == SAMPLE and gui.snapshot()["result_id"], what="the sample")
+
+
+# The status while a run plays is "<recording>: playing the <raw | optimized> execution" (app/gui/motion.py);
+# a sEMG replay's "replaying the sEMG of ..." is not a run.
+
+
+def _execute_both(gui) -> None:
     gui.intents.request(ask.Execute("raw"))
     wait_for(lambda: "J7" in gui.execute.figures.content, timeout=90, what="the raw execution's figures")
     wait_for(
-        lambda: gui.snapshot()["mode"] == "teach" and "playing" not in gui.status,
+        lambda: gui.snapshot()["mode"] == "teach" and ": playing the " not in gui.status,
         timeout=90,
         what="the playback to end",
     )
@@ -214,12 +235,19 @@ def test_execution_shows_both_runs_side_by_side(gui):
     )
     rows = [line for line in gui.execute.figures.content.splitlines() if line.startswith("| J")]
     assert [row.split("|")[1].strip() for row in rows] == [f"J{k}" for k in range(1, 8)]
+    wait_for(  # the take is deleted after this: its playback ends first
+        lambda: gui.snapshot()["mode"] == "teach" and ": playing the " not in gui.status,
+        timeout=90,
+        what="the second playback to end",
+    )
 
 
 def test_guidance_follows_switches_law_and_leaves_no_leftovers(studio_gui):
     """Guidance: the reference follows the hand, the law switches while guiding, leaving removes its markers."""
     gui, port = studio_gui
-    wait_for(lambda: "playing" not in gui.status, timeout=120, what="the playback to end")
+    wait_for(
+        lambda: ": playing the " not in gui.status, timeout=120, what="the playback to end", detail=lambda: gui.status
+    )
     client = RawClient(port)
     try:
         client.receive(1.0)
@@ -277,7 +305,8 @@ def test_websocket_values_are_validated_and_every_tab_keeps_working(studio_gui):
             }
         )
         wait_for(lambda: "hand orientation" in gui.status, what="the refusal of a zero quaternion")
-        time.sleep(0.5)
+        ticks = gui.updates  # an optimization asked by the messages above would have started by now
+        wait_for(lambda: gui.updates >= ticks + 30 and not gui.snapshot()["optimizing"], what="30 more ticks")
         assert gui.version == version and gui.result.config.lam == lam  # nothing was optimized with lambda = 1e400
         assert np.all(np.isfinite(gui.sim.q))
         start, _ = gui.sim.tool_pose()
@@ -374,7 +403,7 @@ def test_dragging_the_rho_min_slider_re_optimizes_without_enter(studio_gui):
     """Slider moves sent as a browser sends them (no Enter, no form submit) redraw the spline with the newest value;
     the demonstration is not sent again, and a drag never runs more than one optimization per value."""
     gui, port = studio_gui
-    wait_for(lambda: "playing" not in gui.status, timeout=120, what="a playback to end")
+    wait_for(lambda: ": playing the " not in gui.status, timeout=120, what="a playback to end")
     client = RawClient(port)
     try:
         client.receive(1.5)
@@ -388,7 +417,11 @@ def test_dragging_the_rho_min_slider_re_optimizes_without_enter(studio_gui):
                     "updates": {"value": value},
                 }
             )
-        wait_for(lambda: "Refused" not in gui.optimize.message.content, what="the fields to be valid")
+        wait_for(
+            lambda: "Refused" not in gui.optimize.message.content,
+            what="the fields to be valid",
+            detail=lambda: gui.optimize.message.content,
+        )
         version, submitted, backlog = gui.version, gui.results.live.submitted, len(client.messages)
         start = gui.result
         client.send({"type": "GuiUpdateMessage", "uuid": slider, "updates": {"value": 3.5}})
