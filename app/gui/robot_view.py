@@ -27,6 +27,10 @@ ZONE_COLOURS = {
 HAND_SCALE_LOCKED = 0.2  # larger handles when only translation is offered
 HAND_SCALE_FREE = 0.13
 VISUAL_FACES_KEPT = 0.2  # of the COLLADA meshes' triangles (about 27,000 of 134,000 for the arm)
+# A joint step below this is not drawn: 1e-6 rad moves the flange 1 um at the arm's 0.9 m reach, far under a
+# pixel. At rest the simulation's angles still change in their last bits every tick (1e-19 rad measured);
+# sending those would make every tab redraw the scene at the tick rate while nothing moves.
+DRAWN_JOINT_STEP_RAD = 1e-6
 
 
 def visual_mesh_glb(collision_mesh: Path, keep: float = VISUAL_FACES_KEPT) -> bytes:
@@ -82,6 +86,7 @@ class RobotView:
         self.server.initial_camera.look_at = (0.45, 0.0, 0.25)
         scene.add_grid("/grid", width=2.0, height=2.0, cell_size=0.1, position=(0.4, 0.0, 0.0))
         self.links = {}
+        self.drawn_q: np.ndarray | None = None
         glb_cache: dict[Path, bytes] = {}
         for mesh in self.model.meshes:
             frame = scene.add_frame(f"/robot/{mesh.link}", show_axes=False)
@@ -145,7 +150,12 @@ class RobotView:
                     node.visible = shown
 
     def update(self, q: np.ndarray) -> None:
-        """Move the link frames to configuration q, Shape (7,) [rad]."""
+        """Move the link frames to configuration q, Shape (7,) [rad], unless it is within
+        ``DRAWN_JOINT_STEP_RAD`` of the configuration drawn last (an idle arm costs the browser nothing)."""
+        q = np.array(q, float)
+        if self.drawn_q is not None and np.max(np.abs(q - self.drawn_q)) < DRAWN_JOINT_STEP_RAD:
+            return
+        self.drawn_q = q
         for link, (position, rotation) in self.model.link_poses(q).items():
             frame = self.links[link]
             frame.position = position

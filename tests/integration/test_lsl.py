@@ -513,7 +513,7 @@ def test_link_owns_one_connection_and_calibrates_from_the_stream(mvc, course, op
 
 # ------------------------------------------------------------------- a take recorded in the studio
 def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path):
-    """A take saved with its raw sEMG (a gap inside) replays with the stiffness seen live, to 1e-8."""
+    """A take saved with its raw sEMG (a gap inside) replays with the stiffness seen live, to the clock's rounding."""
     from app.io import parse_semg_csv, semg_csv
     from app.semg import semg_stiffness_for_demonstration
     from app.splines import Demonstration
@@ -545,10 +545,13 @@ def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path)
     offline = semg_stiffness_for_demonstration(stored, saved_semg, studio.calibration, "causal")
     np.testing.assert_allclose(stored.stiffness, offline.stiffness, rtol=0, atol=1e-12)
     np.testing.assert_allclose(replayed.stiffness, offline.stiffness, rtol=0, atol=1e-12)
-    # Live, both sides sit on the LSL clock (seconds since boot): after hours of uptime a float64 stamp
-    # carries ~1e-11 s, which the stiffness' slope turns into ~1e-9 (it passed at 1e-9 with a young
-    # clock and failed after 8.7 h); 1e-8 is still eight orders below the stiffness itself.
-    np.testing.assert_allclose(offline.stiffness, seen_live, rtol=0, atol=1e-8)
+    # Live, both sides sit on the LSL clock (seconds since boot) and the saved take on stamps relative to
+    # its start: the subtraction rounds each stamp by up to eps * |t|, which the stiffness' slope turns
+    # into a difference that grows with the machine's uptime (1.9e-9 after 8.7 h). The bound is that
+    # rounding, through the steepest slope of the take, with a margin of 8 for the interpolations.
+    slope = np.max(np.abs(np.gradient(offline.stiffness, stored.t)))
+    rounding = 8 * np.finfo(float).eps * np.max(np.abs(t_demo)) * slope
+    np.testing.assert_allclose(offline.stiffness, seen_live, rtol=0, atol=rounding + 1e-12)
     np.testing.assert_allclose(stored.t, t_demo - t_demo[0], atol=1e-9)
     # the gap is in the saved sEMG as a jump in t, with no sample invented
     steps = np.diff(saved_semg.t)

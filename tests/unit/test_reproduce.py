@@ -1,9 +1,10 @@
-"""The reproduction report: structure, self-containment, verdicts that can fail, and numbers
-recomputed independently of the production code."""
+"""The reproduction report as users read it (docs/reproduction, the committed full run, which
+tests/unit/test_reproduce_provenance.py holds to the current code): structure, self-containment,
+verdicts that can fail, and numbers recomputed independently of the production code. The command
+itself runs in tests/integration/test_reproduce_command.py."""
 
 import base64
 import copy
-import hashlib
 import json
 import os
 import re
@@ -12,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.cli import main
 from app.reproduce import VERDICTS, build_claims, default_recordings, paper_values, resolve
 from app.reproduce.html import format_number
 from app.reproduce.spline_experiments import pick_and_place_input
@@ -31,13 +31,18 @@ _OPS = {
 }
 
 
-@pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduction")
-    assert main(["reproduce", "--out", str(out), "--quick"]) == 0
+REPORT = Path(__file__).resolve().parents[2] / "docs" / "reproduction"
+
+
+def read_report(out: Path) -> tuple[Path, dict, str]:
+    """A report folder's results.json (parsed) and index.html."""
     results = json.loads((out / "results.json").read_text(encoding="utf-8"))
-    page = (out / "index.html").read_text(encoding="utf-8")
-    return out, results, page
+    return out, results, (out / "index.html").read_text(encoding="utf-8")
+
+
+@pytest.fixture(scope="module")
+def report():
+    return read_report(REPORT)
 
 
 def _claim(claims: list[dict], source: str, fragment: str) -> dict:
@@ -50,17 +55,13 @@ def _normalized(text: str) -> str:
     return re.sub(r"\s+", " ", text).strip()
 
 
-def test_the_command_writes_both_files(report):
-    """`python -m app reproduce --quick` writes a whole page and results.json, and nothing else."""
-    out, results, page = report
-    assert results["quick"] is True and results["command"].endswith("--quick")
-    assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
-    assert sorted(p.name for p in out.iterdir()) == ["index.html", "results.json"]  # atomic: no parts left
-
-
 def test_every_row_is_recomputed_from_results_json(report):
     """Each cell follows from the numbers it names by the operation it names, recomputed with this test's own ops."""
-    _, results, _ = report
+    check_rows(report[1])
+
+
+def check_rows(results: dict) -> None:
+    """Every row of a report's tables recomputed from the numbers it names with this module's own ops."""
     rows = [row for table in results["tables"] for row in table["rows"]]
     assert len(rows) > 200
     for row in rows:
@@ -205,18 +206,3 @@ def test_convexity_follows_the_closed_form(report):
     _, results, _ = report
     for point in results["measured"]["p001"]["convexity"]["points"]:
         assert point["cost_second_derivative"] == pytest.approx(2 * (1 - point["deviation_over_radius"]), abs=0.08)
-
-
-def test_the_report_records_what_made_it(report):
-    """results.json names its commit and digests the modules it imported and the recordings it read."""
-    _, results, _ = report
-    record = results["provenance"]
-    assert record["commit"] is None or re.fullmatch(r"[0-9a-f]{40}", record["commit"])
-    files = record["files"]
-    for name in ("app/reproduce/report.py", "app/splines/solve.py", "app/fixture/phase.py", "app/robot/model.py",
-                 "recordings/obstacle_course_synthetic.csv", "recordings/tilted_welding_synthetic.csv"):  # fmt: skip
-        assert name in files, name
-    assert not any(name.startswith(("app/gui/", "app/api/")) for name in files)
-    root = default_recordings().parent
-    for name, recorded in files.items():
-        assert hashlib.sha256((root / name).read_bytes()).hexdigest() == recorded, name

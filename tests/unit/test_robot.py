@@ -160,11 +160,12 @@ def test_optimized_trajectory_lowers_tracking_error_and_torque(model, name):
 
 
 def test_scripted_teaching_is_reproducible_and_recorded_at_its_rate(model):
-    """The same seed gives the same demonstration, sampled at 100 Hz, near the intended path."""
+    """The same seed gives the same demonstration, another seed another; sampled at 100 Hz, near the intended path."""
+    short = [scripted_teaching("obstacle-course", duration=5.0, seed=seed, model=model) for seed in (3, 3, 4)]
+    np.testing.assert_array_equal(short[0].demonstration.position, short[1].demonstration.position)
+    assert not np.array_equal(short[0].demonstration.position, short[2].demonstration.position)
     # The course takes about 56 s at the hand's own pace; in 40 s the hand is brisk (peak 0.38 m/s).
     a = scripted_teaching("obstacle-course", duration=40.0, seed=3, model=model)
-    b = scripted_teaching("obstacle-course", duration=40.0, seed=3, model=model)
-    np.testing.assert_array_equal(a.demonstration.position, b.demonstration.position)
     np.testing.assert_allclose(np.diff(a.demonstration.t), 0.01, atol=1e-9)
     assert np.array_equal(a.demonstration.t, np.arange(a.demonstration.n_samples) / 100.0)
     assert np.max(np.linalg.norm(a.demonstration.position - a.hand_path, axis=1)) < 0.015
