@@ -136,7 +136,8 @@ def _until_still(look, same, timeout: float, what: str) -> None:
 
 def _open_folder(page, name: str) -> None:
     """Open or close a panel folder and wait for its animation to end (the panel's geometry holds still)."""
-    _frame(page).get_by_text(name, exact=True).first.click()
+    # A DOM click: a real one waits for the renderer, which software WebGL can keep busy for over 30 s
+    _frame(page).get_by_text(name, exact=True).first.dispatch_event("click")
     body = _frame(page).locator("body")
     _until_still(lambda: body.evaluate(_PANEL_GEOMETRY), str.__eq__, 20, f"the {name} folder to open or close")
 

@@ -23,9 +23,13 @@ from app.robot.robot_sim import (
     panda_urdf_for_libfranka,
 )
 
-# franka-sim listens on the fixed port 1337: all of this module runs on one xdist worker (--dist loadscope
-# in pyproject.toml sends a module to one worker; the group holds under --dist loadgroup too).
-pytestmark = pytest.mark.xdist_group("franka-sim")
+# franka-sim's servo is a 1 kHz loop in Python and libfranka's client runs without real-time scheduling:
+# beside the suite's other work (a browser rendering the studio) the tracking error through libfranka grew
+# from 3-4 mrad to 5.6-5.9 mrad, beside two CPU-bound processes to 8.5 mrad. A Panda's controller has a
+# computer of its own, so these tests have the machine to themselves: a plain `python -m pytest` leaves
+# them out, and .ci/run runs them alone afterwards (`python -m pytest -m realtime -n 0`). One process
+# also keeps franka-sim's fixed port 1337 to one server.
+pytestmark = pytest.mark.realtime
 
 
 @pytest.fixture(scope="module")
