@@ -113,11 +113,13 @@ def semg_csv(t: np.ndarray, signal: np.ndarray, exact: bool = False) -> str:
     Args:
         t: Shape (n,), sample times [s].
         signal: Shape (n, channels), raw values.
-        exact: write t to 17 and the values to 9 significant digits instead, so that a live take's
-            timestamps and float32 / 24-bit samples read back unchanged (short values stay short).
+        exact: write t and the values to 17 significant digits instead, so that a live take's timestamps
+            and samples read back bit for bit whatever the stream's format (9 digits round-trip a float32
+            but not a double64 stream's samples: the replay then differed from the live stiffness by 2e-9).
+            Integer and short values stay short (``%g`` drops trailing zeros).
     """
     columns = {"t": t} | {f"ch{k + 1}": signal[:, k] for k in range(signal.shape[1])}
-    digits = ["%.17g"] + ["%.9g"] * signal.shape[1] if exact else ["%.10g"] + ["%.6g"] * signal.shape[1]
+    digits = ["%.17g"] * (1 + signal.shape[1]) if exact else ["%.10g"] + ["%.6g"] * signal.shape[1]
     return csv_text(columns, digits)
 
 

@@ -354,6 +354,7 @@ def test_out_of_reach_path_is_named_and_a_refused_download_is_shown(page, studio
 def test_downloaded_csv_parses_and_stays_inside_the_tolerances(page, studio):
     """The page's CSV download is the shown optimization: named by its settings, inside its tolerances."""
     _select_sample(page, studio)
+    page.select_option("#export-law", "demonstration")  # at the demonstration's own timing, whatever ran before
     page.wait_for_function("!document.getElementById('download-button').disabled", timeout=90_000)
     scene = _scene(studio)
     with page.expect_download(timeout=120_000) as download_info:
@@ -562,6 +563,7 @@ def test_the_face_walkthrough_every_control_does_what_it_says(page, studio):
     page.select_option("#export-law", "scaled")
     page.wait_for_function(law_shown.format("scaled"), timeout=60_000)
     assert page.locator("#limits td.over").count() == 0  # the scaled law keeps every limit
+    page.select_option("#export-law", next(s for s in specs(ExportConfig) if s.name == "time_law").default)
     # 4. One click, one download from the panel, named by the panel's time law (the declared default).
     _open_folder(page, "Export")
     with page.expect_download(timeout=120_000) as download:

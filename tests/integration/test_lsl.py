@@ -513,7 +513,8 @@ def test_link_owns_one_connection_and_calibrates_from_the_stream(mvc, course, op
 
 # ------------------------------------------------------------------- a take recorded in the studio
 def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path):
-    """A take saved with its raw sEMG (a gap inside) replays with the stiffness seen live, to the clock's rounding."""
+    """A take saved with its raw sEMG (a gap inside) keeps every double64 sample bit for bit and replays with
+    the stiffness seen live."""
     from app.io import parse_semg_csv, semg_csv
     from app.semg import semg_stiffness_for_demonstration
     from app.splines import Demonstration
@@ -545,20 +546,21 @@ def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path)
     offline = semg_stiffness_for_demonstration(stored, saved_semg, studio.calibration, "causal")
     np.testing.assert_allclose(stored.stiffness, offline.stiffness, rtol=0, atol=1e-12)
     np.testing.assert_allclose(replayed.stiffness, offline.stiffness, rtol=0, atol=1e-12)
-    # Live, both sides sit on the LSL clock (seconds since boot) and the saved take on stamps relative to
-    # its start: the subtraction rounds each stamp by up to eps * |t|, which the stiffness' slope turns
-    # into a difference that grows with the machine's uptime (1.9e-9 after 8.7 h). The bound is that
-    # rounding, through the steepest slope of the take, with a margin of 8 for the interpolations.
-    slope = np.max(np.abs(np.gradient(offline.stiffness, stored.t)))
-    rounding = 8 * np.finfo(float).eps * np.max(np.abs(t_demo)) * slope
-    np.testing.assert_allclose(offline.stiffness, seen_live, rtol=0, atol=rounding + 1e-12)
+    # Live, the chain has run since the stream began: over the whole stream the offline chain is the live one.
+    # The saved take starts 5 s before the demonstration, where its replay's notch and high-pass start from
+    # rest; the difference is what the filters still remember of the stream before (the 50 Hz notch, Q 30,
+    # forgets e-fold every 0.19 s: measured 2e-9 three to four seconds after a start, 4e-12 one second later).
+    t_local = t[kept] + correction  # the pushed stamps as the inlet sees them
+    whole = stiffness_from_semg(course[kept], 1000.0, studio.calibration, "causal")
+    np.testing.assert_allclose(stiffness_at(t_local, whole, t_demo), seen_live, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(offline.stiffness, seen_live, rtol=0, atol=1e-8)
     np.testing.assert_allclose(stored.t, t_demo - t_demo[0], atol=1e-9)
     # the gap is in the saved sEMG as a jump in t, with no sample invented
     steps = np.diff(saved_semg.t)
     assert np.count_nonzero(steps > 1.5e-3) == 1 and steps.max() == pytest.approx(0.301, abs=1e-6)
-    t_local = t[kept] + correction  # the pushed stamps as the inlet sees them
     inside = (t_local >= t_demo[0] - 5.0) & (t_local <= t_demo[-1] + 1.5e-3)
     assert len(saved_semg.t) == np.count_nonzero(inside)
+    assert np.array_equal(saved_semg.signal, course[kept][inside])  # nothing the stream carried is rounded
     assert saved_semg.t[0] == pytest.approx(-5.0, abs=2e-3)
 
 

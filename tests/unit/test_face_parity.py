@@ -54,6 +54,13 @@ PARSER = build_parser()
 FAST = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
+def on_every_value(spec, check, extra=()) -> None:
+    """check(value) for the declaration's edges, the ``extra`` values, and the values hypothesis draws for it."""
+    for value in [*edges(spec), *extra]:
+        check(value)
+    FAST(given(value=drawn(spec))(check))()
+
+
 class _Studio:
     """Records what a route hands the studio, then answers 404: the parameters were accepted."""
 
@@ -270,12 +277,7 @@ def test_every_optimization_field_has_the_same_edges_on_every_face(name):
 
 @pytest.mark.parametrize("name", list(_OPT))
 def test_every_optimization_field_takes_the_same_values_on_every_face(name):
-    @FAST
-    @given(value=drawn(_OPT[name]))
-    def check(value):
-        _check_optimize(name, value)
-
-    check()
+    FAST(given(value=drawn(_OPT[name]))(lambda value: _check_optimize(name, value)))()
 
 
 def test_the_panel_fields_are_declared_fields_and_the_faces_cover_every_field():
@@ -311,15 +313,7 @@ def _check_export(name: str, value) -> None:
 
 @pytest.mark.parametrize("name", list(_EXPORT))
 def test_every_export_field_has_the_same_verdict_on_every_face(name):
-    for value in edges(_EXPORT[name]):
-        _check_export(name, value)
-
-    @FAST
-    @given(value=drawn(_EXPORT[name]))
-    def check(value):
-        _check_export(name, value)
-
-    check()
+    on_every_value(_EXPORT[name], lambda value: _check_export(name, value))
 
 
 # -- the mains frequency: calibrate --mains and the calibration form --------------------------------------
@@ -343,15 +337,7 @@ def _check_mains(value) -> None:
 
 
 def test_the_mains_frequency_has_the_same_verdict_on_every_face():
-    for value in [*edges(MAINS), "50", "60.0", "5e1", " 60", "50 Hz", "fifty", "050.000000000", "6e1"]:
-        _check_mains(value)
-
-    @FAST
-    @given(value=drawn(MAINS))
-    def check(value):
-        _check_mains(value)
-
-    check()
+    on_every_value(MAINS, _check_mains, ["50", "60.0", "5e1", " 60", "50 Hz", "fifty", "050.000000000", "6e1"])
 
 
 def test_the_mains_defaults_are_the_declaration():
@@ -385,15 +371,7 @@ def _check_semg_rate(value) -> None:
 
 def test_the_rate_of_a_file_has_the_same_verdict_on_every_face():
     spec = next(s for s in specs(EmgChainConfig) if s.name == "rate_hz")
-    for value in [*edges(spec), "1000", "1_000", " 500", "1e3", ""]:
-        _check_semg_rate(value)
-
-    @FAST
-    @given(value=drawn(spec))
-    def check(value):
-        _check_semg_rate(value)
-
-    check()
+    on_every_value(spec, _check_semg_rate, ["1000", "1_000", " 500", "1e3", ""])
 
 
 # -- the guided capture's protocol: calibrate --stream's options and POST /api/stream/calibration ---------
@@ -417,15 +395,7 @@ def _check_capture(name: str, value) -> None:
 
 @pytest.mark.parametrize("name", list(_CAPTURE))
 def test_every_capture_field_has_the_same_verdict_on_every_face(name):
-    for value in edges(_CAPTURE[name]):
-        _check_capture(name, value)
-
-    @FAST
-    @given(value=drawn(_CAPTURE[name]))
-    def check(value):
-        _check_capture(name, value)
-
-    check()
+    on_every_value(_CAPTURE[name], lambda value: _check_capture(name, value))
 
 
 def test_the_speed_spec_of_the_panel_is_the_declaration():

@@ -173,11 +173,14 @@ def test_scripted_teaching_is_reproducible_and_recorded_at_its_rate(model):
 
 @pytest.mark.parametrize("rate_hz", [100.0, 30.0])
 def test_a_long_scripted_take_is_stamped_exactly_k_over_rate(rate_hz):
-    """Five minutes of 1 kHz physics steps: sample k is stamped exactly k / rate (no drift from summing 1 / rate)
-    and taken at the first step at or after k / rate, as the studio's take recorder does."""
+    """A minute of 1 kHz physics steps: sample k is stamped exactly k / rate (summing 1 / rate differs from the
+    sixth sample on, at both rates) and taken at the first step at or after k / rate, as the studio's take
+    recorder does."""
     from app.robot import Recorder
 
-    timestep, steps = 0.001, 300_000
+    summed = np.cumsum(np.full(10, 1.0 / rate_hz))
+    assert np.any(summed != np.arange(1, 11) / rate_hz)  # what exact equality catches within the first samples
+    timestep, steps = 0.001, 60_000
     recorder = Recorder(rate_hz)
     taken = []
     pose, rotation = np.zeros(3), np.eye(3)

@@ -378,3 +378,22 @@ def test_semg_alignment_reaches_the_stiffness_of_a_recording(tmp_path):
     lags = np.arange(-30, 31)
     scores = [np.corrcoef(centred[30:-30], np.roll(causal, -lag)[30:-30])[0, 1] for lag in lags]
     assert lags[int(np.argmax(scores))] in (9, 10, 11)  # 100 ms at 100 Hz
+
+
+@given(
+    st.lists(
+        st.tuples(st.floats(allow_nan=False, allow_infinity=False, width=64), st.integers(-(2**23), 2**23)),
+        min_size=2,
+        max_size=50,
+    )
+)
+@settings(max_examples=50, deadline=None)
+def test_a_live_takes_semg_reads_back_bit_for_bit(samples):
+    """A take's sEMG written exact reads back unchanged: double64 samples of any magnitude (9 digits lose
+    their last bits), 24-bit integers, and timestamps on a clock hours after boot."""
+    from app.io import semg_csv
+
+    signal = np.array(samples * 10, dtype=float)  # a file of a few samples is refused: long enough to read
+    t = 31_000.123456789 + np.arange(len(signal)) * 1e-3
+    back = parse_semg_csv(semg_csv(t - t[0], signal, exact=True))
+    assert np.array_equal(back.signal, signal) and np.array_equal(back.t, t - t[0])
