@@ -30,6 +30,7 @@ __all__ = [
     "require_chromium",
     "serve_page",
     "run_app",
+    "run_cli",
     "until_found",
     "wait_for",
 ]
@@ -207,8 +208,31 @@ class StudioProcess:
 
 
 def run_app(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
-    """``python -m app ARGS`` run to its end, its stdout and stderr captured as text."""
+    """``python -m app ARGS`` run to its end in a process of its own, its stdout and stderr captured as text."""
     return subprocess.run([sys.executable, "-m", "app", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def run_cli(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    """``python -m app ARGS`` in this process (``app.cli.main``, as ``python -m app`` calls it): the same exit
+    status, stdout and stderr as :func:`run_app`, without starting an interpreter and importing the app."""
+    import contextlib
+    import io
+    import os
+
+    from app.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    before = os.getcwd()
+    try:
+        os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(list(args))
+            except SystemExit as exit_:  # argparse's refusals and --help
+                code = exit_.code if isinstance(exit_.code, int) else (0 if exit_.code is None else 1)
+    finally:
+        os.chdir(before)
+    return subprocess.CompletedProcess(["python", "-m", "app", *args], code, out.getvalue(), err.getvalue())
 
 
 def demonstration_file(folder: Path, demonstration, name: str = "demo.csv") -> Path:

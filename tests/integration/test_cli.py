@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from support import ROOT, demonstration_file, run_app
+from support import ROOT, demonstration_file, run_app, run_cli
 
 from app.cli import main
 from app.io import demonstration_csv
@@ -86,7 +86,7 @@ def test_rate_option_resamples_and_orientation_adds_columns(tmp_path):
 )
 def test_bad_parameters_exit_nonzero_with_one_line(demo_file, args, message):
     """Bad input: non-zero exit status and a single line on stderr."""
-    proc = run_app("optimize", str(demo_file), *args)
+    proc = run_cli("optimize", str(demo_file), *args)
     assert proc.returncode != 0
     assert message in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
@@ -107,14 +107,14 @@ def test_bad_files_exit_nonzero_with_one_line(tmp_path, content, message):
     """Unreadable demonstrations give a one-line message naming the problem."""
     path = tmp_path / "bad.csv"
     path.write_text(content)
-    proc = run_app("optimize", str(path))
+    proc = run_cli("optimize", str(path))
     assert proc.returncode != 0
     assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
 
 def test_negative_lambda_is_refused_by_the_parser(demo_file):
     """The parser rejects lambda < 0 in one line that names the valid range."""
-    proc = run_app("optimize", str(demo_file), "--lambda", "-1")
+    proc = run_cli("optimize", str(demo_file), "--lambda", "-1")
     assert proc.returncode != 0 and "lambda must be in [0, 1000]" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
 
@@ -140,7 +140,7 @@ def test_calibrate_stiffness_and_optimize_with_semg(tmp_path):
 def test_semg_without_calibration_is_refused(tmp_path):
     """--semg needs --calibration: a one-line message, non-zero exit."""
     rec = ROOT / "recordings"
-    proc = run_app(
+    proc = run_cli(
         "optimize",
         str(rec / "obstacle_course_synthetic.csv"),
         "--semg",
@@ -187,6 +187,7 @@ def test_guide_writes_null_for_figures_that_do_not_apply(tmp_path):
 
 
 def test_serve_passes_its_options_to_the_server():
-    """`python -m app serve --help` is the server's own help (the same as server.py)."""
+    """`python -m app serve --help` is the server's own help (the same as server.py); in a process of its own,
+    the smoke test of `python -m app` itself (the other command-line tests call app.cli.main in this one)."""
     proc = run_app("serve", "--help")
     assert proc.returncode == 0 and "--recordings" in proc.stdout and "--viser-port" in proc.stdout

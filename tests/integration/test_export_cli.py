@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import ROOT, run_app
+from support import ROOT, run_cli
 
 from app.io import read_trajectory_mcap
 
@@ -14,7 +14,7 @@ DEMO = ROOT / "recordings" / "obstacle_course_synthetic.csv"
 
 
 def _optimize(*args, cwd=ROOT):
-    return run_app("optimize", str(DEMO), *args, cwd=cwd)
+    return run_cli("optimize", str(DEMO), *args, cwd=cwd)
 
 
 def _csv(path: Path) -> dict[str, np.ndarray]:
@@ -82,10 +82,10 @@ def test_bad_export_options_exit_nonzero_with_one_line(args, message):
 def test_execute_applies_the_placement(tmp_path):
     """execute --place runs the placed demonstration; a path out of reach is refused with the sample named."""
     out = tmp_path / "r.json"
-    proc = run_app("execute", str(DEMO), "--place", "0,0,0.05", "--out", str(out))
+    proc = run_cli("execute", str(DEMO), "--place", "0,0,0.05", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     assert json.loads(out.read_text())["placement"]["translation"] == [0.0, 0.0, 0.05]
-    proc = run_app("execute", str(DEMO), "--place", "2,0,0", "--out", str(out))
+    proc = run_cli("execute", str(DEMO), "--place", "2,0,0", "--out", str(out))
     assert proc.returncode != 0 and "out of reach" in proc.stderr
 
 
@@ -96,7 +96,7 @@ def test_guidance_follows_the_placed_path(tmp_path):
         report = tmp_path / f"{name}.json"
         assert _optimize("--place", place, "--report", str(report)).returncode == 0
         log = tmp_path / f"{name}.csv"
-        proc = run_app(
+        proc = run_cli(
             "guide", "--scenario", "center-reaching", "--method", "gn", "--path", str(report),
             "--duration", "1", "--out", str(log), "--report", str(tmp_path / "g.json"),
         )  # fmt: skip
