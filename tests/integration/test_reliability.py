@@ -113,7 +113,11 @@ def test_concurrent_clients_optimize_and_download_without_errors(tmp_path):
                     continue
                 rounds += 1
                 url = f"{base}/api/recordings/{entry['id']}/trajectory.csv?rate=20&result={result_id}"
-                for _ in range(200):  # an export waits in the optimizations' pool: a full pool answers 503
+                # An export waits in the optimizations' pool: a full pool answers 503 with Retry-After, and the
+                # result stays, so the client asks again after the time the studio names, as a client should
+                # (a fixed number of quick retries ran out once while a browser test loaded the machine).
+                deadline = time.monotonic() + 180
+                while True:
                     try:
                         with urllib.request.urlopen(url, timeout=60) as r:
                             assert r.headers["X-Result-Id"] == result_id  # each caller gets its own result
@@ -121,10 +125,11 @@ def test_concurrent_clients_optimize_and_download_without_errors(tmp_path):
                             statuses.append(r.status)
                             assert text.startswith("t,x,y,z") and text.count("\n") == 1202  # header + 60 s at 20 Hz
                         break
-                    except urllib.error.HTTPError as error:  # the result stays: asked again after Retry-After
+                    except urllib.error.HTTPError as error:
                         assert error.code == 503 and error.headers["Retry-After"], error.read()
+                        assert time.monotonic() < deadline, "the export was answered 503 for 3 minutes"
                         busy.append(1)
-                        time.sleep(0.05)
+                        time.sleep(float(error.headers["Retry-After"]))
             return statuses
 
         with concurrent.futures.ThreadPoolExecutor(8) as pool:
