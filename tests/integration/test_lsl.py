@@ -6,6 +6,7 @@ import math
 import os
 import threading
 import uuid
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -546,14 +547,15 @@ def test_take_recorded_while_streaming_reproduces_offline(course, mvc, tmp_path)
     offline = semg_stiffness_for_demonstration(stored, saved_semg, studio.calibration, "causal")
     np.testing.assert_allclose(stored.stiffness, offline.stiffness, rtol=0, atol=1e-12)
     np.testing.assert_allclose(replayed.stiffness, offline.stiffness, rtol=0, atol=1e-12)
-    # Live, the chain has run since the stream began: over the whole stream the offline chain is the live one.
-    # The saved take starts 5 s before the demonstration, where its replay's notch and high-pass start from
-    # rest; the difference is what the filters still remember of the stream before (the 50 Hz notch, Q 30,
-    # forgets e-fold every 0.19 s: measured 2e-9 three to four seconds after a start, 4e-12 one second later).
-    t_local = t[kept] + correction  # the pushed stamps as the inlet sees them
-    whole = stiffness_from_semg(course[kept], 1000.0, studio.calibration, "causal")
-    np.testing.assert_allclose(stiffness_at(t_local, whole, t_demo), seen_live, rtol=0, atol=1e-12)
+    # The saved file's rate is estimated from its stamps (1000.000003 Hz measured: LSL stamps hours after boot
+    # carry ~1e-11 s of rounding each); the filters designed at that rate differ from the stream's 1 kHz ones,
+    # by 1.9e-9 in the take's first 1.3 s. At the stream's nominal rate the replay is the live stiffness.
+    at_1khz = replace(saved_semg, rate_hz=1000.0)
+    nominal = semg_stiffness_for_demonstration(stored, at_1khz, studio.calibration, "causal")
+    np.testing.assert_allclose(nominal.stiffness, seen_live, rtol=0, atol=1e-12)
+    assert saved_semg.rate_hz == pytest.approx(1000.0, rel=1e-8)
     np.testing.assert_allclose(offline.stiffness, seen_live, rtol=0, atol=1e-8)
+    t_local = t[kept] + correction  # the pushed stamps as the inlet sees them
     np.testing.assert_allclose(stored.t, t_demo - t_demo[0], atol=1e-9)
     # the gap is in the saved sEMG as a jump in t, with no sample invented
     steps = np.diff(saved_semg.t)
