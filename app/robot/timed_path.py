@@ -34,6 +34,11 @@ from app.splines.sampling import sample_count
 __all__ = ["BLOCK_ROWS", "CHECK_RATE_HZ", "TimedPath", "timed_path"]
 
 CHECK_RATE_HZ = 1000.0  # the rate of the limit check (the Panda's control rate)
+RETIME_CHECK_RATE_HZ = 2000.0
+"""The rate of the check a law is re-timed by: twice the control rate, so that a peak of the exact
+derivatives between two 1 kHz samples is seen (a time-optimal spiral's joint acceleration peaked at
+1.079 of its limit between samples the 1 kHz check saw at 0.987; an export on another 1 kHz grid
+showed 1.018 by finite differences)."""
 _MAX_CHECK_ROWS = 2_000_000  # a longer trajectory is checked at a lower rate
 CHECK_BLOCK = 100_000  # samples of the limit check computed at a time
 BLOCK_ROWS = 10_000  # rows sampled (and written) at a time by TimedPath.blocks
@@ -258,7 +263,8 @@ def timed_path(
     else:
         check_sizes(path, options, demo)
     law = _time_law(path, options, demo, limits)
-    ratios = _check(path, law, CHECK_RATE_HZ, limits)
+    rate = CHECK_RATE_HZ if law.name is TimeLawName.DEMONSTRATION else RETIME_CHECK_RATE_HZ
+    ratios = _check(path, law, rate, limits)
     retimed = law.name in (TimeLawName.TIME_OPTIMAL, TimeLawName.CONSTANT_SPEED) or not ratios.within_limits
     if law.name is not TimeLawName.DEMONSTRATION and retimed:
         for _ in range(6):  # FD ratios scale almost exactly with the stretch: one or two rounds
@@ -266,7 +272,7 @@ def timed_path(
             if factor <= 1.0:
                 break
             law = law.stretched(factor * 1.0005)
-            ratios = _check(path, law, CHECK_RATE_HZ, limits)
+            ratios = _check(path, law, rate, limits)
     rate_free = ExportConfig(options.time_law, options.speed, options.placement, None, options.joints)
     slow = slowdowns(path, law, options.speed, limits) if law.name is TimeLawName.CONSTANT_SPEED else None
     return TimedPath(path, law, ratios, rate_free, demo, slow)

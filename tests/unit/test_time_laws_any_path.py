@@ -6,7 +6,7 @@ import io
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from paths import SHAPES, random_demonstration
 from scipy.spatial.transform import Rotation
@@ -54,6 +54,7 @@ def _fd_ratios(columns: dict[str, np.ndarray]) -> dict[str, float]:
 
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 10_000), shape=st.sampled_from(SHAPES), oriented=st.booleans())
+@example(seed=825, shape="spiral", oriented=False)  # time-optimal: an acceleration peak between 1 kHz samples
 def test_every_retimed_law_keeps_every_limit_on_any_reachable_path(model, seed, shape, oriented):
     result = optimize_demonstration(random_demonstration(seed, oriented, shape))
     for law in RETIMED:
